@@ -1,0 +1,80 @@
+cmake_minimum_required(VERSION 3.16)
+project(cmhanet_ros LANGUAGES CXX)
+
+set(CMAKE_CXX_STANDARD 17)
+set(CMAKE_CXX_STANDARD_REQUIRED ON)
+if(NOT CMAKE_BUILD_TYPE)
+  set(CMAKE_BUILD_TYPE Release)
+endif()
+add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+find_package(Eigen3 REQUIRED)
+find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
+find_package(PCL REQUIRED COMPONENTS common features io search kdtree)
+find_package(OpenMP REQUIRED)
+
+add_message_files(FILES Correspondence.msg CorrespondenceArray.msg RegistrationStatus.msg)
+add_service_files(FILES AddKeyframe.srv Register.srv)
+generate_messages(DEPENDENCIES std_msgs geometry_msgs)
+
+catkin_package(
+  INCLUDE_DIRS include
+  LIBRARIES cmhanet_core
+  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs
+)
+
+# ---- core: ROS-free ---------------------------------------------------------
+add_library(cmhanet_core
+  src/core/point_cloud.cpp
+  src/core/depth_projection.cpp
+  src/core/voxel_grid.cpp
+  src/core/normals.cpp
+  src/core/fpfh.cpp
+  src/core/kpconv_pyramid.cpp
+  src/core/correspondence.cpp
+  src/core/weighted_svd.cpp
+  src/core/ransac.cpp
+  src/core/local_to_global.cpp
+  src/core/icp.cpp
+  src/core/metrics.cpp
+  src/core/registration.cpp
+  src/core/datasets.cpp
+  src/core/fragments.cpp
+)
+target_include_directories(cmhanet_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${PCL_INCLUDE_DIRS})
+target_compile_definitions(cmhanet_core PUBLIC ${PCL_DEFINITIONS})
+target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+
+# ---- tools ------------------------------------------------------------------
+find_package(nlohmann_json REQUIRED)
+add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp)
+target_include_directories(cmhanet_tools_common PUBLIC src/tools)
+target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_core nlohmann_json::nlohmann_json)
+
+foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
+  add_executable(${tool} src/tools/${tool}.cpp)
+  target_link_libraries(${tool} cmhanet_tools_common)
+  install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+endforeach()
+
+install(TARGETS cmhanet_core
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(DIRECTORY include/cmhanet/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/cmhanet)
+
+# ---- tests ------------------------------------------------------------------
+if(CATKIN_ENABLE_TESTING)
+  set(CMHANET_TEST_DATA ${CMAKE_CURRENT_SOURCE_DIR}/test/data)
+  catkin_add_gtest(test_core
+    test/gtest/test_depth_projection.cpp
+    test/gtest/test_pyramid.cpp
+    test/gtest/test_estimators.cpp
+    test/gtest/test_icp.cpp
+    test/gtest/test_metrics.cpp
+    test/gtest/test_datasets.cpp
+    test/gtest/test_registrar.cpp
+  )
+  target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
+  target_link_libraries(test_core cmhanet_core gtest_main)
+endif()

@@ -1,0 +1,51 @@
+#pragma once
+// Rigid-transform estimators over correspondences: weighted SVD (Kabsch),
+// RANSAC with an edge-length pre-check, and local-to-global registration (LGR).
+#include <Eigen/Core>
+#include <optional>
+#include <vector>
+
+#include "cmhanet/correspondence.hpp"
+
+namespace cmhanet {
+
+/// Weighted least-squares rigid transform (Kabsch/Umeyama without scale) that
+/// maps sources onto targets. Empty when fewer than 3 correspondences carry
+/// weight or the points are degenerate (collinear).
+std::optional<Eigen::Matrix4d> weightedSvd(const Correspondences& correspondences);
+
+/// Same, over the listed subset.
+std::optional<Eigen::Matrix4d> weightedSvd(const Correspondences& correspondences, const std::vector<int>& subset);
+
+struct EstimateResult {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  std::vector<int> inliers;  ///< indices into the correspondences
+  int iterations = 0;
+  bool valid = false;
+};
+
+struct RansacOptions {
+  double inlier_threshold = 0.075;  ///< metres
+  double edge_length_ratio = 0.9;   ///< min ratio of matching edge lengths in a sample
+  int max_iterations = 100000;
+  double confidence = 0.999;
+  unsigned seed = 42;
+  int threads = 2;
+};
+
+/// RANSAC over 3-correspondence samples; a sample whose edge lengths disagree
+/// (ratio below edge_length_ratio) is dropped before any model is fitted. The
+/// best model is refitted on its inliers.
+EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options = {});
+
+struct LgrOptions {
+  double acceptance_radius = 0.05;  ///< tau_a: inlier threshold over all correspondences
+  int min_group_size = 3;           ///< groups with fewer correspondences give no candidate
+  int refinement_steps = 5;
+};
+
+/// Local-to-global registration: one weighted-SVD candidate per group, keep the
+/// one with most inliers over all correspondences, then refine on its inliers.
+EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOptions& options = {});
+
+}  // namespace cmhanet

@@ -1,0 +1,34 @@
+#pragma once
+// Point-to-plane ICP (Gauss-Newton on a linearised rotation), also the source
+// of the registration covariance.
+#include <Eigen/Core>
+
+#include "cmhanet/point_cloud.hpp"
+
+namespace cmhanet {
+
+struct IcpOptions {
+  double max_correspondence_distance = 0.05;  ///< metres
+  int max_iterations = 30;
+  double convergence_translation = 1e-5;  ///< metres per step
+  double convergence_rotation = 1e-5;     ///< radians per step
+};
+
+struct IcpResult {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  /// 6x6 covariance of the pose in ROS order (x, y, z, roll, pitch, yaw):
+  /// sigma^2 * (J^T J)^-1 of the point-to-plane normal equations at the solution.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  double fitness = 0.0;  ///< fraction of source points with a target within the distance
+  double rmse = 0.0;     ///< of point-to-plane residuals over those pairs
+  int correspondences = 0;
+  int iterations = 0;
+  bool converged = false;
+};
+
+/// Needs target normals. Throws InputError when the target has none or a
+/// cloud is empty.
+IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const Eigen::Matrix4d& initial,
+                          const IcpOptions& options = {});
+
+}  // namespace cmhanet

@@ -1,0 +1,99 @@
+#pragma once
+// Registrar: two frames in, one RegistrationResult out. It owns the choice of
+// front end (CMHANet when a model is loaded, else classical FPFH), estimator
+// and refinement, and reports honestly whether it succeeded.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cmhanet/correspondence.hpp"
+#include "cmhanet/depth_projection.hpp"
+#include "cmhanet/estimators.hpp"
+#include "cmhanet/fpfh.hpp"
+#include "cmhanet/icp.hpp"
+#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/rgbd_frame.hpp"
+
+namespace cmhanet {
+
+enum class Estimator { Ransac, Lgr, WeightedSvd };
+
+/// Parses "ransac", "lgr", "svd"; throws InputError("estimator", ...) otherwise.
+Estimator estimatorFromString(const std::string& name);
+std::string toString(Estimator estimator);
+
+struct RegistrationOptions {
+  std::string method = "classical";  ///< "classical" (FPFH); "cmhanet" once a model is loaded
+  DepthOptions depth;
+  float voxel = 0.05f;                ///< classical front end: features on this grid
+  float normal_radius_factor = 2.0f;  ///< normal radius = factor * voxel
+  float fpfh_radius_factor = 5.0f;    ///< FPFH radius = factor * voxel
+  bool mutual_filter = true;
+  Estimator estimator = Estimator::Ransac;
+  RansacOptions ransac;
+  LgrOptions lgr;
+  bool refine_icp = true;
+  float icp_voxel = 0.025f;  ///< ICP runs on this finer grid
+  IcpOptions icp;
+  /// Success needs at least this many estimator inliers ...
+  int min_inliers = 12;
+  /// ... and at least this fraction of source points overlapping after refinement.
+  double min_overlap = 0.1;
+  int threads = 2;
+};
+
+/// What a frame costs to prepare once: reusable for any number of pairs (a
+/// keyframe is prepared once, then matched against every new frame).
+struct PreparedFrame {
+  PointCloud coarse;  ///< features live here (points + normals)
+  PointCloud fine;    ///< ICP cloud (points + normals)
+  Descriptors descriptors;
+  double prepare_seconds = 0.0;
+};
+
+struct StageTiming {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+struct RegistrationResult {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  bool success = false;
+  std::string message;    ///< why it failed, or what was used
+  std::string front_end;  ///< "classical" or "cmhanet"
+  int inliers = 0;
+  double inlier_ratio = 0.0;
+  double overlap = 0.0;  ///< fraction of source points with a target after refinement
+  Correspondences correspondences;
+  std::vector<int> inlier_indices;  ///< into correspondences
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+  std::vector<StageTiming> timings;
+
+  double totalSeconds() const;
+};
+
+class Registrar {
+ public:
+  explicit Registrar(RegistrationOptions options = {});
+
+  const RegistrationOptions& options() const { return options_; }
+
+  /// Back-projects, subsamples and describes a frame. Throws InputError.
+  PreparedFrame prepare(const RgbdFrame& frame) const;
+  /// Same for a point cloud already in metres (3DMatch fragments).
+  PreparedFrame prepare(const PointCloud& cloud) const;
+
+  /// Estimates T_target_source. `initial_guess`, when given, is used by ICP
+  /// when the front end fails (and reported as such). Never throws on a
+  /// registration failure: success = false with a message instead.
+  RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
+                           const Eigen::Matrix4d* initial_guess = nullptr) const;
+  RegistrationResult align(const RgbdFrame& source, const RgbdFrame& target) const;
+
+ private:
+  EstimateResult estimate(const Correspondences& correspondences) const;
+
+  RegistrationOptions options_;
+};
+
+}  // namespace cmhanet

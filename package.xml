@@ -1,0 +1,32 @@
+<?xml version="1.0"?>
+<package format="3">
+  <name>cmhanet_ros</name>
+  <version>0.1.0</version>
+  <description>
+    Live RGB-D registration for ROS 1: a ROS-free core (depth to points, KPConv
+    pyramid, FPFH front end, SVD / RANSAC / LGR estimators, point-to-plane ICP,
+    metrics), command-line tools and benchmarks; the CMHANet network and the
+    nodelet build on it.
+  </description>
+  <maintainer email="dev@cmhanet-ros.invalid">cmhanet_ros developers</maintainer>
+  <license>BSD-3-Clause</license>
+
+  <buildtool_depend>catkin</buildtool_depend>
+
+  <build_depend>message_generation</build_depend>
+  <exec_depend>message_runtime</exec_depend>
+  <depend>std_msgs</depend>
+  <depend>geometry_msgs</depend>
+
+  <depend>eigen</depend>
+  <depend>libopencv-dev</depend>
+  <depend>libpcl-all-dev</depend>
+  <depend>libnanoflann-dev</depend>
+  <build_depend>nlohmann-json-dev</build_depend>
+  <exec_depend>libopenblas0-pthread</exec_depend>
+
+  <test_depend>gtest</test_depend>
+  <test_depend>python3-pytest</test_depend>
+  <test_depend>python3-numpy</test_depend>
+  <test_depend>python3-open3d</test_depend>
+</package>

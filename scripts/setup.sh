@@ -1,0 +1,24 @@
+#!/usr/bin/env bash
+# Installs every Debian package the project needs. Idempotent, non-interactive.
+set -euo pipefail
+PACKAGES=(
+  build-essential cmake git
+  catkin ros-core-dev libroscpp-dev ros-message-generation ros-message-runtime
+  ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs ros-std-srvs
+  libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev nlohmann-json3-dev
+  libopenblas0-pthread
+  libgtest-dev googletest python3-pytest python3-numpy python3-open3d
+)
+missing=()
+for p in "${PACKAGES[@]}"; do
+  dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
+done
+if [ ${#missing[@]} -eq 0 ]; then
+  echo "setup: all ${#PACKAGES[@]} packages present"
+  exit 0
+fi
+SUDO=""
+[ "$(id -u)" -eq 0 ] || SUDO="sudo"
+echo "setup: installing ${missing[*]}"
+$SUDO apt-get update
+DEBIAN_FRONTEND=noninteractive $SUDO apt-get install -y --no-install-recommends "${missing[@]}"

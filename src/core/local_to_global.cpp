@@ -1,0 +1,39 @@
+#include <map>
+
+#include "cmhanet/estimators.hpp"
+
+namespace cmhanet {
+
+EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOptions& options) {
+  EstimateResult result;
+  std::map<int, std::vector<int>> groups;  // ordered: ties go to the lowest group id
+  for (size_t k = 0; k < correspondences.size(); ++k) groups[correspondences[k].group].push_back(static_cast<int>(k));
+
+  size_t best_count = 0;
+  for (const auto& [group, members] : groups) {
+    if (static_cast<int>(members.size()) < options.min_group_size) continue;
+    const auto T = weightedSvd(correspondences, members);
+    if (!T) continue;
+    ++result.iterations;
+    auto inliers = inlierIndices(correspondences, *T, options.acceptance_radius);
+    if (inliers.size() > best_count) {
+      best_count = inliers.size();
+      result.T_target_source = *T;
+      result.inliers = std::move(inliers);
+    }
+  }
+  if (best_count < 3) return result;
+
+  // Global refinement: weighted SVD over the inliers of the current estimate.
+  for (int step = 0; step < options.refinement_steps; ++step) {
+    const auto refit = weightedSvd(correspondences, result.inliers);
+    if (!refit) break;
+    result.T_target_source = *refit;
+    result.inliers = inlierIndices(correspondences, *refit, options.acceptance_radius);
+    if (result.inliers.size() < 3) break;
+  }
+  result.valid = result.inliers.size() >= 3;
+  return result;
+}
+
+}  // namespace cmhanet

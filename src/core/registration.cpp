@@ -1,0 +1,173 @@
+#include "cmhanet/registration.hpp"
+
+#include <chrono>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet/normals.hpp"
+#include "cmhanet/voxel_grid.hpp"
+
+namespace cmhanet {
+
+namespace {
+
+using Clock = std::chrono::steady_clock;
+
+double secondsSince(Clock::time_point start) {
+  return std::chrono::duration<double>(Clock::now() - start).count();
+}
+
+PointCloud withNormals(PointCloud cloud, float radius, int threads) {
+  cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
+  return cloud;
+}
+
+}  // namespace
+
+Estimator estimatorFromString(const std::string& name) {
+  if (name == "ransac") return Estimator::Ransac;
+  if (name == "lgr") return Estimator::Lgr;
+  if (name == "svd") return Estimator::WeightedSvd;
+  throw InputError("estimator", "expected ransac, lgr or svd, got '" + name + "'");
+}
+
+std::string toString(Estimator estimator) {
+  switch (estimator) {
+    case Estimator::Ransac:
+      return "ransac";
+    case Estimator::Lgr:
+      return "lgr";
+    case Estimator::WeightedSvd:
+      return "svd";
+  }
+  return "unknown";
+}
+
+double RegistrationResult::totalSeconds() const {
+  double total = 0.0;
+  for (const auto& t : timings) total += t.seconds;
+  return total;
+}
+
+Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
+  if (options_.method != "classical")
+    throw InputError("method", "'" + options_.method + "' needs a CMHANet model, which this build cannot load yet; "
+                                   "use 'classical'");
+  if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
+  if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
+}
+
+PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
+  const auto start = Clock::now();
+  if (cloud.empty()) throw InputError("points", "cloud is empty");
+  if (!cloud.points.allFinite()) throw InputError("points", "cloud contains NaN or infinite coordinates");
+  PreparedFrame prepared;
+  const int threads = options_.threads;
+  prepared.coarse = withNormals(voxelDownsample(cloud, options_.voxel), options_.normal_radius_factor * options_.voxel,
+                                threads);
+  prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
+  if (options_.refine_icp)
+    prepared.fine = withNormals(voxelDownsample(cloud, options_.icp_voxel),
+                                options_.normal_radius_factor * options_.icp_voxel, threads);
+  prepared.prepare_seconds = secondsSince(start);
+  return prepared;
+}
+
+PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
+  const auto start = Clock::now();
+  PreparedFrame prepared = prepare(depthToPoints(frame, options_.depth));
+  prepared.prepare_seconds = secondsSince(start);
+  return prepared;
+}
+
+EstimateResult Registrar::estimate(const Correspondences& correspondences) const {
+  switch (options_.estimator) {
+    case Estimator::Ransac: {
+      RansacOptions ransac_options = options_.ransac;
+      ransac_options.threads = options_.threads;
+      return ransac(correspondences, ransac_options);
+    }
+    case Estimator::Lgr:
+      return localToGlobal(correspondences, options_.lgr);
+    case Estimator::WeightedSvd: {
+      EstimateResult result;
+      if (const auto T = weightedSvd(correspondences)) {
+        result.T_target_source = *T;
+        result.inliers = inlierIndices(correspondences, *T, options_.ransac.inlier_threshold);
+        result.valid = true;
+      }
+      return result;
+    }
+  }
+  return {};
+}
+
+RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
+                                    const Eigen::Matrix4d* initial_guess) const {
+  RegistrationResult result;
+  result.front_end = "classical";
+  if (source.coarse.empty() || target.coarse.empty()) {
+    result.message = "empty frame: nothing to register";
+    return result;
+  }
+
+  auto start = Clock::now();
+  result.correspondences = matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors,
+                                            options_.mutual_filter);
+  result.timings.push_back({"match", secondsSince(start)});
+
+  start = Clock::now();
+  const EstimateResult estimate = this->estimate(result.correspondences);
+  result.timings.push_back({toString(options_.estimator), secondsSince(start)});
+
+  bool from_guess = false;
+  if (estimate.valid) {
+    result.T_target_source = estimate.T_target_source;
+    result.inlier_indices = estimate.inliers;
+  } else if (initial_guess) {
+    result.T_target_source = *initial_guess;
+    from_guess = true;
+  } else {
+    result.message = "estimator found no consensus among " + std::to_string(result.correspondences.size()) +
+                     " correspondences";
+    return result;
+  }
+
+  if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
+    start = Clock::now();
+    const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, result.T_target_source, options_.icp);
+    result.timings.push_back({"icp", secondsSince(start)});
+    result.T_target_source = icp.T_target_source;
+    result.covariance = icp.covariance;
+    result.overlap = icp.fitness;
+    result.inlier_indices = inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
+  } else {
+    result.overlap = 0.0;
+  }
+  result.inliers = static_cast<int>(result.inlier_indices.size());
+  result.inlier_ratio =
+      result.correspondences.empty() ? 0.0 : static_cast<double>(result.inliers) / result.correspondences.size();
+
+  const bool enough_inliers = result.inliers >= options_.min_inliers;
+  const bool enough_overlap = !options_.refine_icp || result.overlap >= options_.min_overlap;
+  result.success = enough_inliers && enough_overlap;
+  if (result.success) {
+    result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
+  } else {
+    result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
+                     std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) +
+                     " (need " + std::to_string(options_.min_overlap) + ")";
+  }
+  return result;
+}
+
+RegistrationResult Registrar::align(const RgbdFrame& source, const RgbdFrame& target) const {
+  auto start = Clock::now();
+  const PreparedFrame s = prepare(source);
+  const PreparedFrame t = prepare(target);
+  const double prepare_seconds = secondsSince(start);
+  RegistrationResult result = align(s, t);
+  result.timings.insert(result.timings.begin(), {"prepare", prepare_seconds});
+  return result;
+}
+
+}  // namespace cmhanet

@@ -1,0 +1,95 @@
+#include "arguments.hpp"
+
+#include <cstdlib>
+#include <iostream>
+
+namespace cmhanet::tools {
+
+const char* const kRegistrationUsage =
+    "Registration options:\n"
+    "  --method M        classical (FPFH + RANSAC + ICP; default)\n"
+    "  --estimator E     ransac (default), lgr, svd\n"
+    "  --voxel V         feature voxel in metres (default 0.05)\n"
+    "  --icp-voxel V     ICP voxel in metres (default 0.025)\n"
+    "  --depth-min Z     nearest valid depth in metres (default 0.1)\n"
+    "  --depth-max Z     farthest valid depth in metres (default 4.0)\n"
+    "  --threads N       worker threads (default 2)\n"
+    "  --no-icp          skip point-to-plane ICP refinement\n"
+    "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
+
+const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel",  "icp-voxel",
+                                                 "depth-min", "depth-max", "threads"};
+const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual"};
+
+std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b) {
+  a.insert(b.begin(), b.end());
+  return a;
+}
+
+Arguments::Arguments(int argc, char** argv, const std::string& usage, const std::set<std::string>& options,
+                     const std::set<std::string>& switches)
+    : usage_(usage) {
+  for (int k = 1; k < argc; ++k) {
+    const std::string word = argv[k];
+    if (word == "--help" || word == "-h") {
+      std::cout << usage_;
+      std::exit(0);
+    }
+    if (word.rfind("--", 0) != 0) fail("unexpected argument '" + word + "'");
+    const std::string name = word.substr(2);
+    if (switches.count(name)) {
+      values_[name] = "1";
+    } else if (options.count(name)) {
+      if (k + 1 >= argc) fail("--" + name + " needs a value");
+      values_[name] = argv[++k];
+    } else {
+      fail("unknown option --" + name);
+    }
+  }
+}
+
+void Arguments::fail(const std::string& message) const {
+  std::cerr << "error: " << message << "\n\n" << usage_;
+  std::exit(2);
+}
+
+std::string Arguments::text(const std::string& name, const std::string& fallback) const {
+  const auto it = values_.find(name);
+  return it == values_.end() ? fallback : it->second;
+}
+
+std::string Arguments::required(const std::string& name) const {
+  if (!has(name)) fail("--" + name + " is required");
+  return values_.at(name);
+}
+
+double Arguments::number(const std::string& name, double fallback) const {
+  if (!has(name)) return fallback;
+  try {
+    return std::stod(values_.at(name));
+  } catch (const std::exception&) {
+    fail("--" + name + " expects a number, got '" + values_.at(name) + "'");
+  }
+}
+
+int Arguments::integer(const std::string& name, int fallback) const {
+  return static_cast<int>(number(name, fallback));
+}
+
+RegistrationOptions registrationOptions(const Arguments& args) {
+  RegistrationOptions o;
+  o.method = args.text("method", o.method);
+  o.estimator = estimatorFromString(args.text("estimator", toString(o.estimator)));
+  o.voxel = static_cast<float>(args.number("voxel", o.voxel));
+  o.icp_voxel = static_cast<float>(args.number("icp-voxel", o.icp_voxel));
+  o.depth.depth_min = static_cast<float>(args.number("depth-min", o.depth.depth_min));
+  o.depth.depth_max = static_cast<float>(args.number("depth-max", o.depth.depth_max));
+  o.threads = args.integer("threads", o.threads);
+  o.refine_icp = !args.has("no-icp");
+  o.mutual_filter = !args.has("no-mutual");
+  o.ransac.inlier_threshold = 1.5 * o.voxel;
+  o.icp.max_correspondence_distance = 2.0 * o.icp_voxel;
+  return o;
+}
+
+}  // namespace cmhanet::tools

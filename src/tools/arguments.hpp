@@ -1,0 +1,42 @@
+#pragma once
+// Command-line parsing shared by the tools: "--key value" options and "--flag" switches.
+#include <map>
+#include <set>
+#include <string>
+
+#include "cmhanet/registration.hpp"
+
+namespace cmhanet::tools {
+
+class Arguments {
+ public:
+  /// `switches` take no value; every other "--name" takes the next word.
+  /// Exits with the usage text on --help or an unknown/valueless option.
+  Arguments(int argc, char** argv, const std::string& usage, const std::set<std::string>& options,
+            const std::set<std::string>& switches);
+
+  bool has(const std::string& name) const { return values_.count(name) > 0; }
+  std::string text(const std::string& name, const std::string& fallback) const;
+  std::string required(const std::string& name) const;
+  double number(const std::string& name, double fallback) const;
+  int integer(const std::string& name, int fallback) const;
+
+ private:
+  [[noreturn]] void fail(const std::string& message) const;
+  std::string usage_;
+  std::map<std::string, std::string> values_;
+};
+
+/// Options every registering tool accepts; appended to each tool's usage.
+extern const char* const kRegistrationUsage;
+extern const std::set<std::string> kRegistrationOptions;
+extern const std::set<std::string> kRegistrationSwitches;
+
+/// Builds RegistrationOptions from --method, --estimator, --voxel, --icp-voxel,
+/// --depth-min, --depth-max, --threads, --no-icp, --no-mutual.
+RegistrationOptions registrationOptions(const Arguments& args);
+
+/// Merges option sets (tool-specific + shared).
+std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b);
+
+}  // namespace cmhanet::tools

@@ -1,0 +1,94 @@
+#include "bench_table.hpp"
+
+#include <algorithm>
+#include <functional>
+#include <iomanip>
+
+namespace cmhanet::tools {
+
+namespace {
+
+double median(std::vector<double> values) {
+  if (values.empty()) return 0.0;
+  std::sort(values.begin(), values.end());
+  const size_t mid = values.size() / 2;
+  return values.size() % 2 ? values[mid] : 0.5 * (values[mid - 1] + values[mid]);
+}
+
+BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>& records,
+                          const std::function<bool(double)>& in_band) {
+  BandSummary band;
+  band.name = name;
+  std::vector<double> rre, rte, time;
+  int hits = 0, tight = 0, agree = 0;
+  for (const auto& r : records) {
+    if (!in_band(r.overlap)) continue;
+    ++band.n;
+    hits += r.success;
+    tight += r.tight;
+    agree += r.claimed_success == r.success;
+    rre.push_back(r.rre_deg);
+    rte.push_back(r.rte_m);
+    time.push_back(r.time_s);
+  }
+  if (band.n == 0) return band;
+  band.rr = static_cast<double>(hits) / band.n;
+  band.tight_rr = static_cast<double>(tight) / band.n;
+  band.claim_agreement = static_cast<double>(agree) / band.n;
+  band.median_rre_deg = median(rre);
+  band.median_rte_m = median(rte);
+  band.median_time_s = median(time);
+  return band;
+}
+
+}  // namespace
+
+std::vector<BandSummary> summarise(const std::vector<PairRecord>& records) {
+  return {summariseBand("all", records, [](double) { return true; }),
+          summariseBand(">=0.6", records, [](double o) { return o >= 0.6; }),
+          summariseBand("0.3-0.6", records, [](double o) { return o >= 0.3 && o < 0.6; }),
+          summariseBand("<0.3", records, [](double o) { return o < 0.3; })};
+}
+
+void printTable(std::ostream& out, const std::string& method, const std::vector<BandSummary>& bands) {
+  out << "method: " << method << "\n";
+  out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
+      << std::setw(10) << "tight RR" << std::setw(12) << "med RRE(°)" << std::setw(12) << "med RTE(m)"
+      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << "\n";
+  for (const auto& b : bands) {
+    out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed
+        << std::setprecision(1) << std::setw(7) << 100.0 * b.rr << "%" << std::setw(9) << 100.0 * b.tight_rr << "%"
+        << std::setprecision(2) << std::setw(11) << b.median_rre_deg << std::setprecision(3) << std::setw(12)
+        << b.median_rte_m << std::setprecision(0) << std::setw(12) << 1000.0 * b.median_time_s
+        << std::setprecision(1) << std::setw(11) << 100.0 * b.claim_agreement << "%\n";
+  }
+}
+
+nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& records,
+                      const std::vector<BandSummary>& bands) {
+  nlohmann::json j;
+  j["method"] = method;
+  j["pairs"] = nlohmann::json::array();
+  for (const auto& r : records)
+    j["pairs"].push_back({{"i", r.i},
+                          {"j", r.j},
+                          {"overlap", r.overlap},
+                          {"rre_deg", r.rre_deg},
+                          {"rte_m", r.rte_m},
+                          {"time_s", r.time_s},
+                          {"success", r.success},
+                          {"tight", r.tight},
+                          {"claimed_success", r.claimed_success}});
+  j["bands"] = nlohmann::json::object();
+  for (const auto& b : bands)
+    j["bands"][b.name] = {{"n", b.n},
+                          {"rr", b.rr},
+                          {"tight_rr", b.tight_rr},
+                          {"median_rre_deg", b.median_rre_deg},
+                          {"median_rte_m", b.median_rte_m},
+                          {"median_time_s", b.median_time_s},
+                          {"claim_agreement", b.claim_agreement}};
+  return j;
+}
+
+}  // namespace cmhanet::tools

@@ -1,0 +1,38 @@
+#pragma once
+// Benchmark records and their summary per overlap band; the JSON layout is
+// read by bench/compare.py and must keep its key names.
+#include <nlohmann/json.hpp>
+#include <ostream>
+#include <string>
+#include <vector>
+
+namespace cmhanet::tools {
+
+struct PairRecord {
+  int i = 0, j = 0;
+  double overlap = 0.0;
+  double rre_deg = 0.0;
+  double rte_m = 0.0;
+  double time_s = 0.0;
+  bool success = false;          ///< RR criterion against ground truth (< 15 deg, < 0.3 m)
+  bool tight = false;            ///< < 2 deg, < 5 cm
+  bool claimed_success = false;  ///< what the registrar itself reported
+};
+
+struct BandSummary {
+  std::string name;
+  int n = 0;
+  double rr = 0.0, tight_rr = 0.0;
+  double median_rre_deg = 0.0, median_rte_m = 0.0, median_time_s = 0.0;
+  double claim_agreement = 0.0;  ///< fraction of pairs where claimed_success == success
+};
+
+/// "all", ">=0.6", "0.3-0.6", "<0.3".
+std::vector<BandSummary> summarise(const std::vector<PairRecord>& records);
+
+void printTable(std::ostream& out, const std::string& method, const std::vector<BandSummary>& bands);
+
+nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& records,
+                      const std::vector<BandSummary>& bands);
+
+}  // namespace cmhanet::tools

@@ -1,0 +1,89 @@
+// cmhanet_bench: registers every pair of a pairs file (or a 3DMatch gt.log)
+// and prints RR, tight RR, median errors and time per overlap band.
+#include <chrono>
+#include <fstream>
+#include <iostream>
+
+#include "arguments.hpp"
+#include "bench_table.hpp"
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+#include "cmhanet/voxel_grid.hpp"
+#include "frame_source.hpp"
+
+using namespace cmhanet;
+
+namespace {
+
+const std::string kUsage =
+    std::string(
+        "usage: cmhanet_bench --frames DIR --pairs FILE [--method M] [--json OUT] [--limit N] [options]\n"
+        "FILE: pairs file ('i j overlap T00..T33', T = T_j_i) or a 3DMatch gt.log (fragments).\n"
+        "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +
+    tools::kRegistrationUsage;
+
+bool endsWith(const std::string& s, const std::string& suffix) {
+  return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;
+}
+
+void progress(size_t done, size_t total, const tools::PairRecord& last) {
+  const int width = 30;
+  const int filled = static_cast<int>(width * done / std::max<size_t>(total, 1));
+  std::cerr << "\r[" << std::string(filled, '#') << std::string(width - filled, '.') << "] " << done << "/" << total
+            << "  " << last.i << "->" << last.j << (last.success ? " ok  " : " FAIL") << std::flush;
+  if (done == total) std::cerr << "\n";
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const tools::Arguments args(argc, argv, kUsage,
+                              tools::merged({"frames", "pairs", "json", "limit"}, tools::kRegistrationOptions),
+                              tools::kRegistrationSwitches);
+  try {
+    const Registrar registrar(tools::registrationOptions(args));
+    const std::string pairs_path = args.required("pairs");
+    auto pairs = endsWith(pairs_path, ".log") ? readGtLog(pairs_path) : readPairsFile(pairs_path);
+    if (args.has("limit")) pairs.resize(std::min<size_t>(pairs.size(), args.integer("limit", 0)));
+    if (pairs.empty()) throw InputError("pairs", "no pairs in '" + pairs_path + "'");
+    auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
+
+    std::vector<tools::PairRecord> records;
+    for (const auto& pair : pairs) {
+      source->keepOnly({pair.i, pair.j});
+      source->load(pair.i);
+      source->load(pair.j);
+      tools::PairRecord record;
+      record.i = pair.i;
+      record.j = pair.j;
+      record.overlap = pair.overlap >= 0.0 ? pair.overlap
+                                           : overlapRatio(gridSubsample(source->points(pair.i), 0.05f),
+                                                          gridSubsample(source->points(pair.j), 0.05f), pair.T_j_i);
+      const auto start = std::chrono::steady_clock::now();
+      const PreparedFrame s = source->prepare(pair.i, registrar);
+      const PreparedFrame t = source->prepare(pair.j, registrar);
+      const RegistrationResult result = registrar.align(s, t);
+      record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      record.rre_deg = rotationErrorDeg(result.T_target_source, pair.T_j_i);
+      record.rte_m = translationErrorM(result.T_target_source, pair.T_j_i);
+      record.success = isRegistered(result.T_target_source, pair.T_j_i);
+      record.tight = isTightlyRegistered(result.T_target_source, pair.T_j_i);
+      record.claimed_success = result.success;
+      records.push_back(record);
+      progress(records.size(), pairs.size(), record);
+    }
+    const auto bands = tools::summarise(records);
+    const std::string method = registrar.options().method + "/" + toString(registrar.options().estimator) +
+                               (registrar.options().refine_icp ? "+icp" : "");
+    tools::printTable(std::cout, method, bands);
+    if (args.has("json")) {
+      std::ofstream out(args.text("json", ""));
+      if (!out) throw InputError("json", "cannot write '" + args.text("json", "") + "'");
+      out << tools::toJson(method, records, bands).dump(1) << "\n";
+    }
+    return 0;
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,84 @@
+// cmhanet_register: registers two frames of a dataset folder and prints
+// T_target_source with the registration statistics.
+#include <iomanip>
+#include <iostream>
+
+#include "arguments.hpp"
+#include "bench_table.hpp"
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+#include "frame_source.hpp"
+
+using namespace cmhanet;
+
+namespace {
+
+const std::string kUsage = std::string(
+                               "usage: cmhanet_register --frames DIR --source I --target J [--json] [options]\n"
+                               "Registers frame I (source) onto frame J (target) and prints T_target_source.\n"
+                               "DIR holds 7-Scenes/3DMatch frames, a TUM sequence or 3DMatch fragments.\n\n") +
+                           tools::kRegistrationUsage;
+
+nlohmann::json resultJson(const RegistrationResult& r) {
+  nlohmann::json j;
+  j["T_target_source"] = nlohmann::json::array();
+  for (int row = 0; row < 4; ++row)
+    j["T_target_source"].push_back({r.T_target_source(row, 0), r.T_target_source(row, 1), r.T_target_source(row, 2),
+                                    r.T_target_source(row, 3)});
+  j["success"] = r.success;
+  j["message"] = r.message;
+  j["front_end"] = r.front_end;
+  j["correspondences"] = r.correspondences.size();
+  j["inliers"] = r.inliers;
+  j["inlier_ratio"] = r.inlier_ratio;
+  j["overlap"] = r.overlap;
+  j["time_s"] = r.totalSeconds();
+  for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
+  return j;
+}
+
+}  // namespace
+
+int main(int argc, char** argv) {
+  const tools::Arguments args(argc, argv, kUsage, tools::merged({"frames", "source", "target"}, tools::kRegistrationOptions),
+                              tools::merged({"json"}, tools::kRegistrationSwitches));
+  try {
+    const Registrar registrar(tools::registrationOptions(args));
+    auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
+    const int i = std::stoi(args.required("source")), j = std::stoi(args.required("target"));
+    source->load(i);
+    source->load(j);
+    const PreparedFrame s = source->prepare(i, registrar), t = source->prepare(j, registrar);
+    RegistrationResult result = registrar.align(s, t);
+    result.timings.insert(result.timings.begin(), {"prepare", s.prepare_seconds + t.prepare_seconds});
+
+    nlohmann::json out = resultJson(result);
+    const auto pose_i = source->pose(i), pose_j = source->pose(j);
+    if (pose_i && pose_j) {
+      const Eigen::Matrix4d truth = pose_j->inverse() * *pose_i;
+      out["ground_truth"] = {{"rre_deg", rotationErrorDeg(result.T_target_source, truth)},
+                             {"rte_m", translationErrorM(result.T_target_source, truth)},
+                             {"registered", isRegistered(result.T_target_source, truth)},
+                             {"inlier_ratio", inlierRatio(result.correspondences, truth)}};
+    }
+    if (args.has("json")) {
+      std::cout << out.dump(2) << "\n";
+    } else {
+      std::cout << "T_target_source (frame " << i << " into frame " << j << "):\n"
+                << std::fixed << std::setprecision(6) << result.T_target_source << "\n";
+      std::cout << std::setprecision(3) << "success: " << (result.success ? "yes" : "no") << " (" << result.message
+                << ")\nfront end: " << result.front_end << "\ncorrespondences: " << result.correspondences.size()
+                << ", inliers: " << result.inliers << " (" << 100.0 * result.inlier_ratio << " %)\noverlap: "
+                << result.overlap << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";
+      for (const auto& st : result.timings) std::cout << " " << st.stage << " " << 1000.0 * st.seconds;
+      std::cout << " )\n";
+      if (out.contains("ground_truth"))
+        std::cout << "error vs ground truth: rotation " << out["ground_truth"]["rre_deg"].get<double>()
+                  << " deg, translation " << out["ground_truth"]["rte_m"].get<double>() << " m\n";
+    }
+    return result.success ? 0 : 1;
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  }
+}

@@ -1,0 +1,123 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "cmhanet/estimators.hpp"
+#include "cmhanet/metrics.hpp"
+#include "test_helpers.hpp"
+
+using namespace cmhanet;
+
+namespace {
+
+// Real points of a shipped frame matched to themselves under T, with noise.
+Correspondences exactMatches(const Points& source, const Eigen::Matrix4d& T, float noise, std::mt19937& rng) {
+  std::normal_distribution<float> gauss(0.f, noise);
+  const Points target = transformPoints(source, T);
+  Correspondences c(source.rows());
+  for (Eigen::Index i = 0; i < source.rows(); ++i) {
+    c[i].source = source.row(i).transpose();
+    c[i].target = target.row(i).transpose() + Eigen::Vector3f(gauss(rng), gauss(rng), gauss(rng));
+  }
+  return c;
+}
+
+Correspondence randomOutlier(const Points& source, std::mt19937& rng) {
+  std::uniform_int_distribution<int> pick(0, static_cast<int>(source.rows()) - 1);
+  Correspondence c;
+  c.source = source.row(pick(rng)).transpose();
+  c.target = source.row(pick(rng)).transpose();  // a wrong point of the same scene
+  return c;
+}
+
+const Eigen::Matrix4d kTruth = test::makeTransform(25.0, {0.3, 1.0, 0.2}, {0.4, -0.1, 0.25});
+
+}  // namespace
+
+TEST(WeightedSvd, RecoversKnownTransform) {
+  std::mt19937 rng(1);
+  const Points source = test::shippedPoints(100, 0.1f);
+  const auto T = weightedSvd(exactMatches(source, kTruth, 0.f, rng));
+  ASSERT_TRUE(T);
+  EXPECT_LT(rotationErrorDeg(*T, kTruth), 1e-3);
+  EXPECT_LT(translationErrorM(*T, kTruth), 1e-5);
+}
+
+TEST(WeightedSvd, ZeroWeightIgnoresOutliers) {
+  std::mt19937 rng(2);
+  const Points source = test::shippedPoints(100, 0.1f);
+  Correspondences c = exactMatches(source, kTruth, 0.f, rng);
+  for (int k = 0; k < 50; ++k) {
+    c.push_back(randomOutlier(source, rng));
+    c.back().weight = 0.f;
+  }
+  const auto T = weightedSvd(c);
+  ASSERT_TRUE(T);
+  EXPECT_LT(rotationErrorDeg(*T, kTruth), 1e-3);
+  for (auto& m : c) m.weight = 1.f;  // with the outliers counted it must be off
+  EXPECT_GT(rotationErrorDeg(*weightedSvd(c), kTruth), 0.1);
+}
+
+TEST(WeightedSvd, RejectsDegenerateInput) {
+  Correspondences line(5);
+  for (int k = 0; k < 5; ++k) line[k].source = line[k].target = Eigen::Vector3f(0.1f * k, 0, 0);
+  EXPECT_FALSE(weightedSvd(line));
+  EXPECT_FALSE(weightedSvd(Correspondences(2)));
+}
+
+TEST(Ransac, SurvivesSeventyPercentOutliers) {
+  std::mt19937 rng(3);
+  const Points source = test::shippedPoints(100, 0.08f);
+  Correspondences c = exactMatches(source.topRows(300), kTruth, 0.01f, rng);
+  const size_t inliers = c.size();
+  while (c.size() < inliers * 10 / 3) c.push_back(randomOutlier(source, rng));  // 70 % outliers
+  std::shuffle(c.begin(), c.end(), rng);
+  RansacOptions options;
+  options.inlier_threshold = 0.05;
+  const EstimateResult r = ransac(c, options);
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_GE(r.inliers.size(), inliers * 9 / 10);
+  EXPECT_LT(r.iterations, options.max_iterations);  // adaptive stop kicked in
+}
+
+TEST(Ransac, IsDeterministicAcrossThreadCounts) {
+  std::mt19937 rng(4);
+  const Points source = test::shippedPoints(100, 0.08f);
+  Correspondences c = exactMatches(source.topRows(100), kTruth, 0.01f, rng);
+  for (int k = 0; k < 200; ++k) c.push_back(randomOutlier(source, rng));
+  RansacOptions one;
+  one.threads = 1;
+  RansacOptions two = one;
+  two.threads = 2;
+  EXPECT_TRUE(ransac(c, one).T_target_source.isApprox(ransac(c, two).T_target_source));
+}
+
+TEST(LocalToGlobal, PicksTheConsistentGroup) {
+  std::mt19937 rng(5);
+  const Points source = test::shippedPoints(100, 0.08f);
+  Correspondences c;
+  // Groups 1-4: correct patches of 20; groups 5-14: wrong patches of 20.
+  for (int g = 1; g <= 14; ++g) {
+    for (int k = 0; k < 20; ++k) {
+      Correspondence m;
+      if (g <= 4) {
+        const int i = (g * 20 + k) % static_cast<int>(source.rows());
+        m = exactMatches(source.middleRows(i, 1), kTruth, 0.005f, rng)[0];
+      } else {
+        m = randomOutlier(source, rng);
+      }
+      m.group = g;
+      c.push_back(m);
+    }
+  }
+  c.push_back(c[0]);
+  c.back().group = 99;  // a group below min_group_size gives no candidate
+  const EstimateResult r = localToGlobal(c, LgrOptions{});
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_EQ(r.iterations, 14);  // one candidate per group of >= 3
+  EXPECT_GE(r.inliers.size(), 70u);
+}

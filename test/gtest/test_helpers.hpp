@@ -1,0 +1,32 @@
+#pragma once
+// Shared fixtures: the shipped 7-Scenes frames and small geometric helpers.
+#include <Eigen/Geometry>
+#include <random>
+#include <string>
+
+#include "cmhanet/datasets.hpp"
+#include "cmhanet/depth_projection.hpp"
+#include "cmhanet/voxel_grid.hpp"
+
+namespace cmhanet::test {
+
+inline std::string dataDir() { return CMHANET_TEST_DATA; }
+
+inline RgbdFrame shippedFrame(int number) {
+  SevenScenesDataset dataset(dataDir());
+  return dataset.load(dataset.indexOf(number));
+}
+
+/// Real points of a shipped frame on a voxel grid.
+inline Points shippedPoints(int number, float voxel) {
+  return gridSubsample(depthToPoints(shippedFrame(number)).points, voxel);
+}
+
+inline Eigen::Matrix4d makeTransform(double angle_deg, const Eigen::Vector3d& axis, const Eigen::Vector3d& t) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(angle_deg * M_PI / 180.0, axis.normalized()).toRotationMatrix();
+  T.topRightCorner<3, 1>() = t;
+  return T;
+}
+
+}  // namespace cmhanet::test

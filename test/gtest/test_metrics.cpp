@@ -1,0 +1,56 @@
+#include <gtest/gtest.h>
+
+#include "cmhanet/metrics.hpp"
+#include "test_helpers.hpp"
+
+using namespace cmhanet;
+
+TEST(Metrics, RotationAndTranslationErrors) {
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  EXPECT_NEAR(rotationErrorDeg(test::makeTransform(10, {0, 0, 1}, {0, 0, 0}), I), 10.0, 1e-9);
+  EXPECT_NEAR(rotationErrorDeg(test::makeTransform(180, {1, 0, 0}, {0, 0, 0}), I), 180.0, 1e-6);
+  EXPECT_NEAR(translationErrorM(test::makeTransform(0, {0, 0, 1}, {0.3, 0.4, 0}), I), 0.5, 1e-12);
+}
+
+TEST(Metrics, RecallThresholds) {
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  EXPECT_TRUE(isRegistered(test::makeTransform(14.9, {0, 1, 0}, {0.29, 0, 0}), I));
+  EXPECT_FALSE(isRegistered(test::makeTransform(15.1, {0, 1, 0}, {0, 0, 0}), I));
+  EXPECT_FALSE(isRegistered(test::makeTransform(0, {0, 1, 0}, {0.31, 0, 0}), I));
+  EXPECT_TRUE(isTightlyRegistered(test::makeTransform(1.9, {0, 1, 0}, {0.0, 0.049, 0}), I));
+  EXPECT_FALSE(isTightlyRegistered(test::makeTransform(2.1, {0, 1, 0}, {0, 0, 0}), I));
+  EXPECT_FALSE(isTightlyRegistered(test::makeTransform(0, {0, 1, 0}, {0.051, 0, 0}), I));
+}
+
+TEST(Metrics, RmseInlierRatioAndRecall) {
+  Points p(2, 3);
+  p << 0, 0, 0, 1, 0, 0;
+  // Estimate off by a pure 3 cm x-shift: every point is 3 cm off -> RMSE 0.03.
+  EXPECT_NEAR(correspondenceRmse(p, test::makeTransform(0, {0, 0, 1}, {0.03, 0, 0}), Eigen::Matrix4d::Identity()),
+              0.03, 1e-7);
+  // 90 deg about z: (0,0,0) stays, (1,0,0) -> (0,1,0), off by sqrt 2: RMSE = sqrt(2/2) = 1.
+  EXPECT_NEAR(correspondenceRmse(p, test::makeTransform(90, {0, 0, 1}, {0, 0, 0}), Eigen::Matrix4d::Identity()), 1.0,
+              1e-6);
+
+  Correspondences c(4);
+  c[0].target = {0.05f, 0, 0};  // inside 10 cm
+  c[1].target = {0.0f, 0.099f, 0};
+  c[2].target = {0.2f, 0, 0};  // outside
+  c[3].target = {0, 0, 1};
+  EXPECT_DOUBLE_EQ(inlierRatio(c, Eigen::Matrix4d::Identity()), 0.5);
+  EXPECT_DOUBLE_EQ(featureMatchRecall({0.5, 0.04, 0.06, 0.01}), 0.5);
+}
+
+TEST(Metrics, OverlapOfRealFrames) {
+  const Points a = test::shippedPoints(100, 0.05f);
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  EXPECT_DOUBLE_EQ(overlapRatio(a, a, I), 1.0);
+  EXPECT_DOUBLE_EQ(overlapRatio(a, a, test::makeTransform(0, {0, 0, 1}, {20, 0, 0})), 0.0);
+  // Keep the left half of the target only: overlap drops to about the share of left points.
+  Points left(a.rows(), 3);
+  Eigen::Index n = 0;
+  for (Eigen::Index i = 0; i < a.rows(); ++i)
+    if (a(i, 0) < 0) left.row(n++) = a.row(i);
+  left.conservativeResize(n, 3);
+  EXPECT_NEAR(overlapRatio(a, left, I), static_cast<double>(n) / a.rows(), 0.03);
+}

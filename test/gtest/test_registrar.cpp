@@ -1,0 +1,50 @@
+#include <gtest/gtest.h>
+
+#include <random>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+#include "cmhanet/registration.hpp"
+#include "test_helpers.hpp"
+
+using namespace cmhanet;
+
+TEST(Registrar, ClassicalRegistersRealFramesTightly) {
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const Registrar registrar;
+  const RegistrationResult r = registrar.align(a, b);
+  EXPECT_TRUE(r.success) << r.message;
+  EXPECT_EQ(r.front_end, "classical");
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, truth), 2.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, truth), 0.05);
+  EXPECT_GT(r.inlier_ratio, 0.1);
+  EXPECT_GT(r.overlap, 0.5);
+  EXPECT_GT(inlierRatio(r.correspondences, truth), 0.1);
+  EXPECT_GE(r.timings.size(), 4u);
+}
+
+TEST(Registrar, ReportsFailureOnUnrelatedClouds) {
+  const Registrar registrar;
+  const PreparedFrame frame = registrar.prepare(test::shippedFrame(100));
+  std::mt19937 rng(7);
+  std::uniform_real_distribution<float> box(-1.f, 1.f);
+  PointCloud noise;
+  noise.points.resize(5000, 3);
+  for (Eigen::Index i = 0; i < noise.points.rows(); ++i) noise.points.row(i) << box(rng), box(rng), 2.f + box(rng);
+  const RegistrationResult r = registrar.align(frame, registrar.prepare(noise));
+  EXPECT_FALSE(r.success);
+  EXPECT_FALSE(r.message.empty());
+}
+
+TEST(Registrar, BadInputRaisesInputError) {
+  const Registrar registrar;
+  EXPECT_THROW(registrar.prepare(RgbdFrame{}), InputError);
+  PointCloud nan_cloud;
+  nan_cloud.points = Points::Constant(10, 3, std::nanf(""));
+  EXPECT_THROW(registrar.prepare(nan_cloud), InputError);
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
+  EXPECT_THROW(estimatorFromString("icp"), InputError);
+}
