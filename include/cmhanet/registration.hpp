@@ -44,16 +44,21 @@ struct RegistrationOptions {
 
 /// What a frame costs to prepare once: reusable for any number of pairs (a
 /// keyframe is prepared once, then matched against every new frame).
+struct StageTiming {
+  std::string stage;
+  double seconds = 0.0;
+};
+
+/// Adds each stage of `from` to the same-named stage of `into` (appends new ones).
+void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from);
+
 struct PreparedFrame {
   PointCloud coarse;  ///< features live here (points + normals)
   PointCloud fine;    ///< ICP cloud (points + normals)
   Descriptors descriptors;
-  double prepare_seconds = 0.0;
-};
+  std::vector<StageTiming> timings;  ///< points, voxel, normals, fpfh
 
-struct StageTiming {
-  std::string stage;
-  double seconds = 0.0;
+  double prepareSeconds() const;
 };
 
 struct RegistrationResult {

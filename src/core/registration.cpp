@@ -1,5 +1,6 @@
 #include "cmhanet/registration.hpp"
 
+#include <algorithm>
 #include <chrono>
 
 #include "cmhanet/errors.hpp"
@@ -20,6 +21,7 @@ PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
   return cloud;
 }
+
 
 }  // namespace
 
@@ -42,6 +44,16 @@ std::string toString(Estimator estimator) {
   return "unknown";
 }
 
+void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from) {
+  for (const auto& stage : from) {
+    auto it = std::find_if(into.begin(), into.end(), [&](const StageTiming& t) { return t.stage == stage.stage; });
+    if (it == into.end())
+      into.push_back(stage);
+    else
+      it->seconds += stage.seconds;
+  }
+}
+
 double RegistrationResult::totalSeconds() const {
   double total = 0.0;
   for (const auto& t : timings) total += t.seconds;
@@ -57,26 +69,43 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
 }
 
 PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
-  const auto start = Clock::now();
   if (cloud.empty()) throw InputError("points", "cloud is empty");
   if (!cloud.points.allFinite()) throw InputError("points", "cloud contains NaN or infinite coordinates");
   PreparedFrame prepared;
   const int threads = options_.threads;
-  prepared.coarse = withNormals(voxelDownsample(cloud, options_.voxel), options_.normal_radius_factor * options_.voxel,
-                                threads);
-  prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
+  auto start = Clock::now();
+  auto lap = [&](const char* stage) {
+    prepared.timings.push_back({stage, secondsSince(start)});
+    start = Clock::now();
+  };
+  // The ICP grid is finer than the feature grid: subsample the full cloud once
+  // onto it, then the (much smaller) result onto the feature grid.
+  const bool fine_first = options_.refine_icp && options_.icp_voxel < options_.voxel;
+  PointCloud fine = options_.refine_icp ? voxelDownsample(cloud, options_.icp_voxel) : PointCloud{};
+  PointCloud coarse = voxelDownsample(fine_first ? fine : cloud, options_.voxel);
+  lap("voxel");
+  prepared.coarse = withNormals(std::move(coarse), options_.normal_radius_factor * options_.voxel, threads);
   if (options_.refine_icp)
-    prepared.fine = withNormals(voxelDownsample(cloud, options_.icp_voxel),
-                                options_.normal_radius_factor * options_.icp_voxel, threads);
-  prepared.prepare_seconds = secondsSince(start);
+    prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
+  lap("normals");
+  prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
+  lap("fpfh");
   return prepared;
 }
 
 PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
   const auto start = Clock::now();
-  PreparedFrame prepared = prepare(depthToPoints(frame, options_.depth));
-  prepared.prepare_seconds = secondsSince(start);
+  PointCloud cloud = depthToPoints(frame, options_.depth);
+  const double points_seconds = secondsSince(start);
+  PreparedFrame prepared = prepare(cloud);
+  prepared.timings.insert(prepared.timings.begin(), {"points", points_seconds});
   return prepared;
+}
+
+double PreparedFrame::prepareSeconds() const {
+  double total = 0.0;
+  for (const auto& t : timings) total += t.seconds;
+  return total;
 }
 
 EstimateResult Registrar::estimate(const Correspondences& correspondences) const {
@@ -161,12 +190,14 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
 }
 
 RegistrationResult Registrar::align(const RgbdFrame& source, const RgbdFrame& target) const {
-  auto start = Clock::now();
   const PreparedFrame s = prepare(source);
   const PreparedFrame t = prepare(target);
-  const double prepare_seconds = secondsSince(start);
   RegistrationResult result = align(s, t);
-  result.timings.insert(result.timings.begin(), {"prepare", prepare_seconds});
+  std::vector<StageTiming> timings;
+  accumulateTimings(timings, s.timings);
+  accumulateTimings(timings, t.timings);
+  accumulateTimings(timings, result.timings);
+  result.timings = std::move(timings);
   return result;
 }
 

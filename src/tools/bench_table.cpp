@@ -53,7 +53,7 @@ std::vector<BandSummary> summarise(const std::vector<PairRecord>& records) {
 void printTable(std::ostream& out, const std::string& method, const std::vector<BandSummary>& bands) {
   out << "method: " << method << "\n";
   out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
-      << std::setw(10) << "tight RR" << std::setw(12) << "med RRE(°)" << std::setw(12) << "med RTE(m)"
+      << std::setw(10) << "tight RR" << std::setw(12) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
       << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << "\n";
   for (const auto& b : bands) {
     out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed

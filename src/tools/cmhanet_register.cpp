@@ -50,7 +50,10 @@ int main(int argc, char** argv) {
     source->load(j);
     const PreparedFrame s = source->prepare(i, registrar), t = source->prepare(j, registrar);
     RegistrationResult result = registrar.align(s, t);
-    result.timings.insert(result.timings.begin(), {"prepare", s.prepare_seconds + t.prepare_seconds});
+    std::vector<StageTiming> timings = s.timings;
+    accumulateTimings(timings, t.timings);
+    accumulateTimings(timings, result.timings);
+    result.timings = std::move(timings);
 
     nlohmann::json out = resultJson(result);
     const auto pose_i = source->pose(i), pose_j = source->pose(j);
