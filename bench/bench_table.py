@@ -33,11 +33,11 @@ def summarise(records):
 
 def format_table(method, bands):
     lines = [f"method: {method}",
-             f"{'overlap':<9}{'n':>5}{'RR':>8}{'tight RR':>10}{'med RRE(deg)':>12}{'med RTE(m)':>12}"
+             f"{'overlap':<9}{'n':>5}{'RR':>8}{'tight RR':>10}{'med RRE(deg)':>14}{'med RTE(m)':>12}"
              f"{'med t(ms)':>12}{'claim ok':>12}"]
     for name, _ in BANDS:
         b = bands[name]
         lines.append(f"{name:<9}{b['n']:>5}{100 * b['rr']:>7.1f}%{100 * b['tight_rr']:>9.1f}%"
-                     f"{b['median_rre_deg']:>11.2f}{b['median_rte_m']:>12.3f}{1000 * b['median_time_s']:>12.0f}"
+                     f"{b['median_rre_deg']:>14.2f}{b['median_rte_m']:>12.3f}{1000 * b['median_time_s']:>12.0f}"
                      f"{100 * b['claim_agreement']:>11.1f}%")
     return "\n".join(lines)

@@ -1,5 +1,6 @@
 #!/usr/bin/env bash
 # Builds the package in a catkin workspace under build/ (Release, Debian's python3).
+# The full catkin log goes to build/build.log; it is shown only when the build fails.
 set -euo pipefail
 export PATH=/usr/bin:$PATH  # the pyenv python3 shim breaks catkin
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -8,4 +9,10 @@ mkdir -p "$ws/src"
 touch "$root/build/CATKIN_IGNORE"
 [ -L "$ws/src/cmhanet_ros" ] || ln -sfn "$root" "$ws/src/cmhanet_ros"
 cd "$ws"
-catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" "$@"
+echo "build: catkin_make $* (log: build/build.log)"
+if ! catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" "$@" \
+  >"$root/build/build.log" 2>&1; then
+  grep -E "error|Error" -A3 "$root/build/build.log" | head -60 || tail -60 "$root/build/build.log"
+  echo "build failed: see build/build.log" >&2
+  exit 1
+fi

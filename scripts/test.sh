@@ -4,11 +4,11 @@ set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 ws="$root/build/ws"
-"$root/scripts/build.sh" tests
+"$root/scripts/build.sh" all tests
 cd "$ws"
 rm -rf build/test_results
-catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1
+catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
+grep -E "^\[( +OK|  FAILED|  PASSED|==========) " "$root/build/run_tests.log" | grep -vE "OK \]" || true
 catkin_test_results build/test_results
-source devel/setup.bash
 cd "$root"
 /usr/bin/python3 -m pytest -q test/python

@@ -12,8 +12,8 @@ using NeighborIndices = Eigen::Matrix<int, Eigen::Dynamic, Eigen::Dynamic, Eigen
 
 struct PyramidOptions {
   int num_stages = 4;
-  float voxel = 0.025f;          ///< stage-0 voxel; stage s uses voxel * 2^s
-  float radius_factor = 2.5f;    ///< neighbour radius = factor * voxel at each stage
+  float voxel = 0.025f;                              ///< stage-0 voxel; stage s uses voxel * 2^s
+  float radius_factor = 2.5f;                        ///< neighbour radius = factor * voxel at each stage
   std::vector<int> neighbor_limits{38, 36, 36, 38};  ///< one per stage
 };
 

@@ -34,11 +34,15 @@ struct RegistrationOptions {
   LgrOptions lgr;
   bool refine_icp = true;
   float icp_voxel = 0.025f;  ///< ICP runs on this finer grid
-  IcpOptions icp;
-  /// Success needs at least this many estimator inliers ...
-  int min_inliers = 12;
-  /// ... and at least this fraction of source points overlapping after refinement.
-  double min_overlap = 0.1;
+  IcpOptions icp;            ///< per pass; max_correspondence_distance comes from the schedule
+  /// Coarse-to-fine ICP: one pass per correspondence distance (metres).
+  std::vector<double> icp_distances{0.05, 0.02};
+  /// Success needs at least this many correspondences within the inlier
+  /// threshold after refinement ...
+  int min_inliers = 5;
+  /// ... and this estimated overlap. Both chosen on bench/pairs/redkitchen-train-tune.txt
+  /// (training frames), where they separate right from wrong registrations best.
+  double min_overlap = 0.2;
   int threads = 2;
 };
 
@@ -68,7 +72,7 @@ struct RegistrationResult {
   std::string front_end;  ///< "classical" or "cmhanet"
   int inliers = 0;
   double inlier_ratio = 0.0;
-  double overlap = 0.0;  ///< fraction of source points with a target after refinement
+  double overlap = 0.0;  ///< fraction of source points (feature grid) with a target within 5 cm
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();

@@ -26,8 +26,8 @@ struct RgbdFrame {
   bool depth_registered_to_color = true;
   CameraIntrinsics color_intrinsics;
   Eigen::Isometry3d T_color_depth = Eigen::Isometry3d::Identity();
-  double stamp = 0.0;    ///< seconds
-  std::string frame_id;  ///< camera optical frame, or the file stem for datasets
+  double stamp = 0.0;                   ///< seconds
+  std::string frame_id;                 ///< camera optical frame, or the file stem for datasets
   std::optional<Eigen::Matrix4d> pose;  ///< ground-truth camera-to-world, when known
 };
 

@@ -82,12 +82,13 @@ std::vector<StampedLine> readStampedLines(const std::string& path) {
 }
 
 const StampedLine* nearestStamp(const std::vector<StampedLine>& lines, double stamp, double max_offset) {
-  auto it = std::lower_bound(lines.begin(), lines.end(), stamp,
-                             [](const StampedLine& l, double s) { return l.stamp < s; });
+  auto it =
+      std::lower_bound(lines.begin(), lines.end(), stamp, [](const StampedLine& l, double s) { return l.stamp < s; });
   const StampedLine* best = nullptr;
   for (auto c : {it, it == lines.begin() ? it : std::prev(it)}) {
     if (c == lines.end()) continue;
-    if (std::abs(c->stamp - stamp) <= max_offset && (!best || std::abs(c->stamp - stamp) < std::abs(best->stamp - stamp)))
+    if (std::abs(c->stamp - stamp) <= max_offset &&
+        (!best || std::abs(c->stamp - stamp) < std::abs(best->stamp - stamp)))
       best = &*c;
   }
   return best;
@@ -163,8 +164,9 @@ TumDataset::TumDataset(const std::string& directory) : directory_(directory) {
     if (const auto* g = nearestStamp(truth, d.stamp, 0.02); g && g->fields.size() >= 7) {
       const auto& f = g->fields;
       Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-      T.topLeftCorner<3, 3>() =
-          Eigen::Quaterniond(std::stod(f[6]), std::stod(f[3]), std::stod(f[4]), std::stod(f[5])).normalized().toRotationMatrix();
+      T.topLeftCorner<3, 3>() = Eigen::Quaterniond(std::stod(f[6]), std::stod(f[3]), std::stod(f[4]), std::stod(f[5]))
+                                    .normalized()
+                                    .toRotationMatrix();
       T.topRightCorner<3, 1>() << std::stod(f[0]), std::stod(f[1]), std::stod(f[2]);
       e.pose = T;
     }
@@ -207,7 +209,8 @@ std::vector<FramePair> readPairsFile(const std::string& path) {
     FramePair p;
     ss >> p.i >> p.j >> p.overlap;
     for (int k = 0; k < 16; ++k) ss >> p.T_j_i(k / 4, k % 4);
-    if (!ss) throw InputError("pairs", path + ":" + std::to_string(line_number) + ": expected 'i j overlap' + 16 numbers");
+    if (!ss)
+      throw InputError("pairs", path + ":" + std::to_string(line_number) + ": expected 'i j overlap' + 16 numbers");
     pairs.push_back(p);
   }
   return pairs;
@@ -221,8 +224,9 @@ std::vector<FramePair> readGtLog(const std::string& path) {
   while (in >> i >> j >> n) {
     Eigen::Matrix4d T;
     for (int k = 0; k < 16; ++k) in >> T(k / 4, k % 4);
-    if (!in) throw InputError("pairs", path + ": truncated 4x4 after header '" + std::to_string(i) + " " +
-                                           std::to_string(j) + "'");
+    if (!in)
+      throw InputError("pairs",
+                       path + ": truncated 4x4 after header '" + std::to_string(i) + " " + std::to_string(j) + "'");
     FramePair p;
     p.i = j;  // source: P_i = T P_j maps fragment j into fragment i
     p.j = i;

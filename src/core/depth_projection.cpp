@@ -18,9 +18,9 @@ void checkFrame(const RgbdFrame& frame, const DepthOptions& options) {
                                            std::to_string(frame.depth.type()));
   frame.depth_intrinsics.validate("depth_intrinsics");
   if (frame.depth.cols != frame.depth_intrinsics.width || frame.depth.rows != frame.depth_intrinsics.height)
-    throw InputError("depth_intrinsics",
-                     "camera model is " + sizeText(frame.depth_intrinsics.width, frame.depth_intrinsics.height) +
-                         " but the depth image is " + sizeText(frame.depth.cols, frame.depth.rows));
+    throw InputError("depth_intrinsics", "camera model is " +
+                                             sizeText(frame.depth_intrinsics.width, frame.depth_intrinsics.height) +
+                                             " but the depth image is " + sizeText(frame.depth.cols, frame.depth.rows));
   if (!(options.depth_min >= 0.f) || !(options.depth_max > options.depth_min))
     throw InputError("depth_range", "need 0 <= depth_min < depth_max");
   if (options.stride < 1) throw InputError("stride", "must be >= 1");
@@ -34,9 +34,9 @@ void checkFrame(const RgbdFrame& frame, const DepthOptions& options) {
   } else {
     frame.color_intrinsics.validate("color_intrinsics");
     if (frame.color.cols != frame.color_intrinsics.width || frame.color.rows != frame.color_intrinsics.height)
-      throw InputError("color_intrinsics", "camera model is " +
-                                               sizeText(frame.color_intrinsics.width, frame.color_intrinsics.height) +
-                                               " but the colour image is " + sizeText(frame.color.cols, frame.color.rows));
+      throw InputError("color_intrinsics",
+                       "camera model is " + sizeText(frame.color_intrinsics.width, frame.color_intrinsics.height) +
+                           " but the colour image is " + sizeText(frame.color.cols, frame.color.rows));
   }
 }
 

@@ -1,8 +1,9 @@
 // 3DMatch fragments: cloud_bin_N.npy (as shipped by OverlapPredator) or .ply.
-#include <filesystem>
-#include <fstream>
 #include <pcl/io/ply_io.h>
 #include <pcl/point_types.h>
+
+#include <filesystem>
+#include <fstream>
 
 #include "cmhanet/datasets.hpp"
 #include "cmhanet/errors.hpp"
@@ -36,7 +37,8 @@ Points readNpyPoints(const std::string& path) {
   const bool f8 = header.find("'<f8'") != std::string::npos;
   const bool f4 = header.find("'<f4'") != std::string::npos;
   if (!f8 && !f4) throw InputError(path, "expected float32 or float64 data, header: " + header);
-  if (header.find("'fortran_order': True") != std::string::npos) throw InputError(path, "Fortran order is not supported");
+  if (header.find("'fortran_order': True") != std::string::npos)
+    throw InputError(path, "Fortran order is not supported");
   const auto open = header.find('('), close = header.find(')');
   long rows = 0, cols = 0;
   if (open == std::string::npos || std::sscanf(header.c_str() + open, "(%ld, %ld)", &rows, &cols) != 2 || cols < 3)

@@ -44,8 +44,7 @@ double featureMatchRecall(const std::vector<double>& inlier_ratios, double tau2)
   return static_cast<double>(hits) / inlier_ratios.size();
 }
 
-double overlapRatio(const Points& source, const Points& target, const Eigen::Matrix4d& T_target_source,
-                    double radius) {
+double overlapRatio(const Points& source, const Points& target, const Eigen::Matrix4d& T_target_source, double radius) {
   if (source.rows() == 0 || target.rows() == 0) return 0.0;
   const PointKdTree tree(target);
   const Points moved = transformPoints(source, T_target_source);

@@ -4,6 +4,7 @@
 #include <chrono>
 
 #include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
@@ -13,15 +14,12 @@ namespace {
 
 using Clock = std::chrono::steady_clock;
 
-double secondsSince(Clock::time_point start) {
-  return std::chrono::duration<double>(Clock::now() - start).count();
-}
+double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
   return cloud;
 }
-
 
 }  // namespace
 
@@ -62,7 +60,8 @@ double RegistrationResult::totalSeconds() const {
 
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
   if (options_.method != "classical")
-    throw InputError("method", "'" + options_.method + "' needs a CMHANet model, which this build cannot load yet; "
+    throw InputError("method", "'" + options_.method +
+                                   "' needs a CMHANet model, which this build cannot load yet; "
                                    "use 'classical'");
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
@@ -140,8 +139,8 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   }
 
   auto start = Clock::now();
-  result.correspondences = matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors,
-                                            options_.mutual_filter);
+  result.correspondences =
+      matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
   result.timings.push_back({"match", secondsSince(start)});
 
   start = Clock::now();
@@ -156,35 +155,39 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     result.T_target_source = *initial_guess;
     from_guess = true;
   } else {
-    result.message = "estimator found no consensus among " + std::to_string(result.correspondences.size()) +
-                     " correspondences";
+    result.message =
+        "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
     return result;
   }
 
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
     start = Clock::now();
-    const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, result.T_target_source, options_.icp);
+    IcpOptions pass = options_.icp;
+    for (double distance : options_.icp_distances) {
+      pass.max_correspondence_distance = distance;
+      const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, result.T_target_source, pass);
+      result.T_target_source = icp.T_target_source;
+      result.covariance = icp.covariance;
+    }
     result.timings.push_back({"icp", secondsSince(start)});
-    result.T_target_source = icp.T_target_source;
-    result.covariance = icp.covariance;
-    result.overlap = icp.fitness;
-    result.inlier_indices = inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
-  } else {
-    result.overlap = 0.0;
+    result.inlier_indices =
+        inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
   }
+  // Same definition as the benchmark pairs files: 5 cm radius on the feature grid.
+  result.overlap = overlapRatio(source.coarse.points, target.coarse.points, result.T_target_source, 0.05);
   result.inliers = static_cast<int>(result.inlier_indices.size());
   result.inlier_ratio =
       result.correspondences.empty() ? 0.0 : static_cast<double>(result.inliers) / result.correspondences.size();
 
   const bool enough_inliers = result.inliers >= options_.min_inliers;
-  const bool enough_overlap = !options_.refine_icp || result.overlap >= options_.min_overlap;
+  const bool enough_overlap = result.overlap >= options_.min_overlap;
   result.success = enough_inliers && enough_overlap;
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
   } else {
     result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
-                     std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) +
-                     " (need " + std::to_string(options_.min_overlap) + ")";
+                     std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
+                     std::to_string(options_.min_overlap) + ")";
   }
   return result;
 }

@@ -72,9 +72,7 @@ double Arguments::number(const std::string& name, double fallback) const {
   }
 }
 
-int Arguments::integer(const std::string& name, int fallback) const {
-  return static_cast<int>(number(name, fallback));
-}
+int Arguments::integer(const std::string& name, int fallback) const { return static_cast<int>(number(name, fallback)); }
 
 RegistrationOptions registrationOptions(const Arguments& args) {
   RegistrationOptions o;
@@ -88,7 +86,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.ransac.inlier_threshold = 1.5 * o.voxel;
-  o.icp.max_correspondence_distance = 2.0 * o.icp_voxel;
+  o.icp_distances = {2.0 * o.icp_voxel, 0.8 * o.icp_voxel};
   return o;
 }
 

@@ -53,14 +53,15 @@ std::vector<BandSummary> summarise(const std::vector<PairRecord>& records) {
 void printTable(std::ostream& out, const std::string& method, const std::vector<BandSummary>& bands) {
   out << "method: " << method << "\n";
   out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
-      << std::setw(10) << "tight RR" << std::setw(12) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
-      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << "\n";
+      << std::setw(10) << "tight RR" << std::setw(14) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
+      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok"
+      << "\n";
   for (const auto& b : bands) {
     out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed
         << std::setprecision(1) << std::setw(7) << 100.0 * b.rr << "%" << std::setw(9) << 100.0 * b.tight_rr << "%"
-        << std::setprecision(2) << std::setw(11) << b.median_rre_deg << std::setprecision(3) << std::setw(12)
-        << b.median_rte_m << std::setprecision(0) << std::setw(12) << 1000.0 * b.median_time_s
-        << std::setprecision(1) << std::setw(11) << 100.0 * b.claim_agreement << "%\n";
+        << std::setprecision(2) << std::setw(14) << b.median_rre_deg << std::setprecision(3) << std::setw(12)
+        << b.median_rte_m << std::setprecision(0) << std::setw(12) << 1000.0 * b.median_time_s << std::setprecision(1)
+        << std::setw(11) << 100.0 * b.claim_agreement << "%\n";
   }
 }
 
@@ -78,7 +79,10 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"time_s", r.time_s},
                           {"success", r.success},
                           {"tight", r.tight},
-                          {"claimed_success", r.claimed_success}});
+                          {"claimed_success", r.claimed_success},
+                          {"inliers", r.inliers},
+                          {"inlier_ratio", r.inlier_ratio},
+                          {"estimated_overlap", r.estimated_overlap}});
   j["bands"] = nlohmann::json::object();
   for (const auto& b : bands)
     j["bands"][b.name] = {{"n", b.n},

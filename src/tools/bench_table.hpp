@@ -17,6 +17,9 @@ struct PairRecord {
   bool success = false;          ///< RR criterion against ground truth (< 15 deg, < 0.3 m)
   bool tight = false;            ///< < 2 deg, < 5 cm
   bool claimed_success = false;  ///< what the registrar itself reported
+  int inliers = 0;               ///< the registrar's own quality figures
+  double inlier_ratio = 0.0;
+  double estimated_overlap = 0.0;
 };
 
 struct BandSummary {

@@ -2,6 +2,7 @@
 // and prints RR, tight RR, median errors and time per overlap band.
 #include <chrono>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 
 #include "arguments.hpp"
@@ -17,8 +18,9 @@ namespace {
 
 const std::string kUsage =
     std::string(
-        "usage: cmhanet_bench --frames DIR --pairs FILE [--method M] [--json OUT] [--limit N] [options]\n"
+        "usage: cmhanet_bench --frames DIR --pairs FILE [--method M] [--json OUT] [--limit N] [--verbose] [options]\n"
         "FILE: pairs file ('i j overlap T00..T33', T = T_j_i) or a 3DMatch gt.log (fragments).\n"
+        "--verbose prints one line per pair (errors against ground truth) before the table.\n"
         "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +
     tools::kRegistrationUsage;
 
@@ -34,12 +36,19 @@ void progress(size_t done, size_t total, const tools::PairRecord& last) {
   if (done == total) std::cerr << "\n";
 }
 
+void printRecord(std::ostream& out, const tools::PairRecord& r, const std::string& message) {
+  out << std::fixed << std::setprecision(3) << "frame " << r.i << " -> " << r.j << "  overlap " << r.overlap
+      << "  rotation error " << std::setprecision(2) << r.rre_deg << " deg  translation error " << std::setprecision(3)
+      << r.rte_m << " m  " << (r.success ? "registered" : "NOT registered") << "  (registrar: " << message << ", "
+      << std::setprecision(0) << 1000.0 * r.time_s << " ms)\n";
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
                               tools::merged({"frames", "pairs", "json", "limit"}, tools::kRegistrationOptions),
-                              tools::kRegistrationSwitches);
+                              tools::merged({"verbose"}, tools::kRegistrationSwitches));
   try {
     const Registrar registrar(tools::registrationOptions(args));
     const std::string pairs_path = args.required("pairs");
@@ -69,7 +78,11 @@ int main(int argc, char** argv) {
       record.success = isRegistered(result.T_target_source, pair.T_j_i);
       record.tight = isTightlyRegistered(result.T_target_source, pair.T_j_i);
       record.claimed_success = result.success;
+      record.inliers = result.inliers;
+      record.inlier_ratio = result.inlier_ratio;
+      record.estimated_overlap = result.overlap;
       records.push_back(record);
+      if (args.has("verbose")) printRecord(std::cout, record, result.message);
       progress(records.size(), pairs.size(), record);
     }
     const auto bands = tools::summarise(records);

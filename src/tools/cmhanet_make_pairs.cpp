@@ -32,12 +32,13 @@ int main(int argc, char** argv) {
     for (int gap : gaps) {
       for (size_t a = 0; a + gap < dataset->size(); a += stride) {
         const RgbdFrame fi = dataset->load(a), fj = dataset->load(a + gap);
-        if (!fi.pose || !fj.pose) throw InputError("pose", "frame " + fi.frame_id + " or " + fj.frame_id + " has no pose");
+        if (!fi.pose || !fj.pose)
+          throw InputError("pose", "frame " + fi.frame_id + " or " + fj.frame_id + " has no pose");
         const Eigen::Matrix4d T = fj.pose->inverse() * *fi.pose;
         const double overlap = overlapRatio(gridSubsample(depthToPoints(fi, depth).points, 0.05f),
                                             gridSubsample(depthToPoints(fj, depth).points, 0.05f), T);
-        out << dataset->frameNumber(a) << " " << dataset->frameNumber(a + gap) << " " << std::setprecision(3)
-            << overlap << std::setprecision(8);
+        out << dataset->frameNumber(a) << " " << dataset->frameNumber(a + gap) << " " << std::setprecision(3) << overlap
+            << std::setprecision(8);
         for (int k = 0; k < 16; ++k) out << " " << T(k / 4, k % 4);
         out << "\n";
       }

@@ -23,8 +23,8 @@ nlohmann::json resultJson(const RegistrationResult& r) {
   nlohmann::json j;
   j["T_target_source"] = nlohmann::json::array();
   for (int row = 0; row < 4; ++row)
-    j["T_target_source"].push_back({r.T_target_source(row, 0), r.T_target_source(row, 1), r.T_target_source(row, 2),
-                                    r.T_target_source(row, 3)});
+    j["T_target_source"].push_back(
+        {r.T_target_source(row, 0), r.T_target_source(row, 1), r.T_target_source(row, 2), r.T_target_source(row, 3)});
   j["success"] = r.success;
   j["message"] = r.message;
   j["front_end"] = r.front_end;
@@ -40,7 +40,8 @@ nlohmann::json resultJson(const RegistrationResult& r) {
 }  // namespace
 
 int main(int argc, char** argv) {
-  const tools::Arguments args(argc, argv, kUsage, tools::merged({"frames", "source", "target"}, tools::kRegistrationOptions),
+  const tools::Arguments args(argc, argv, kUsage,
+                              tools::merged({"frames", "source", "target"}, tools::kRegistrationOptions),
                               tools::merged({"json"}, tools::kRegistrationSwitches));
   try {
     const Registrar registrar(tools::registrationOptions(args));
@@ -71,8 +72,8 @@ int main(int argc, char** argv) {
                 << std::fixed << std::setprecision(6) << result.T_target_source << "\n";
       std::cout << std::setprecision(3) << "success: " << (result.success ? "yes" : "no") << " (" << result.message
                 << ")\nfront end: " << result.front_end << "\ncorrespondences: " << result.correspondences.size()
-                << ", inliers: " << result.inliers << " (" << 100.0 * result.inlier_ratio << " %)\noverlap: "
-                << result.overlap << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";
+                << ", inliers: " << result.inliers << " (" << 100.0 * result.inlier_ratio
+                << " %)\noverlap: " << result.overlap << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";
       for (const auto& st : result.timings) std::cout << " " << st.stage << " " << 1000.0 * st.seconds;
       std::cout << " )\n";
       if (out.contains("ground_truth"))

@@ -37,9 +37,7 @@ class RgbdSource : public FrameSource {
   PreparedFrame prepare(int number, const Registrar& registrar) const override {
     return registrar.prepare(loadedItem(frames_, number));
   }
-  Points points(int number) const override {
-    return depthToPoints(loadedItem(frames_, number), depth_).points;
-  }
+  Points points(int number) const override { return depthToPoints(loadedItem(frames_, number), depth_).points; }
   std::optional<Eigen::Matrix4d> pose(int number) const override { return loadedItem(frames_, number).pose; }
   void keepOnly(std::initializer_list<int> numbers) override { keepOnlyIn(frames_, numbers); }
 

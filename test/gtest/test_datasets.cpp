@@ -29,9 +29,7 @@ TEST(SevenScenes, ReadsShippedFrames) {
   EXPECT_THROW(dataset.indexOf(5), InputError);
 }
 
-TEST(SevenScenes, MissingFolderIsAnInputError) {
-  EXPECT_THROW(SevenScenesDataset("/nonexistent/folder"), InputError);
-}
+TEST(SevenScenes, MissingFolderIsAnInputError) { EXPECT_THROW(SevenScenesDataset("/nonexistent/folder"), InputError); }
 
 TEST(PairsFiles, ParsesPairsAndGtLog) {
   const fs::path dir = fs::temp_directory_path() / "cmhanet_test_pairs";

@@ -26,8 +26,8 @@ TEST(Metrics, RmseInlierRatioAndRecall) {
   Points p(2, 3);
   p << 0, 0, 0, 1, 0, 0;
   // Estimate off by a pure 3 cm x-shift: every point is 3 cm off -> RMSE 0.03.
-  EXPECT_NEAR(correspondenceRmse(p, test::makeTransform(0, {0, 0, 1}, {0.03, 0, 0}), Eigen::Matrix4d::Identity()),
-              0.03, 1e-7);
+  EXPECT_NEAR(correspondenceRmse(p, test::makeTransform(0, {0, 0, 1}, {0.03, 0, 0}), Eigen::Matrix4d::Identity()), 0.03,
+              1e-7);
   // 90 deg about z: (0,0,0) stays, (1,0,0) -> (0,1,0), off by sqrt 2: RMSE = sqrt(2/2) = 1.
   EXPECT_NEAR(correspondenceRmse(p, test::makeTransform(90, {0, 0, 1}, {0, 0, 0}), Eigen::Matrix4d::Identity()), 1.0,
               1e-6);

@@ -1,0 +1,87 @@
+"""The command-line tools on the shipped frames: output formats other tools
+rely on, exit codes, and agreement between the C++ and Python band summaries."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "bench"))
+from bench_table import summarise  # noqa: E402
+
+RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success"}
+
+
+def run(args, expect=0):
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=600)
+    assert proc.returncode == expect, proc.stderr + proc.stdout
+    return proc
+
+
+def test_register_json_is_a_rigid_transform_close_to_truth(tool, data):
+    out = json.loads(run([tool("cmhanet_register"), "--frames", str(data), "--source", "110",
+                          "--target", "130", "--json"]).stdout)
+    T = np.array(out["T_target_source"])
+    assert T.shape == (4, 4)
+    np.testing.assert_allclose(T[:3, :3] @ T[:3, :3].T, np.eye(3), atol=1e-6)
+    assert out["success"] is True
+    assert out["ground_truth"]["rre_deg"] < 5.0
+    assert out["ground_truth"]["rte_m"] < 0.1
+    assert {"points", "normals", "fpfh", "match", "ransac", "icp"} <= set(out["timings_s"])
+
+
+def test_register_bad_folder_names_the_field(tool, tmp_path):
+    proc = run([tool("cmhanet_register"), "--frames", str(tmp_path), "--source", "1", "--target", "2"], expect=2)
+    assert "frames" in proc.stderr
+
+
+def test_register_unknown_frame_is_an_error(tool, data):
+    proc = run([tool("cmhanet_register"), "--frames", str(data), "--source", "5", "--target", "120"], expect=2)
+    assert "no frame number 5" in proc.stderr
+
+
+def test_bench_json_records_and_bands(tool, data, tmp_path):
+    out = tmp_path / "bench.json"
+    proc = run([tool("cmhanet_bench"), "--frames", str(data), "--pairs", str(data / "pairs.txt"),
+                "--limit", "6", "--json", str(out)])
+    assert "method: classical/ransac+icp" in proc.stdout
+    result = json.loads(out.read_text())
+    assert result["method"] == "classical/ransac+icp"
+    assert len(result["pairs"]) == 6
+    for record in result["pairs"]:
+        assert RECORD_KEYS <= set(record)
+        assert record["success"] == (record["rre_deg"] < 15 and record["rte_m"] < 0.3)
+    # The Python summary (used for the peers) agrees with the C++ one.
+    python_bands = summarise(result["pairs"])
+    for band, values in result["bands"].items():
+        for key, value in values.items():
+            assert python_bands[band][key] == pytest.approx(value), (band, key)
+
+
+def test_bench_fragment_mode_reads_gt_log(tool, data):
+    proc = run([tool("cmhanet_bench"), "--frames", str(data / "3dlomatch"), "--pairs",
+                str(data / "3dlomatch" / "gt.log"), "--verbose"])
+    # gt.log "21 34": fragment 34 is the source, 21 the target.
+    assert "frame 34 -> 21" in proc.stdout
+    assert "<0.3" in proc.stdout
+
+
+def test_bench_rejects_malformed_pairs(tool, data, tmp_path):
+    bad = tmp_path / "bad.txt"
+    bad.write_text("100 101 0.9 1 0 0\n")
+    proc = run([tool("cmhanet_bench"), "--frames", str(data), "--pairs", str(bad)], expect=2)
+    assert "pairs" in proc.stderr
+
+
+def test_open3d_peer_writes_the_same_format(data, tmp_path):
+    out = tmp_path / "open3d.json"
+    run(["/usr/bin/python3", str(ROOT / "bench" / "peers.py"), "--frames", str(data), "--pairs",
+         str(data / "pairs.txt"), "--limit", "2", "--json", str(out)])
+    result = json.loads(out.read_text())
+    assert result["method"].startswith("open3d")
+    assert len(result["pairs"]) == 2
+    assert all(RECORD_KEYS <= set(r) for r in result["pairs"])
+    assert all(r["success"] for r in result["pairs"])  # gap-1 pairs: trivially registrable
