@@ -8,7 +8,9 @@ if(NOT CMAKE_BUILD_TYPE)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
-find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs)
+set(CMHANET_ROS_DEPS roscpp nodelet pluginlib message_filters tf2_ros cv_bridge sensor_msgs nav_msgs
+    visualization_msgs std_srvs diagnostic_updater pcl_conversions)
+find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs ${CMHANET_ROS_DEPS})
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PCL REQUIRED COMPONENTS common features io search kdtree)
@@ -20,8 +22,8 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cmhanet_core
-  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs
+  LIBRARIES cmhanet_core cmhanet_ros_layer
+  CATKIN_DEPENDS message_runtime std_msgs geometry_msgs ${CMHANET_ROS_DEPS}
 )
 
 # ---- core: ROS-free ---------------------------------------------------------
@@ -45,6 +47,34 @@ add_library(cmhanet_core
 target_include_directories(cmhanet_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(cmhanet_core PUBLIC ${PCL_DEFINITIONS})
 target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+
+# ---- ros: thin wrapper over the core ----------------------------------------
+add_library(cmhanet_ros_layer
+  src/ros/keyframe_store.cpp
+  src/ros/tracker.cpp
+  src/ros/frame_conversion.cpp
+  src/ros/ros_output.cpp
+  src/ros/input_monitor.cpp
+  src/ros/node_options.cpp
+)
+target_include_directories(cmhanet_ros_layer PUBLIC include ${catkin_INCLUDE_DIRS})
+target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_core ${catkin_LIBRARIES})
+add_dependencies(cmhanet_ros_layer ${PROJECT_NAME}_generate_messages_cpp)
+
+add_library(cmhanet_nodelets src/ros/registration_nodelet.cpp src/ros/point_cloud_xyzrgb_nodelet.cpp)
+target_link_libraries(cmhanet_nodelets cmhanet_ros_layer)
+
+add_executable(registration_node src/ros/registration_node.cpp)
+target_include_directories(registration_node PRIVATE ${catkin_INCLUDE_DIRS})
+target_link_libraries(registration_node ${catkin_LIBRARIES})
+
+install(TARGETS cmhanet_ros_layer cmhanet_nodelets
+  ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
+  LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
+install(TARGETS registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+install(DIRECTORY include/cmhanet_ros/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- tools ------------------------------------------------------------------
 find_package(nlohmann_json REQUIRED)
@@ -77,4 +107,12 @@ if(CATKIN_ENABLE_TESTING)
   )
   target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_core cmhanet_core gtest_main)
+
+  catkin_add_gtest(test_ros_layer test/gtest/test_tracker.cpp test/gtest/test_ros_layer.cpp)
+  target_compile_definitions(test_ros_layer PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
+  target_link_libraries(test_ros_layer cmhanet_ros_layer gtest_main)
+
+  find_package(rostest REQUIRED)
+  add_rostest(test/rostest/replay.test)
+  add_rostest(test/rostest/bad_input.test)
 endif()

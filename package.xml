@@ -18,6 +18,21 @@
   <depend>std_msgs</depend>
   <depend>geometry_msgs</depend>
 
+  <depend>roscpp</depend>
+  <depend>nodelet</depend>
+  <depend>pluginlib</depend>
+  <depend>message_filters</depend>
+  <depend>tf2_ros</depend>
+  <depend>cv_bridge</depend>
+  <depend>sensor_msgs</depend>
+  <depend>nav_msgs</depend>
+  <depend>visualization_msgs</depend>
+  <depend>std_srvs</depend>
+  <depend>diagnostic_updater</depend>
+  <depend>pcl_conversions</depend>
+  <exec_depend>rosbag</exec_depend>
+  <exec_depend>python3-matplotlib</exec_depend>
+  <exec_depend>rviz</exec_depend>
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>libpcl-all-dev</depend>
@@ -25,8 +40,16 @@
   <build_depend>nlohmann-json-dev</build_depend>
   <exec_depend>libopenblas0-pthread</exec_depend>
 
+  <test_depend>rostest</test_depend>
+  <test_depend>python3-rospy</test_depend>
+  <test_depend>python3-tf2-ros</test_depend>
+  <test_depend>python3-rosbag</test_depend>
+  <test_depend>python3-pil</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-numpy</test_depend>
   <test_depend>python3-open3d</test_depend>
+  <export>
+    <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
+  </export>
 </package>

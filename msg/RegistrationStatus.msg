@@ -18,3 +18,4 @@ uint32 frames_processed
 uint32 frames_dropped     # replaced by a newer frame before the worker reached them
 uint32 frames_rejected    # bad input
 uint32 keyframe_id
+float32 latency_seconds   # ROS time at publication minus the frame stamp

@@ -5,12 +5,15 @@ set -euo pipefail
 export PATH=/usr/bin:$PATH  # the pyenv python3 shim breaks catkin
 root=$(cd "$(dirname "$0")/.." && pwd)
 ws="$root/build/ws"
-mkdir -p "$ws/src"
+# The source space is hidden (.src): the workspace lives inside the package it
+# builds, and roslib's resource search skips dot-directories, so it never walks
+# back into the package through the symlink.
+mkdir -p "$ws/.src"
 touch "$root/build/CATKIN_IGNORE"
-[ -L "$ws/src/cmhanet_ros" ] || ln -sfn "$root" "$ws/src/cmhanet_ros"
+[ -L "$ws/.src/cmhanet_ros" ] || ln -sfn "$root" "$ws/.src/cmhanet_ros"
 cd "$ws"
 echo "build: catkin_make $* (log: build/build.log)"
-if ! catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" "$@" \
+if ! catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" "$@" \
   >"$root/build/build.log" 2>&1; then
   grep -E "error|Error" -A3 "$root/build/build.log" | head -60 || tail -60 "$root/build/build.log"
   echo "build failed: see build/build.log" >&2

@@ -7,6 +7,11 @@ PACKAGES=(
   ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs ros-std-srvs
   libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev nlohmann-json3-dev
   libopenblas0-pthread
+  libnodeletlib-dev libnodeletlib-tools pluginlib-dev libtf2-ros-dev libtf2-eigen-dev libcv-bridge-dev
+  libmessage-filters-dev libimage-transport-dev libpcl-conversions-dev libdiagnostic-updater-dev ros-tf2-msgs
+  librosbag-dev python3-rosbag python3-roslaunch python3-rostest rosbash python3-rosnode python3-rosservice
+  python3-rostopic python3-tf2-ros python3-tf2-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs
+  python3-std-srvs python3-visualization-msgs python3-diagnostic-msgs python3-pil python3-matplotlib
   libgtest-dev googletest python3-pytest python3-numpy python3-open3d
 )
 missing=()

@@ -5,9 +5,10 @@ export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 ws="$root/build/ws"
 "$root/scripts/build.sh" all tests
+[ -f "$root/build/test_frames.bag" ] || /usr/bin/python3 "$root/scripts/make_bag.py" --out "$root/build/test_frames.bag"
 cd "$ws"
 rm -rf build/test_results
-catkin_make -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
+catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
 grep -E "^\[( +OK|  FAILED|  PASSED|==========) " "$root/build/run_tests.log" | grep -vE "OK \]" || true
 catkin_test_results build/test_results
 cd "$root"

@@ -1,0 +1,37 @@
+# Parameters of cmhanet_ros/RegistrationNodelet (private namespace). Defaults shown.
+
+# --- frames and tf (REP 105) ---
+odom_frame_id: odom        # parent frame of the published tf and of ~aligned_cloud / markers
+frame_id: ""               # child frame; "" = the colour image's frame (no base extrinsic is applied)
+publish_tf: true           # publish tf odom_frame_id -> frame_id for every tracked frame
+
+# --- inputs (rtabmap_ros names) ---
+subscribe_cloud: false     # true: organized `cloud` (PointCloud2) instead of `depth/image`
+approx_sync: true          # ApproximateTime; false = ExactTime (identical stamps only)
+approx_sync_max_interval: 0.02  # s; max stamp spread of one synchronised set (0 = no limit)
+topic_queue_size: 5        # per input subscriber
+sync_queue_size: 10        # synchroniser queue
+warn_period: 5.0           # s without a synchronised frame before the node explains why
+
+# --- registration ---
+method: classical          # front end: classical (FPFH); cmhanet once a model runtime is built
+model: ""                  # CMHANet TorchScript file (reported in diagnostics)
+estimator: ransac          # ransac | lgr | svd
+voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
+icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
+refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
+depth_min: 0.1             # m, nearer depth is invalid
+depth_max: 4.0             # m, farther depth is invalid
+threads: 2                 # OpenMP threads of the worker
+min_inliers: 5             # success needs this many matches within the inlier threshold ...
+min_overlap: 0.2           # ... and this estimated overlap (fraction of source points)
+
+# --- tracking ---
+keyframe_delta_trans: 0.10       # m from the keyframe before the frame becomes a keyframe
+keyframe_delta_angle: 10.0       # deg from the keyframe before the frame becomes a keyframe
+keyframe_min_inlier_ratio: 0.3   # a weaker match also makes a new keyframe
+recovery_keyframes: 5            # when LOST, also try this many recent keyframes
+max_keyframes: 100               # store size; the oldest keyframe goes first
+
+# --- visualisation ---
+marker_target_offset: [0.0, 0.0, 0.0]  # m, shift of the target ends of correspondence lines

@@ -1,0 +1,32 @@
+#pragma once
+// Every parameter of the registration nodelet (documented in config/cmhanet.yaml).
+#include <ros/node_handle.h>
+
+#include <string>
+
+#include "cmhanet/registration.hpp"
+#include "cmhanet_ros/tracker.hpp"
+
+namespace cmhanet_ros {
+
+struct NodeOptions {
+  std::string frame_id;  ///< child frame of odom; "" = the colour image's frame
+  std::string odom_frame_id = "odom";
+  bool publish_tf = true;
+  bool subscribe_cloud = false;  ///< organized `cloud` instead of `depth/image`
+  bool approx_sync = true;
+  double approx_sync_max_interval = 0.02;  ///< seconds; 0 = no limit
+  int topic_queue_size = 5;
+  int sync_queue_size = 10;
+  std::string model;  ///< CMHANet model file; "" = classical front end
+  size_t max_keyframes = 100;
+  double warn_period = 5.0;  ///< seconds without a synchronised frame before explaining why
+  std::vector<double> marker_target_offset{0.0, 0.0, 0.0};
+  cmhanet::RegistrationOptions registration;
+  TrackerOptions tracker;
+};
+
+/// Reads the private parameters; throws cmhanet::InputError on values that cannot work.
+NodeOptions loadNodeOptions(const ros::NodeHandle& pnh);
+
+}  // namespace cmhanet_ros

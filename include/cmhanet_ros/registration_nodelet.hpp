@@ -1,0 +1,123 @@
+#pragma once
+// The ROS face of the package: synchronised RGB-D in; tf, odometry, status,
+// correspondences and clouds out; keyframe services. Heavy work runs in the
+// nodelet's own worker thread (newest frame only); services and timers run on
+// a private callback queue, so the manager's threads are never blocked.
+#include <cmhanet_ros/AddKeyframe.h>
+#include <cmhanet_ros/Register.h>
+#include <diagnostic_updater/diagnostic_updater.h>
+#include <message_filters/subscriber.h>
+#include <message_filters/sync_policies/approximate_time.h>
+#include <message_filters/sync_policies/exact_time.h>
+#include <message_filters/synchronizer.h>
+#include <nodelet/nodelet.h>
+#include <ros/callback_queue.h>
+#include <ros/spinner.h>
+#include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/Image.h>
+#include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/Trigger.h>
+#include <tf2_ros/transform_broadcaster.h>
+
+#include <condition_variable>
+#include <memory>
+#include <mutex>
+#include <optional>
+#include <thread>
+
+#include "cmhanet/registration.hpp"
+#include "cmhanet_ros/input_monitor.hpp"
+#include "cmhanet_ros/keyframe_store.hpp"
+#include "cmhanet_ros/node_options.hpp"
+#include "cmhanet_ros/tracker.hpp"
+
+namespace cmhanet_ros {
+
+class RegistrationNodelet : public nodelet::Nodelet {
+ public:
+  RegistrationNodelet() = default;
+  ~RegistrationNodelet() override;
+
+ private:
+  using Image = sensor_msgs::Image;
+  using Info = sensor_msgs::CameraInfo;
+  using Cloud = sensor_msgs::PointCloud2;
+  template <typename Depth>
+  using Approx = message_filters::sync_policies::ApproximateTime<Image, Info, Depth>;
+  template <typename Depth>
+  using Exact = message_filters::sync_policies::ExactTime<Image, Info, Depth>;
+
+  /// A synchronised frame waiting for the worker.
+  struct Pending {
+    std::shared_ptr<const cmhanet::RgbdFrame> frame;
+    ros::Time stamp;
+    std::string frame_id;
+  };
+
+  void onInit() override;
+  template <typename Depth>
+  void subscribe(ros::NodeHandle& nh, message_filters::Subscriber<Depth>& depth_sub);
+  void onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
+                const sensor_msgs::ImageConstPtr& depth);
+  void onCloud(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
+               const sensor_msgs::PointCloud2ConstPtr& cloud);
+  template <typename Convert>
+  void acceptFrame(const std_msgs::Header& rgb_header, double depth_stamp, const std::string& depth_frame,
+                   Convert&& convert);
+
+  void workerLoop();
+  void process(const Pending& pending);
+  void publishUpdate(const Pending& pending, const cmhanet::PreparedFrame& prepared, const TrackingUpdate& update);
+  void publishFailure(const ros::Time& stamp, const std::string& message, bool rejected);
+
+  bool addKeyframe(AddKeyframe::Request& req, AddKeyframe::Response& res);
+  bool registerKeyframes(Register::Request& req, Register::Response& res);
+  bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  void onWatchdog(const ros::TimerEvent& event);
+  void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
+
+  NodeOptions options_;
+  std::unique_ptr<cmhanet::Registrar> registrar_;
+  std::unique_ptr<KeyframeStore> store_;
+  std::unique_ptr<Tracker> tracker_;
+  std::mutex tracker_mutex_;  // worker vs reset service
+
+  // Inputs.
+  message_filters::Subscriber<Image> rgb_sub_;
+  message_filters::Subscriber<Info> info_sub_;
+  message_filters::Subscriber<Image> depth_sub_;
+  message_filters::Subscriber<Cloud> cloud_sub_;
+  std::shared_ptr<void> synchronizer_;  // one of the four policy instantiations
+  InputMonitor monitor_;
+  std::vector<std::string> input_topics_;
+
+  // Worker: newest frame only.
+  std::thread worker_;
+  std::mutex pending_mutex_;
+  std::condition_variable pending_cv_;
+  std::optional<Pending> pending_;
+  bool stopping_ = false;
+  std::shared_ptr<const cmhanet::RgbdFrame> latest_frame_;  // for add_keyframe (guarded by pending_mutex_)
+
+  // Outputs.
+  ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;
+  std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+
+  // Services, timers and diagnostics on their own queue and thread.
+  ros::CallbackQueue service_queue_;
+  std::unique_ptr<ros::AsyncSpinner> service_spinner_;
+  ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_;
+  ros::Timer watchdog_;
+  std::unique_ptr<diagnostic_updater::Updater> updater_;
+
+  // Counters and last figures (status, diagnostics).
+  std::mutex stats_mutex_;
+  uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
+  double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
+  std::map<std::string, double> input_rates_;
+  std::string last_problem_;
+  TrackingState last_state_ = TrackingState::Initializing;
+  bool warned_frame_ids_ = false;
+};
+
+}  // namespace cmhanet_ros

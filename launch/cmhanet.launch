@@ -1,0 +1,33 @@
+<!-- cmhanet_ros registration beside a camera driver.
+     roslaunch cmhanet_ros cmhanet.launch camera:=camera rviz:=true -->
+<launch>
+  <arg name="camera" default="camera" doc="camera namespace"/>
+  <arg name="rgb_topic" default="/$(arg camera)/rgb/image_raw"/>
+  <arg name="camera_info_topic" default="/$(arg camera)/rgb/camera_info"/>
+  <arg name="depth_topic" default="/$(arg camera)/depth_registered/image_raw" doc="depth registered to colour"/>
+  <arg name="cloud_topic" default="/$(arg camera)/depth_registered/points" doc="used with subscribe_cloud:=true"/>
+  <arg name="subscribe_cloud" default="false"/>
+  <arg name="manager" default="cmhanet_manager" doc="nodelet manager to load into"/>
+  <arg name="external_manager" default="false" doc="true: use a running manager (e.g. the driver's)"/>
+  <arg name="model" default="" doc="CMHANet TorchScript file; empty = classical front end"/>
+  <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+  <arg name="rviz" default="false"/>
+  <arg name="node_name" default="cmhanet"/>
+
+  <node unless="$(arg external_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
+        output="screen"/>
+
+  <node pkg="nodelet" type="nodelet" name="$(arg node_name)"
+        args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="screen">
+    <rosparam command="load" file="$(arg config)"/>
+    <param name="model" value="$(arg model)"/>
+    <param name="subscribe_cloud" value="$(arg subscribe_cloud)"/>
+    <remap from="rgb/image" to="$(arg rgb_topic)"/>
+    <remap from="rgb/camera_info" to="$(arg camera_info_topic)"/>
+    <remap from="depth/image" to="$(arg depth_topic)"/>
+    <remap from="cloud" to="$(arg cloud_topic)"/>
+  </node>
+
+  <node if="$(arg rviz)" pkg="rviz" type="rviz" name="cmhanet_rviz"
+        args="-d $(find cmhanet_ros)/rviz/cmhanet.rviz"/>
+</launch>

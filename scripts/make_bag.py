@@ -1,0 +1,108 @@
+#!/usr/bin/python3
+"""Writes a rosbag from a 7-Scenes-layout folder (default: the shipped frames):
+rgb8 Image, 16UC1 depth Image and CameraInfo at --rate Hz on openni2-style
+topics, and the ground-truth camera pose on /tf as gt_world -> gt_camera (a
+tree of its own, so it never mixes with the node's odom -> camera)."""
+import argparse
+import glob
+import os
+import re
+
+import numpy as np
+import rosbag
+import rospy
+from geometry_msgs.msg import TransformStamped
+from PIL import Image as PilImage
+from sensor_msgs.msg import CameraInfo, Image
+from tf2_msgs.msg import TFMessage
+
+OPTICAL_FRAME = "camera_rgb_optical_frame"
+START = 1000.0  # seconds: bag time of the first frame
+
+
+def frame_numbers(folder):
+    names = glob.glob(os.path.join(folder, "frame-*.depth.png"))
+    return sorted(int(re.search(r"frame-(\d+)", n).group(1)) for n in names)
+
+
+def stamp_of(index, rate):
+    return rospy.Time.from_sec(START + index / rate)
+
+
+def image_msg(array, encoding, stamp):
+    msg = Image()
+    msg.header.stamp = stamp
+    msg.header.frame_id = OPTICAL_FRAME
+    msg.height, msg.width = array.shape[:2]
+    msg.encoding = encoding
+    msg.is_bigendian = 0
+    msg.step = array.strides[0]
+    msg.data = array.tobytes()
+    return msg
+
+
+def info_msg(K, width, height, stamp):
+    msg = CameraInfo()
+    msg.header.stamp = stamp
+    msg.header.frame_id = OPTICAL_FRAME
+    msg.width, msg.height = width, height
+    msg.distortion_model = "plumb_bob"
+    msg.D = [0.0] * 5
+    msg.K = [K[0, 0], 0.0, K[0, 2], 0.0, K[1, 1], K[1, 2], 0.0, 0.0, 1.0]
+    msg.R = [1.0, 0.0, 0.0, 0.0, 1.0, 0.0, 0.0, 0.0, 1.0]
+    msg.P = [K[0, 0], 0.0, K[0, 2], 0.0, 0.0, K[1, 1], K[1, 2], 0.0, 0.0, 0.0, 1.0, 0.0]
+    return msg
+
+
+def pose_msg(pose, stamp):
+    t = TransformStamped()
+    t.header.stamp = stamp
+    t.header.frame_id = "gt_world"
+    t.child_frame_id = "gt_camera"
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = pose[:3, 3]
+    R = pose[:3, :3]
+    # Rotation matrix -> quaternion (R is orthonormal, trace branch is enough for KinectFusion poses
+    # except near 180 deg; use the robust form).
+    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    n = np.linalg.norm([w, x, y, z])
+    t.transform.rotation.w, t.transform.rotation.x = w / n, x / n
+    t.transform.rotation.y, t.transform.rotation.z = y / n, z / n
+    return TFMessage([t])
+
+
+def main():
+    here = os.path.dirname(os.path.abspath(__file__))
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--frames", default=os.path.join(here, "..", "test", "data"))
+    parser.add_argument("--out", required=True)
+    parser.add_argument("--rate", type=float, default=30.0)
+    parser.add_argument("--camera", default="camera")
+    args = parser.parse_args()
+
+    K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
+    numbers = frame_numbers(args.frames)
+    rgb_topic = f"/{args.camera}/rgb/image_raw"
+    info_topic = f"/{args.camera}/rgb/camera_info"
+    depth_topic = f"/{args.camera}/depth_registered/image_raw"
+    tmp = args.out + ".tmp"
+    with rosbag.Bag(tmp, "w") as bag:
+        for index, number in enumerate(numbers):
+            base = os.path.join(args.frames, f"frame-{number:06d}")
+            stamp = stamp_of(index, args.rate)
+            rgb = np.asarray(PilImage.open(base + ".color.jpg").convert("RGB"))
+            depth = np.asarray(PilImage.open(base + ".depth.png")).astype("<u2")
+            pose = np.loadtxt(base + ".pose.txt")
+            bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
+            bag.write(info_topic, info_msg(K, rgb.shape[1], rgb.shape[0], stamp), stamp)
+            bag.write(depth_topic, image_msg(depth, "16UC1", stamp), stamp)
+            bag.write("/tf", pose_msg(pose, stamp), stamp)
+    os.replace(tmp, args.out)
+    print(f"wrote {args.out}: {len(numbers)} frames ({numbers[0]}-{numbers[-1]}) at {args.rate} Hz on "
+          f"{rgb_topic}, {info_topic}, {depth_topic}; ground truth on /tf gt_world -> gt_camera")
+
+
+if __name__ == "__main__":
+    main()

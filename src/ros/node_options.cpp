@@ -1,0 +1,64 @@
+#include "cmhanet_ros/node_options.hpp"
+
+#include "cmhanet/errors.hpp"
+
+namespace cmhanet_ros {
+
+NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
+  NodeOptions o;
+  pnh.param("frame_id", o.frame_id, o.frame_id);
+  pnh.param("odom_frame_id", o.odom_frame_id, o.odom_frame_id);
+  pnh.param("publish_tf", o.publish_tf, o.publish_tf);
+  pnh.param("subscribe_cloud", o.subscribe_cloud, o.subscribe_cloud);
+  pnh.param("approx_sync", o.approx_sync, o.approx_sync);
+  pnh.param("approx_sync_max_interval", o.approx_sync_max_interval, o.approx_sync_max_interval);
+  pnh.param("topic_queue_size", o.topic_queue_size, o.topic_queue_size);
+  pnh.param("sync_queue_size", o.sync_queue_size, o.sync_queue_size);
+  pnh.param("model", o.model, o.model);
+  int max_keyframes = static_cast<int>(o.max_keyframes);
+  pnh.param("max_keyframes", max_keyframes, max_keyframes);
+  pnh.param("warn_period", o.warn_period, o.warn_period);
+  pnh.param("marker_target_offset", o.marker_target_offset, o.marker_target_offset);
+
+  auto& r = o.registration;
+  pnh.param("method", r.method, r.method);
+  std::string estimator = cmhanet::toString(r.estimator);
+  pnh.param("estimator", estimator, estimator);
+  r.estimator = cmhanet::estimatorFromString(estimator);
+  double value = r.voxel;
+  pnh.param("voxel", value, value);
+  r.voxel = static_cast<float>(value);
+  value = r.icp_voxel;
+  pnh.param("icp_voxel", value, value);
+  r.icp_voxel = static_cast<float>(value);
+  value = r.depth.depth_min;
+  pnh.param("depth_min", value, value);
+  r.depth.depth_min = static_cast<float>(value);
+  value = r.depth.depth_max;
+  pnh.param("depth_max", value, value);
+  r.depth.depth_max = static_cast<float>(value);
+  pnh.param("refine_icp", r.refine_icp, r.refine_icp);
+  pnh.param("threads", r.threads, r.threads);
+  pnh.param("min_inliers", r.min_inliers, r.min_inliers);
+  pnh.param("min_overlap", r.min_overlap, r.min_overlap);
+  r.ransac.inlier_threshold = 1.5 * r.voxel;
+  r.icp_distances = {2.0 * r.icp_voxel, 0.8 * r.icp_voxel};
+
+  auto& t = o.tracker;
+  pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);
+  pnh.param("keyframe_delta_angle", t.keyframe_delta_angle_deg, t.keyframe_delta_angle_deg);
+  pnh.param("keyframe_min_inlier_ratio", t.keyframe_min_inlier_ratio, t.keyframe_min_inlier_ratio);
+  int recovery = static_cast<int>(t.recovery_keyframes);
+  pnh.param("recovery_keyframes", recovery, recovery);
+
+  if (max_keyframes < 1) throw cmhanet::InputError("max_keyframes", "must be >= 1");
+  if (recovery < 0) throw cmhanet::InputError("recovery_keyframes", "must be >= 0");
+  if (o.topic_queue_size < 1 || o.sync_queue_size < 1)
+    throw cmhanet::InputError("topic_queue_size/sync_queue_size", "must be >= 1");
+  if (o.marker_target_offset.size() != 3) throw cmhanet::InputError("marker_target_offset", "needs [x, y, z]");
+  o.max_keyframes = static_cast<size_t>(max_keyframes);
+  t.recovery_keyframes = static_cast<size_t>(recovery);
+  return o;
+}
+
+}  // namespace cmhanet_ros

@@ -1,0 +1,427 @@
+#include "cmhanet_ros/registration_nodelet.hpp"
+
+#include <geometry_msgs/TransformStamped.h>
+#include <nav_msgs/Odometry.h>
+#include <visualization_msgs/MarkerArray.h>
+
+#include <boost/bind/bind.hpp>
+#include <pluginlib/class_list_macros.hpp>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet_ros/RegistrationStatus.h"
+#include "cmhanet_ros/frame_conversion.hpp"
+#include "cmhanet_ros/ros_output.hpp"
+
+namespace cmhanet_ros {
+
+namespace {
+
+uint8_t toStatusState(TrackingState state) {
+  switch (state) {
+    case TrackingState::Initializing:
+      return RegistrationStatus::INITIALIZING;
+    case TrackingState::Tracking:
+      return RegistrationStatus::TRACKING;
+    case TrackingState::Lost:
+      return RegistrationStatus::LOST;
+  }
+  return RegistrationStatus::LOST;
+}
+
+}  // namespace
+
+RegistrationNodelet::~RegistrationNodelet() {
+  {
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    stopping_ = true;
+  }
+  pending_cv_.notify_all();
+  if (worker_.joinable()) worker_.join();
+  if (service_spinner_) service_spinner_->stop();
+}
+
+void RegistrationNodelet::onInit() {
+  ros::NodeHandle& nh = getNodeHandle();
+  ros::NodeHandle& pnh = getPrivateNodeHandle();
+  try {
+    options_ = loadNodeOptions(pnh);
+    if (!options_.model.empty() && options_.registration.method == "classical")
+      NODELET_WARN("model '%s' is set but this build has no CMHANet runtime yet: using the classical front end",
+                   options_.model.c_str());
+    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
+  } catch (const cmhanet::InputError& e) {
+    NODELET_ERROR("bad parameter %s; falling back to the defaults", e.what());
+    options_ = NodeOptions{};
+    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
+  }
+  store_ = std::make_unique<KeyframeStore>(options_.max_keyframes);
+  tracker_ = std::make_unique<Tracker>(*registrar_, options_.tracker, *store_);
+
+  odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
+  status_pub_ = pnh.advertise<RegistrationStatus>("status", 10);
+  correspondences_pub_ = pnh.advertise<CorrespondenceArray>("correspondences", 2);
+  markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("correspondence_markers", 2);
+  cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("aligned_cloud", 2);
+  tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+
+  worker_ = std::thread(&RegistrationNodelet::workerLoop, this);
+
+  if (options_.subscribe_cloud)
+    subscribe(nh, cloud_sub_);
+  else
+    subscribe(nh, depth_sub_);
+
+  // Services, watchdog and diagnostics on a private queue with its own thread.
+  ros::NodeHandle service_nh(pnh);
+  service_nh.setCallbackQueue(&service_queue_);
+  add_keyframe_srv_ = service_nh.advertiseService("add_keyframe", &RegistrationNodelet::addKeyframe, this);
+  register_srv_ = service_nh.advertiseService("register", &RegistrationNodelet::registerKeyframes, this);
+  reset_srv_ = service_nh.advertiseService("reset", &RegistrationNodelet::reset, this);
+  watchdog_ = service_nh.createTimer(ros::Duration(1.0), &RegistrationNodelet::onWatchdog, this);
+  updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
+  updater_->setHardwareID("cmhanet_ros");
+  updater_->add("registration", this, &RegistrationNodelet::diagnose);
+  service_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &service_queue_);
+  service_spinner_->start();
+
+  NODELET_INFO("cmhanet registration: front end %s, estimator %s, %s sync on %s, %s, %s",
+               options_.registration.method.c_str(), cmhanet::toString(options_.registration.estimator).c_str(),
+               options_.approx_sync ? "approximate" : "exact", nh.resolveName("rgb/image").c_str(),
+               nh.resolveName("rgb/camera_info").c_str(),
+               nh.resolveName(options_.subscribe_cloud ? "cloud" : "depth/image").c_str());
+}
+
+template <typename Depth>
+void RegistrationNodelet::subscribe(ros::NodeHandle& nh, message_filters::Subscriber<Depth>& depth_sub) {
+  const std::string depth_topic = options_.subscribe_cloud ? "cloud" : "depth/image";
+  const int q = options_.topic_queue_size;
+  rgb_sub_.subscribe(nh, "rgb/image", q);
+  info_sub_.subscribe(nh, "rgb/camera_info", q);
+  depth_sub.subscribe(nh, depth_topic, q);
+  input_topics_ = {"rgb/image", "rgb/camera_info", depth_topic};
+  rgb_sub_.registerCallback(
+      [this](const sensor_msgs::ImageConstPtr& m) { monitor_.received("rgb/image", m->header.stamp.toSec()); });
+  info_sub_.registerCallback([this](const sensor_msgs::CameraInfoConstPtr& m) {
+    monitor_.received("rgb/camera_info", m->header.stamp.toSec());
+  });
+  depth_sub.registerCallback([this, depth_topic](const boost::shared_ptr<const Depth>& m) {
+    monitor_.received(depth_topic, m->header.stamp.toSec());
+  });
+
+  auto connect = [&](auto& sync) {
+    if constexpr (std::is_same_v<Depth, Image>)
+      sync->registerCallback(boost::bind(&RegistrationNodelet::onImages, this, boost::placeholders::_1,
+                                         boost::placeholders::_2, boost::placeholders::_3));
+    else
+      sync->registerCallback(boost::bind(&RegistrationNodelet::onCloud, this, boost::placeholders::_1,
+                                         boost::placeholders::_2, boost::placeholders::_3));
+  };
+  const int sq = options_.sync_queue_size;
+  if (options_.approx_sync) {
+    auto sync = std::make_shared<message_filters::Synchronizer<Approx<Depth>>>(Approx<Depth>(sq), rgb_sub_, info_sub_,
+                                                                               depth_sub);
+    if (options_.approx_sync_max_interval > 0.0)
+      sync->setMaxIntervalDuration(ros::Duration(options_.approx_sync_max_interval));
+    connect(sync);
+    synchronizer_ = sync;
+  } else {
+    auto sync =
+        std::make_shared<message_filters::Synchronizer<Exact<Depth>>>(Exact<Depth>(sq), rgb_sub_, info_sub_, depth_sub);
+    connect(sync);
+    synchronizer_ = sync;
+  }
+}
+
+void RegistrationNodelet::onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
+                                   const sensor_msgs::ImageConstPtr& depth) {
+  acceptFrame(rgb->header, depth->header.stamp.toSec(), depth->header.frame_id,
+              [&] { return toRgbdFrame(*rgb, *info, *depth); });
+}
+
+void RegistrationNodelet::onCloud(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
+                                  const sensor_msgs::PointCloud2ConstPtr& cloud) {
+  acceptFrame(rgb->header, cloud->header.stamp.toSec(), cloud->header.frame_id,
+              [&] { return toRgbdFrame(*rgb, *info, *cloud); });
+}
+
+// Runs on the manager's thread: converts and hands over, nothing heavier.
+template <typename Convert>
+void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double depth_stamp,
+                                      const std::string& depth_frame, Convert&& convert) {
+  monitor_.synchronised(rgb_header.stamp.toSec(), depth_stamp);
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++received_;
+    last_stamp_offset_ = rgb_header.stamp.toSec() - depth_stamp;
+  }
+  if (depth_frame != rgb_header.frame_id && !warned_frame_ids_) {
+    warned_frame_ids_ = true;
+    NODELET_WARN(
+        "depth frame '%s' differs from the colour frame '%s': depth must be registered to the colour camera "
+        "(realsense align_depth:=true, openni2 depth_registration:=true); continuing in '%s'",
+        depth_frame.c_str(), rgb_header.frame_id.c_str(), rgb_header.frame_id.c_str());
+  }
+  Pending pending;
+  pending.stamp = rgb_header.stamp;
+  pending.frame_id = options_.frame_id.empty() ? rgb_header.frame_id : options_.frame_id;
+  try {
+    pending.frame = std::make_shared<const cmhanet::RgbdFrame>(convert());
+  } catch (const cmhanet::InputError& e) {
+    NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
+    publishFailure(rgb_header.stamp, e.what(), true);
+    return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    if (pending_) {
+      std::lock_guard<std::mutex> stats(stats_mutex_);
+      ++dropped_;  // newest-frame policy: the worker had not reached this one yet
+    }
+    pending_ = pending;
+    latest_frame_ = pending.frame;
+  }
+  pending_cv_.notify_one();
+}
+
+void RegistrationNodelet::workerLoop() {
+  while (true) {
+    Pending pending;
+    {
+      std::unique_lock<std::mutex> lock(pending_mutex_);
+      pending_cv_.wait(lock, [this] { return stopping_ || pending_.has_value(); });
+      if (stopping_) return;
+      pending = std::move(*pending_);
+      pending_.reset();
+    }
+    process(pending);
+  }
+}
+
+void RegistrationNodelet::process(const Pending& pending) {
+  try {
+    auto prepared = std::make_shared<const cmhanet::PreparedFrame>(registrar_->prepare(*pending.frame));
+    TrackingUpdate update;
+    {
+      std::lock_guard<std::mutex> lock(tracker_mutex_);
+      update = tracker_->track(prepared, pending.stamp.toSec(), pending.frame_id);
+    }
+    cmhanet::accumulateTimings(update.registration.timings, prepared->timings);
+    publishUpdate(pending, *prepared, update);
+  } catch (const cmhanet::InputError& e) {
+    NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
+    publishFailure(pending.stamp, e.what(), true);
+  } catch (const std::exception& e) {
+    NODELET_ERROR_THROTTLE(5.0, "registration failed: %s", e.what());
+    publishFailure(pending.stamp, std::string("internal error: ") + e.what(), false);
+  }
+}
+
+void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::PreparedFrame& prepared,
+                                        const TrackingUpdate& update) {
+  const cmhanet::RegistrationResult& r = update.registration;
+  if (update.success) {
+    geometry_msgs::TransformStamped tf;
+    tf.header.stamp = pending.stamp;
+    tf.header.frame_id = options_.odom_frame_id;
+    tf.child_frame_id = pending.frame_id;
+    tf.transform = toTransformMsg(update.T_odom_frame);
+    if (options_.publish_tf) tf_broadcaster_->sendTransform(tf);
+
+    nav_msgs::Odometry odom;
+    odom.header = tf.header;
+    odom.child_frame_id = pending.frame_id;
+    odom.pose.pose.position.x = tf.transform.translation.x;
+    odom.pose.pose.position.y = tf.transform.translation.y;
+    odom.pose.pose.position.z = tf.transform.translation.z;
+    odom.pose.pose.orientation = tf.transform.rotation;
+    for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = r.covariance(k / 6, k % 6);
+    odom.twist.covariance[0] = -1.0;  // twist is not estimated
+    odom_pub_.publish(odom);
+  }
+  if (!update.success && last_state_ != TrackingState::Lost) NODELET_WARN("tracking LOST: %s", r.message.c_str());
+  if (update.success && last_state_ == TrackingState::Lost)
+    NODELET_INFO("tracking recovered against keyframe %d", update.matched_keyframe_id);
+
+  RegistrationStatus status;
+  status.header.stamp = pending.stamp;
+  status.header.frame_id = pending.frame_id;
+  status.success = update.success;
+  status.state = toStatusState(update.state);
+  status.message = r.message;
+  status.front_end = r.front_end.empty() ? options_.registration.method : r.front_end;
+  status.inliers = r.inliers;
+  status.inlier_ratio = static_cast<float>(r.inlier_ratio);
+  status.overlap = static_cast<float>(r.overlap);
+  fillTimings(r.timings, status.stage_names, status.stage_seconds);
+  status.keyframe_id = static_cast<uint32_t>(std::max(update.keyframe_id, 0));
+  status.latency_seconds = static_cast<float>((ros::Time::now() - pending.stamp).toSec());
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++processed_;
+    last_state_ = update.state;
+    last_latency_ = status.latency_seconds;
+    last_problem_ = update.success ? "" : r.message;
+    status.frames_received = received_;
+    status.frames_processed = processed_;
+    status.frames_dropped = dropped_;
+    status.frames_rejected = rejected_;
+  }
+  status_pub_.publish(status);
+
+  const bool matched = update.matched_keyframe_id >= 0 && !r.correspondences.empty();
+  if (matched && correspondences_pub_.getNumSubscribers() > 0) {
+    std_msgs::Header header;
+    header.stamp = pending.stamp;
+    header.frame_id = "keyframe_" + std::to_string(update.matched_keyframe_id);
+    correspondences_pub_.publish(toCorrespondenceArray(r, header, pending.frame_id));
+  }
+  if (matched && update.success && markers_pub_.getNumSubscribers() > 0) {
+    const Eigen::Vector3d offset(options_.marker_target_offset[0], options_.marker_target_offset[1],
+                                 options_.marker_target_offset[2]);
+    markers_pub_.publish(toCorrespondenceMarkers(r, update.T_odom_frame, update.T_odom_matched, options_.odom_frame_id,
+                                                 pending.stamp, offset));
+  }
+  if (update.success && cloud_pub_.getNumSubscribers() > 0)
+    cloud_pub_.publish(toCloudMsg(prepared.coarse, update.T_odom_frame, options_.odom_frame_id, pending.stamp));
+}
+
+void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::string& message, bool rejected) {
+  RegistrationStatus status;
+  status.header.stamp = stamp;
+  status.success = false;
+  status.front_end = options_.registration.method;
+  status.message = message;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    if (rejected) ++rejected_;
+    last_problem_ = message;
+    status.state = toStatusState(last_state_);
+    status.frames_received = received_;
+    status.frames_processed = processed_;
+    status.frames_dropped = dropped_;
+    status.frames_rejected = rejected_;
+  }
+  status.keyframe_id = static_cast<uint32_t>(std::max(tracker_->currentKeyframeId(), 0));
+  status_pub_.publish(status);
+}
+
+bool RegistrationNodelet::addKeyframe(AddKeyframe::Request&, AddKeyframe::Response& res) {
+  std::shared_ptr<const cmhanet::RgbdFrame> frame;
+  {
+    std::lock_guard<std::mutex> lock(pending_mutex_);
+    frame = latest_frame_;
+  }
+  if (!frame) {
+    res.success = false;
+    res.message = "no synchronised frame received yet (see ~status and the diagnostics for why)";
+    return true;
+  }
+  try {
+    Keyframe keyframe;
+    keyframe.stamp = frame->stamp;
+    keyframe.frame_id = frame->frame_id;
+    keyframe.frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_->prepare(*frame));
+    res.id = static_cast<uint32_t>(store_->add(keyframe));
+    res.stamp = ros::Time(frame->stamp);
+    res.frame_id = frame->frame_id;
+    res.success = true;
+    res.message = "stored keyframe " + std::to_string(res.id) + " (" + std::to_string(store_->size()) + " in store)";
+  } catch (const cmhanet::InputError& e) {
+    res.success = false;
+    res.message = std::string("latest frame cannot be a keyframe: ") + e.what();
+  }
+  return true;
+}
+
+bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Response& res) {
+  const auto source = store_->get(static_cast<int>(req.source_id));
+  const auto target = store_->get(static_cast<int>(req.target_id));
+  res.success = false;
+  if (!source || !target) {
+    res.message = "unknown keyframe id " + std::to_string(!source ? req.source_id : req.target_id) + " (" +
+                  std::to_string(store_->size()) + " keyframes in store; ids come from ~add_keyframe or ~status)";
+    return true;
+  }
+  if (!req.method.empty() && req.method != options_.registration.method) {
+    res.message =
+        "method '" + req.method + "' is not available in this node (front end: " + options_.registration.method + ")";
+    return true;
+  }
+  const Eigen::Matrix4d guess = fromTransformMsg(req.initial_guess);
+  const cmhanet::RegistrationResult r =
+      registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr);
+  res.success = r.success;
+  res.message = r.message;
+  res.transform = toTransformMsg(r.T_target_source);
+  for (int k = 0; k < 36; ++k) res.covariance[k] = r.covariance(k / 6, k % 6);
+  res.inliers = r.inliers;
+  res.inlier_ratio = static_cast<float>(r.inlier_ratio);
+  res.overlap = static_cast<float>(r.overlap);
+  fillTimings(r.timings, res.stage_names, res.stage_seconds);
+  std_msgs::Header header;
+  header.stamp = ros::Time(target->stamp);
+  header.frame_id = "keyframe_" + std::to_string(target->id);
+  res.correspondences = toCorrespondenceArray(r, header, "keyframe_" + std::to_string(source->id));
+  return true;
+}
+
+bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  {
+    std::lock_guard<std::mutex> lock(tracker_mutex_);
+    tracker_->reset();
+    store_->clear();
+  }
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    last_state_ = TrackingState::Initializing;
+  }
+  res.success = true;
+  res.message = "keyframes cleared; the next frame is the new odometry origin";
+  return true;
+}
+
+void RegistrationNodelet::onWatchdog(const ros::TimerEvent& event) {
+  const double dt = std::max(1e-3, (event.current_real - event.last_real).toSec());
+  const InputMonitor::Window window = monitor_.takeWindow();
+  std::string explanation;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    input_rates_.clear();
+    for (const auto& topic : input_topics_)
+      input_rates_[topic] = window.counts.count(topic) ? window.counts.at(topic) / dt : 0.0;
+    silent_seconds_ = window.synchronised > 0 ? 0.0 : silent_seconds_ + dt;
+    if (silent_seconds_ >= options_.warn_period) {
+      explanation =
+          InputMonitor::explainNoSync(window, input_topics_, options_.approx_sync, options_.approx_sync_max_interval);
+      last_problem_ = explanation;
+      silent_seconds_ = 0.0;
+    }
+  }
+  if (!explanation.empty()) {
+    NODELET_WARN("%s", explanation.c_str());
+    publishFailure(ros::Time::now(), explanation, false);
+  }
+  updater_->update();
+}
+
+void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  if (!last_problem_.empty())
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, last_problem_);
+  else
+    status.summary(diagnostic_msgs::DiagnosticStatus::OK, toString(last_state_));
+  for (const auto& [topic, rate] : input_rates_) status.add(topic + " rate (Hz)", rate);
+  status.add("rgb - depth stamp offset (s)", last_stamp_offset_);
+  status.add("latency, stamp to tf (s)", last_latency_);
+  status.add("frames received", received_);
+  status.add("frames processed", processed_);
+  status.add("frames dropped (newest-frame policy)", dropped_);
+  status.add("frames rejected (bad input)", rejected_);
+  status.add("front end", options_.registration.method);
+  status.add("model file", options_.model.empty() ? std::string("none") : options_.model);
+  status.add("keyframes", store_->size());
+}
+
+}  // namespace cmhanet_ros
+
+PLUGINLIB_EXPORT_CLASS(cmhanet_ros::RegistrationNodelet, nodelet::Nodelet)

@@ -1,0 +1,141 @@
+#include "cmhanet_ros/ros_output.hpp"
+
+#include <pcl/point_cloud.h>
+#include <pcl/point_types.h>
+#include <pcl_conversions/pcl_conversions.h>
+
+#include <Eigen/Geometry>
+#include <algorithm>
+
+namespace cmhanet_ros {
+
+geometry_msgs::Transform toTransformMsg(const Eigen::Matrix4d& T) {
+  geometry_msgs::Transform msg;
+  msg.translation.x = T(0, 3);
+  msg.translation.y = T(1, 3);
+  msg.translation.z = T(2, 3);
+  const Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
+  msg.rotation.x = q.x();
+  msg.rotation.y = q.y();
+  msg.rotation.z = q.z();
+  msg.rotation.w = q.w();
+  return msg;
+}
+
+Eigen::Matrix4d fromTransformMsg(const geometry_msgs::Transform& msg) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  Eigen::Quaterniond q(msg.rotation.w, msg.rotation.x, msg.rotation.y, msg.rotation.z);
+  if (q.norm() < 1e-9) q = Eigen::Quaterniond::Identity();  // an all-zero message means "no rotation"
+  T.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
+  T.topRightCorner<3, 1>() << msg.translation.x, msg.translation.y, msg.translation.z;
+  return T;
+}
+
+void fillTimings(const std::vector<cmhanet::StageTiming>& timings, std::vector<std::string>& names,
+                 std::vector<float>& seconds) {
+  names.clear();
+  seconds.clear();
+  for (const auto& t : timings) {
+    names.push_back(t.stage);
+    seconds.push_back(static_cast<float>(t.seconds));
+  }
+}
+
+namespace {
+
+geometry_msgs::Point toPoint(const Eigen::Vector3d& p) {
+  geometry_msgs::Point msg;
+  msg.x = p.x();
+  msg.y = p.y();
+  msg.z = p.z();
+  return msg;
+}
+
+std::vector<bool> inlierMask(const cmhanet::RegistrationResult& result) {
+  std::vector<bool> mask(result.correspondences.size(), false);
+  for (int k : result.inlier_indices) mask[k] = true;
+  return mask;
+}
+
+}  // namespace
+
+CorrespondenceArray toCorrespondenceArray(const cmhanet::RegistrationResult& result, const std_msgs::Header& header,
+                                          const std::string& source_frame_id) {
+  CorrespondenceArray msg;
+  msg.header = header;
+  msg.source_frame_id = source_frame_id;
+  const auto inlier = inlierMask(result);
+  msg.correspondences.reserve(result.correspondences.size());
+  for (size_t k = 0; k < result.correspondences.size(); ++k) {
+    const auto& c = result.correspondences[k];
+    Correspondence m;
+    m.source = toPoint(c.source.cast<double>());
+    m.target = toPoint(c.target.cast<double>());
+    m.weight = c.weight;
+    m.group = c.group;
+    m.inlier = inlier[k];
+    msg.correspondences.push_back(m);
+  }
+  return msg;
+}
+
+visualization_msgs::MarkerArray toCorrespondenceMarkers(const cmhanet::RegistrationResult& result,
+                                                        const Eigen::Matrix4d& T_odom_source,
+                                                        const Eigen::Matrix4d& T_odom_target,
+                                                        const std::string& frame_id, const ros::Time& stamp,
+                                                        const Eigen::Vector3d& target_offset) {
+  visualization_msgs::MarkerArray markers;
+  const auto inlier = inlierMask(result);
+  for (const bool inliers : {true, false}) {
+    visualization_msgs::Marker m;
+    m.header.frame_id = frame_id;
+    m.header.stamp = stamp;
+    m.ns = inliers ? "inliers" : "outliers";
+    m.id = 0;
+    m.type = visualization_msgs::Marker::LINE_LIST;
+    m.action = visualization_msgs::Marker::ADD;
+    m.pose.orientation.w = 1.0;
+    m.scale.x = 0.003;
+    m.color.r = inliers ? 0.1f : 0.9f;
+    m.color.g = inliers ? 0.9f : 0.1f;
+    m.color.b = 0.1f;
+    m.color.a = 0.8f;
+    for (size_t k = 0; k < result.correspondences.size(); ++k) {
+      if (inlier[k] != inliers) continue;
+      const auto& c = result.correspondences[k];
+      const Eigen::Vector3d s = (T_odom_source * c.source.cast<double>().homogeneous()).head<3>();
+      const Eigen::Vector3d t = (T_odom_target * c.target.cast<double>().homogeneous()).head<3>() + target_offset;
+      m.points.push_back(toPoint(s));
+      m.points.push_back(toPoint(t));
+    }
+    // An empty LINE_LIST makes RViz complain; DELETE clears the old one instead.
+    if (m.points.empty()) m.action = visualization_msgs::Marker::DELETE;
+    markers.markers.push_back(m);
+  }
+  return markers;
+}
+
+sensor_msgs::PointCloud2 toCloudMsg(const cmhanet::PointCloud& cloud, const Eigen::Matrix4d& T,
+                                    const std::string& frame_id, const ros::Time& stamp) {
+  pcl::PointCloud<pcl::PointXYZRGB> out;
+  out.resize(cloud.size());
+  const cmhanet::Points moved = cmhanet::transformPoints(cloud.points, T);
+  for (Eigen::Index i = 0; i < cloud.size(); ++i) {
+    auto& p = out[i];
+    p.getVector3fMap() = moved.row(i).transpose();
+    if (cloud.hasColors()) {
+      p.r = static_cast<uint8_t>(std::clamp(cloud.colors(i, 0) * 255.f, 0.f, 255.f));
+      p.g = static_cast<uint8_t>(std::clamp(cloud.colors(i, 1) * 255.f, 0.f, 255.f));
+      p.b = static_cast<uint8_t>(std::clamp(cloud.colors(i, 2) * 255.f, 0.f, 255.f));
+    } else {
+      p.r = p.g = p.b = 200;
+    }
+  }
+  sensor_msgs::PointCloud2 msg;
+  pcl::toROSMsg(out, msg);
+  msg.header.frame_id = frame_id;
+  msg.header.stamp = stamp;
+  return msg;
+}
+
+}  // namespace cmhanet_ros

@@ -1,0 +1,134 @@
+#include <gtest/gtest.h>
+#include <sensor_msgs/image_encodings.h>
+#include <sensor_msgs/point_cloud2_iterator.h>
+
+#include <opencv2/imgproc.hpp>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet_ros/frame_conversion.hpp"
+#include "cmhanet_ros/input_monitor.hpp"
+#include "cmhanet_ros/ros_output.hpp"
+#include "test_helpers.hpp"
+
+using namespace cmhanet_ros;
+
+namespace {
+
+sensor_msgs::Image imageMsg(const cv::Mat& m, const std::string& encoding) {
+  sensor_msgs::Image msg;
+  msg.width = m.cols;
+  msg.height = m.rows;
+  msg.encoding = encoding;
+  msg.step = static_cast<uint32_t>(m.step);
+  msg.data.assign(m.datastart, m.dataend);
+  msg.header.frame_id = "cam";
+  return msg;
+}
+
+sensor_msgs::CameraInfo infoMsg(double fx, int width = 640, int height = 480) {
+  sensor_msgs::CameraInfo info;
+  info.width = width;
+  info.height = height;
+  info.K = {fx, 0, 320, 0, fx, 240, 0, 0, 1};
+  return info;
+}
+
+struct Msgs {
+  sensor_msgs::Image rgb, depth;
+};
+
+Msgs shippedMsgs() {
+  const cmhanet::RgbdFrame f = cmhanet::test::shippedFrame(100);
+  return {imageMsg(f.color, "rgb8"), imageMsg(f.depth, "16UC1")};
+}
+
+template <typename F>
+std::string errorField(F&& f) {
+  try {
+    f();
+  } catch (const cmhanet::InputError& e) {
+    return e.field();
+  }
+  return "(no error)";
+}
+
+}  // namespace
+
+TEST(FrameConversion, ShippedFrameRoundTrips) {
+  const Msgs m = shippedMsgs();
+  const cmhanet::RgbdFrame f = toRgbdFrame(m.rgb, infoMsg(585), m.depth);
+  EXPECT_EQ(f.depth.type(), CV_16UC1);
+  EXPECT_EQ(f.depth.at<uint16_t>(300, 400), 2187);
+  EXPECT_DOUBLE_EQ(f.depth_intrinsics.fx, 585);
+  EXPECT_EQ(f.frame_id, "cam");
+  // bgr8 is converted to RGB.
+  cv::Mat bgr;
+  cv::cvtColor(cmhanet::test::shippedFrame(100).color, bgr, cv::COLOR_RGB2BGR);
+  const cmhanet::RgbdFrame g = toRgbdFrame(imageMsg(bgr, "bgr8"), infoMsg(585), m.depth);
+  EXPECT_EQ(cv::norm(f.color, g.color, cv::NORM_INF), 0);
+}
+
+TEST(FrameConversion, BadInputNamesTopicAndField) {
+  const Msgs m = shippedMsgs();
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), imageMsg(cv::Mat(480, 640, CV_8UC3), "rgb8")); }),
+            "depth/image.encoding");
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(0), m.depth); }), "rgb/camera_info.K");
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585, 320, 240), m.depth); }), "rgb/camera_info");
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), sensor_msgs::Image{}); }), "depth/image");
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), imageMsg(cv::Mat(240, 320, CV_16UC1), "16UC1")); }),
+            "depth/image");
+  EXPECT_EQ(errorField([&] { toRgbdFrame(imageMsg(cv::Mat(480, 640, CV_16UC3), "rgb16"), infoMsg(585), m.depth); }),
+            "rgb/image.encoding");
+}
+
+TEST(FrameConversion, OrganizedCloudGivesDepth) {
+  const Msgs m = shippedMsgs();
+  sensor_msgs::PointCloud2 cloud;
+  cloud.header.frame_id = "cam";
+  sensor_msgs::PointCloud2Modifier modifier(cloud);
+  modifier.setPointCloud2FieldsByString(1, "xyz");
+  cloud.height = 480;
+  cloud.width = 640;
+  modifier.resize(640 * 480);
+  cloud.height = 480;
+  cloud.width = 640;
+  sensor_msgs::PointCloud2Iterator<float> z(cloud, "z");
+  for (int i = 0; i < 640 * 480; ++i, ++z) *z = i == 300 * 640 + 400 ? 2.187f : std::nanf("");
+  const cmhanet::RgbdFrame f = toRgbdFrame(m.rgb, infoMsg(585), cloud);
+  EXPECT_FLOAT_EQ(f.depth.at<float>(300, 400), 2.187f);
+  EXPECT_EQ(f.depth.at<float>(0, 0), 0.f);  // NaN -> invalid
+  cloud.height = 1;
+  cloud.width = 640 * 480;
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), cloud); }), "cloud");
+}
+
+TEST(InputMonitor, ExplainsWhySyncNeverFires) {
+  const std::vector<std::string> topics{"rgb/image", "rgb/camera_info", "depth/image"};
+  InputMonitor::Window w;
+  EXPECT_NE(InputMonitor::explainNoSync(w, topics, true, 0.02).find("no message on any input"), std::string::npos);
+  w.counts = {{"rgb/image", 30}, {"depth/image", 30}};
+  const std::string missing = InputMonitor::explainNoSync(w, topics, true, 0.02);
+  EXPECT_NE(missing.find("rgb/camera_info receives nothing"), std::string::npos) << missing;
+  w.counts["rgb/camera_info"] = 30;
+  w.last_stamp = {{"rgb/image", 10.0}, {"rgb/camera_info", 10.0}, {"depth/image", 10.5}};
+  EXPECT_NE(InputMonitor::explainNoSync(w, topics, false, 0.02).find("approx_sync:=true"), std::string::npos);
+  EXPECT_NE(InputMonitor::explainNoSync(w, topics, true, 0.02).find("0.5 s"), std::string::npos);
+  w.synchronised = 1;
+  EXPECT_TRUE(InputMonitor::explainNoSync(w, topics, true, 0.02).empty());
+}
+
+TEST(RosOutput, TransformRoundTripAndMarkers) {
+  const Eigen::Matrix4d T = cmhanet::test::makeTransform(30, {1, 2, 3}, {0.1, -0.2, 0.3});
+  EXPECT_TRUE(fromTransformMsg(toTransformMsg(T)).isApprox(T, 1e-9));
+  cmhanet::RegistrationResult r;
+  r.correspondences.resize(3);
+  r.inlier_indices = {0, 2};
+  const auto markers = toCorrespondenceMarkers(r, T, Eigen::Matrix4d::Identity(), "odom", ros::Time(1), {0, 0, 1});
+  ASSERT_EQ(markers.markers.size(), 2u);
+  EXPECT_EQ(markers.markers[0].points.size(), 4u);  // 2 inliers x 2 ends
+  EXPECT_EQ(markers.markers[1].points.size(), 2u);
+  EXPECT_DOUBLE_EQ(markers.markers[0].points[1].z, 1.0);  // target end shifted by the offset
+  const auto array = toCorrespondenceArray(r, std_msgs::Header{}, "cam");
+  EXPECT_TRUE(array.correspondences[0].inlier);
+  EXPECT_FALSE(array.correspondences[1].inlier);
+}

@@ -1,0 +1,122 @@
+#!/usr/bin/python3
+"""rostest (e): wrong encodings, missing camera_info, empty depth and unknown
+keyframe ids leave the node alive with a status that says why."""
+import os
+import sys
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from cmhanet_ros.msg import RegistrationStatus
+from cmhanet_ros.srv import AddKeyframe, Register
+from sensor_msgs.msg import CameraInfo, Image
+
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
+sys.path.insert(0, os.path.join(ROOT, "scripts"))
+from make_bag import image_msg, info_msg  # noqa: E402
+from PIL import Image as PilImage  # noqa: E402
+
+DATA = os.path.join(ROOT, "test", "data")
+
+
+def shipped(number):
+    base = os.path.join(DATA, f"frame-{number:06d}")
+    rgb = np.asarray(PilImage.open(base + ".color.jpg").convert("RGB"))
+    depth = np.asarray(PilImage.open(base + ".depth.png")).astype("<u2")
+    return rgb, depth, np.loadtxt(os.path.join(DATA, "camera-intrinsics.txt"))
+
+
+class BadInput(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_bad_input")
+        cls.statuses = []
+        rospy.Subscriber("/cmhanet/status", RegistrationStatus, cls.statuses.append, queue_size=100)
+        cls.rgb = rospy.Publisher("/rgb/image", Image, queue_size=5)
+        cls.info = rospy.Publisher("/rgb/camera_info", CameraInfo, queue_size=5)
+        cls.depth = rospy.Publisher("/depth/image", Image, queue_size=5)
+        rospy.wait_for_service("/cmhanet/add_keyframe", timeout=60)
+        deadline = time.time() + 30
+        while time.time() < deadline and cls.depth.get_num_connections() == 0:
+            time.sleep(0.1)
+        cls.frames = {n: shipped(n) for n in (100, 110)}
+
+    def send(self, rgb, depth, K=None, send_info=True):
+        stamp = rospy.Time.now()
+        if send_info:
+            K = self.frames[100][2] if K is None else K
+            self.info.publish(info_msg(K, rgb.width, rgb.height, stamp))
+        rgb.header.stamp = depth.header.stamp = stamp
+        self.rgb.publish(rgb)
+        self.depth.publish(depth)
+
+    def wait_for(self, predicate, timeout=30.0):
+        deadline = time.time() + timeout
+        while time.time() < deadline:
+            for s in list(self.statuses):
+                if predicate(s):
+                    return s
+            time.sleep(0.05)
+        self.fail("no matching status; last: " + "; ".join(s.message for s in self.statuses[-3:]))
+
+    def good(self, number):
+        rgb, depth, _ = self.frames[number]
+        return image_msg(rgb, "rgb8", rospy.Time.now()), image_msg(depth, "16UC1", rospy.Time.now())
+
+    def test_1_wrong_depth_encoding(self):
+        rgb, _ = self.good(100)
+        wrong = image_msg(self.frames[100][0], "rgb8", rospy.Time.now())  # colour sent as depth
+        self.statuses.clear()
+        self.send(rgb, wrong)
+        s = self.wait_for(lambda s: "depth/image.encoding" in s.message)
+        self.assertFalse(s.success)
+        self.assertIn("16UC1", s.message)
+        self.assertGreaterEqual(s.frames_rejected, 1)
+
+    def test_2_empty_depth(self):
+        rgb, _ = self.good(100)
+        zeros = image_msg(np.zeros((480, 640), "<u2"), "16UC1", rospy.Time.now())
+        self.statuses.clear()
+        self.send(rgb, zeros)
+        s = self.wait_for(lambda s: "no valid pixel" in s.message)
+        self.assertFalse(s.success)
+
+    def test_3_uncalibrated_camera_info(self):
+        rgb, depth = self.good(100)
+        self.statuses.clear()
+        self.send(rgb, depth, K=np.zeros((3, 3)))
+        s = self.wait_for(lambda s: "rgb/camera_info.K" in s.message)
+        self.assertIn("not calibrated", s.message)
+
+    def test_4_missing_camera_info(self):
+        self.statuses.clear()
+        deadline = time.time() + 6.0  # warn_period is 2 s
+        while time.time() < deadline:
+            rgb, depth = self.good(100)
+            self.send(rgb, depth, send_info=False)
+            time.sleep(0.1)
+        s = self.wait_for(lambda s: "rgb/camera_info" in s.message and "nothing" in s.message, timeout=10)
+        self.assertFalse(s.success)
+
+    def test_5_unknown_keyframe_id(self):
+        register = rospy.ServiceProxy("/cmhanet/register", Register)
+        res = register(source_id=12345, target_id=0)
+        self.assertFalse(res.success)
+        self.assertIn("unknown keyframe id", res.message)
+
+    def test_6_still_registers_good_frames(self):
+        self.statuses.clear()
+        for number in (100, 110):
+            rgb, depth = self.good(number)
+            self.send(rgb, depth)
+            time.sleep(1.5)  # let the worker take each frame (newest-frame policy)
+        s = self.wait_for(lambda s: s.success and s.inliers > 0, timeout=30)
+        self.assertEqual(s.state, RegistrationStatus.TRACKING)
+        add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
+        self.assertTrue(add().success)
+
+
+if __name__ == "__main__":
+    rostest.rosrun("cmhanet_ros", "bad_input", BadInput)

@@ -1,0 +1,147 @@
+#!/usr/bin/python3
+"""rostest on the shipped bag: (a) tf odom -> camera for the replayed frames,
+(b) trajectory error against the ground truth in the bag, (c) ~register between
+two keyframes, (d) the nodelet in a manager shared with another nodelet, fed by it."""
+import os
+import sys
+import threading
+import time
+import unittest
+
+import numpy as np
+import rospy
+import rostest
+from cmhanet_ros.msg import RegistrationStatus
+from cmhanet_ros.srv import AddKeyframe, Register
+from sensor_msgs.msg import Image
+from tf2_msgs.msg import TFMessage
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from trajectory import errors_against_truth, matrix, rotation_deg  # noqa: E402
+
+CAMERA = "camera_rgb_optical_frame"
+# Registration of the shipped pairs (make demo: cmhanet_bench on test/data/pairs.txt)
+# has a median error of 0.5 deg / 1.3 cm, 1-3 cm / 1-2.5 deg at 10-40 frame gaps and
+# at most 2.6 deg / 6.8 cm at 60; Open3D's ICP lands on the same poses (bench/peers.py),
+# so this is the ground truth's own offset, not noise. Over this 80-frame run the
+# keyframe chain spans a few such steps.
+MAX_TRANSLATION_M = 0.08
+# Bag layout (scripts/make_bag.py): frame k of the shipped run at 1000 + k / 30 s.
+BAG_START, BAG_RATE = 1000.0, 30.0
+# ~register is checked on frames ~160 and ~168, where ICP and the ground truth agree to
+# 0.1-0.3 deg (frames 120-135 carry a 1.5 deg ground-truth offset, see above).
+KEYFRAME_INDICES = (60, 68)
+MAX_ROTATION_DEG = 4.0
+
+
+class Replay(unittest.TestCase):
+    @classmethod
+    def setUpClass(cls):
+        rospy.init_node("test_replay")
+        cls.lock = threading.Lock()
+        cls.odom, cls.odom_cloud, cls.truth = {}, {}, {}
+        cls.status, cls.status_cloud = [], []
+        cls.last_image = None
+        rospy.Subscriber("/tf", TFMessage, cls.on_tf, queue_size=100)
+        rospy.Subscriber("/cmhanet/status", RegistrationStatus, lambda m: cls.status.append(m), queue_size=100)
+        rospy.Subscriber("/cmhanet_cloud/status", RegistrationStatus, lambda m: cls.status_cloud.append(m),
+                         queue_size=100)
+        rospy.Subscriber("/camera/rgb/image_raw", Image, cls.on_image, queue_size=1)
+        cls.keyframes = cls.take_keyframes()
+        cls.wait_for_end()
+
+    @classmethod
+    def on_tf(cls, msg):
+        with cls.lock:
+            for t in msg.transforms:
+                stamp = round(t.header.stamp.to_sec(), 4)
+                if t.header.frame_id == "odom" and t.child_frame_id == CAMERA:
+                    cls.odom[stamp] = matrix(t.transform)
+                elif t.header.frame_id == "odom_cloud" and t.child_frame_id == "camera_cloud":
+                    cls.odom_cloud[stamp] = matrix(t.transform)
+                elif t.header.frame_id == "gt_world":
+                    cls.truth[stamp] = matrix(t.transform)
+
+    @classmethod
+    def on_image(cls, msg):
+        cls.last_image = time.time()
+        cls.last_index = round((msg.header.stamp.to_sec() - BAG_START) * BAG_RATE)
+
+    @classmethod
+    def take_keyframes(cls):
+        rospy.wait_for_service("/cmhanet/add_keyframe", timeout=60)
+        add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
+        keyframes = []
+        for index in KEYFRAME_INDICES:
+            deadline = time.time() + 60
+            while time.time() < deadline and getattr(cls, "last_index", -1) < index:
+                time.sleep(0.005)
+            keyframes.append(add())  # the latest synchronised frame: this one or the next
+        return keyframes
+
+    @classmethod
+    def wait_for_end(cls):
+        deadline = time.time() + 120
+        while time.time() < deadline:
+            if cls.last_image is not None and time.time() - cls.last_image > 4.0:
+                return
+            time.sleep(0.2)
+
+    def test_a_tf_is_published_for_replayed_frames(self):
+        self.assertGreaterEqual(len(self.odom), 5, "too few odom -> camera transforms")
+        truth_stamps = set(self.truth)
+        self.assertTrue(set(self.odom) <= truth_stamps, "tf stamps must be the frames' stamps")
+        self.assertGreaterEqual(sum(s.success for s in self.status), 5)
+
+    def test_b_trajectory_error_within_tolerance(self):
+        errors = errors_against_truth(self.odom, self.truth)
+        self.assertGreaterEqual(len(errors), 5)
+        worst_rot = max(e[1] for e in errors)
+        worst_trans = max(e[2] for e in errors)
+        rospy.loginfo("trajectory: %d poses, worst %.2f deg / %.3f m", len(errors), worst_rot, worst_trans)
+        self.assertLess(worst_trans, MAX_TRANSLATION_M)
+        self.assertLess(worst_rot, MAX_ROTATION_DEG)
+        # The camera moved: a node that publishes identity would not pass.
+        path = max(np.linalg.norm((np.linalg.inv(self.truth[min(self.odom)]) @ self.truth[s])[:3, 3])
+                   for s in self.odom)
+        self.assertGreater(path, 0.05)
+
+    def test_c_register_between_keyframes(self):
+        first, second = self.keyframes
+        self.assertTrue(first.success and second.success, first.message + second.message)
+        self.assertNotEqual(first.stamp, second.stamp)
+        register = rospy.ServiceProxy("/cmhanet/register", Register)
+        res = register(source_id=second.id, target_id=first.id)
+        self.assertTrue(res.success, res.message)
+        s, t = round(second.stamp.to_sec(), 4), round(first.stamp.to_sec(), 4)
+        truth = np.linalg.inv(self.truth[t]) @ self.truth[s]
+        delta = np.linalg.inv(truth) @ matrix(res.transform)
+        self.assertLess(rotation_deg(delta), 2.0)
+        self.assertLess(np.linalg.norm(delta[:3, 3]), 0.05)
+        self.assertEqual(len(res.covariance), 36)
+        self.assertGreater(len(res.correspondences.correspondences), res.inliers - 1)
+        self.assertGreater(res.inliers, 0)
+        unknown = register(source_id=999, target_id=first.id)
+        self.assertFalse(unknown.success)
+        self.assertIn("unknown keyframe id 999", unknown.message)
+
+    def test_d_cloud_input_from_a_nodelet_in_the_same_manager(self):
+        tracked = [s for s in self.status_cloud if s.success]
+        self.assertGreaterEqual(len(tracked), 3, "the cloud-fed nodelet did not track")
+        errors = errors_against_truth(self.odom_cloud, self.truth)
+        self.assertGreaterEqual(len(errors), 3)
+        self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
+
+    def test_e_status_reports_counts_and_timings(self):
+        last = self.status[-1]
+        self.assertGreater(last.frames_processed, 0)
+        self.assertGreaterEqual(last.frames_received, last.frames_processed)
+        self.assertEqual(last.frames_rejected, 0)
+        timed = [s for s in self.status if s.stage_names]
+        self.assertTrue(timed)
+        self.assertIn("fpfh", timed[-1].stage_names)
+        self.assertEqual(len(timed[-1].stage_names), len(timed[-1].stage_seconds))
+
+
+if __name__ == "__main__":
+    rostest.rosrun("cmhanet_ros", "replay", Replay)
