@@ -22,3 +22,5 @@ echo "pairs: $pairs ($(wc -l <"$pairs") pairs), frames: $frames, threads: $threa
 OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
   --threads "$threads" --json "$out/open3d.json" >/dev/null
 /usr/bin/python3 "$root/bench/compare.py" "$out/classical.json" "$out/open3d.json"
+echo
+"$root/bench/replay_bench.sh"

@@ -13,12 +13,13 @@
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
   <arg name="rviz" default="false"/>
   <arg name="node_name" default="cmhanet"/>
+  <arg name="output" default="screen" doc="screen or log"/>
 
   <node unless="$(arg external_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="screen"/>
+        output="$(arg output)"/>
 
   <node pkg="nodelet" type="nodelet" name="$(arg node_name)"
-        args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="screen">
+        args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="$(arg output)">
     <rosparam command="load" file="$(arg config)"/>
     <param name="model" value="$(arg model)"/>
     <param name="subscribe_cloud" value="$(arg subscribe_cloud)"/>

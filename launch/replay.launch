@@ -8,15 +8,23 @@
   <arg name="model" default=""/>
   <arg name="rviz" default="false"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+  <arg name="report" default="false" doc="print errors against the bag's ground truth, then shut down"/>
+  <arg name="report_png" default=""/>
+  <arg name="report_json" default=""/>
+  <arg name="output" default="screen" doc="node output: screen or log"/>
 
   <param name="use_sim_time" value="true"/>
-  <node pkg="rosbag" type="play" name="player" required="true"
-        args="--clock -d $(arg delay) -r $(arg rate) $(arg bag)"/>
+  <!-- Without a report the replay ends with the bag; with one, when the report is written. -->
+  <node pkg="rosbag" type="play" name="player" required="$(eval not arg('report'))"
+        args="--clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
+  <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
+        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)'"/>
 
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>
     <arg name="model" value="$(arg model)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="config" value="$(arg config)"/>
+    <arg name="output" value="$(arg output)"/>
   </include>
 </launch>

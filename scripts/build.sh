@@ -9,6 +9,10 @@ ws="$root/build/ws"
 # builds, and roslib's resource search skips dot-directories, so it never walks
 # back into the package through the symlink.
 mkdir -p "$ws/.src"
+# catkin caches the test environment at the first configure and only lists
+# folders that exist then: make the devel python folder exist, or rostest
+# cannot import this package's messages on a fresh clone.
+mkdir -p "$ws/devel/lib/python3/dist-packages"
 touch "$root/build/CATKIN_IGNORE"
 [ -L "$ws/.src/cmhanet_ros" ] || ln -sfn "$root" "$ws/.src/cmhanet_ros"
 cd "$ws"

@@ -7,6 +7,9 @@ ws="$root/build/ws"
 "$root/scripts/build.sh" all tests
 [ -f "$root/build/test_frames.bag" ] || /usr/bin/python3 "$root/scripts/make_bag.py" --out "$root/build/test_frames.bag"
 cd "$ws"
+set +u  # setup.bash reads unset variables
+source devel/setup.bash
+set -u
 rm -rf build/test_results
 catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
 grep -E "^\[( +OK|  FAILED|  PASSED|==========) " "$root/build/run_tests.log" | grep -vE "OK \]" || true

@@ -73,7 +73,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool addKeyframe(AddKeyframe::Request& req, AddKeyframe::Response& res);
   bool registerKeyframes(Register::Request& req, Register::Response& res);
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
-  void onWatchdog(const ros::TimerEvent& event);
+  void onWatchdog(const ros::WallTimerEvent& event);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
   NodeOptions options_;
@@ -107,7 +107,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   ros::CallbackQueue service_queue_;
   std::unique_ptr<ros::AsyncSpinner> service_spinner_;
   ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_;
-  ros::Timer watchdog_;
+  ros::WallTimer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
 
   // Counters and last figures (status, diagnostics).

@@ -77,7 +77,8 @@ void RegistrationNodelet::onInit() {
   add_keyframe_srv_ = service_nh.advertiseService("add_keyframe", &RegistrationNodelet::addKeyframe, this);
   register_srv_ = service_nh.advertiseService("register", &RegistrationNodelet::registerKeyframes, this);
   reset_srv_ = service_nh.advertiseService("reset", &RegistrationNodelet::reset, this);
-  watchdog_ = service_nh.createTimer(ros::Duration(1.0), &RegistrationNodelet::onWatchdog, this);
+  // Wall time: it must keep explaining even when a replay's /clock is missing or paused.
+  watchdog_ = service_nh.createWallTimer(ros::WallDuration(1.0), &RegistrationNodelet::onWatchdog, this);
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
   updater_->setHardwareID("cmhanet_ros");
   updater_->add("registration", this, &RegistrationNodelet::diagnose);
@@ -380,8 +381,8 @@ bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::
   return true;
 }
 
-void RegistrationNodelet::onWatchdog(const ros::TimerEvent& event) {
-  const double dt = std::max(1e-3, (event.current_real - event.last_real).toSec());
+void RegistrationNodelet::onWatchdog(const ros::WallTimerEvent& event) {
+  const double dt = event.last_real.isZero() ? 1.0 : std::max(1e-3, (event.current_real - event.last_real).toSec());
   const InputMonitor::Window window = monitor_.takeWindow();
   std::string explanation;
   {

@@ -16,7 +16,7 @@ from cmhanet_ros.srv import AddKeyframe, Register
 from sensor_msgs.msg import Image
 from tf2_msgs.msg import TFMessage
 
-sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
 from trajectory import errors_against_truth, matrix, rotation_deg  # noqa: E402
 
 CAMERA = "camera_rgb_optical_frame"

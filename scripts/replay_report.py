@@ -1,0 +1,146 @@
+#!/usr/bin/python3
+"""Watches a bag replay through the node and reports it: per-keyframe errors
+against the ground truth on /tf (gt_world -> gt_camera), a summary (frames
+received / processed / dropped, stamp-to-tf latency median and p95, trajectory
+error), a PNG of estimated against true trajectory, and a JSON for make bench.
+Exits when the replay has been silent for --idle seconds (wall time)."""
+import argparse
+import json
+import os
+import sys
+import threading
+import time
+
+import numpy as np
+import rospy
+from cmhanet_ros.msg import RegistrationStatus
+from tf2_msgs.msg import TFMessage
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from trajectory import errors_against_truth, matrix  # noqa: E402
+
+
+class Report:
+    def __init__(self, args):
+        self.args = args
+        self.lock = threading.Lock()
+        self.estimated, self.truth, self.statuses = {}, {}, []
+        self.last_message = None
+        rospy.Subscriber("/tf", TFMessage, self.on_tf, queue_size=200)
+        rospy.Subscriber(args.status, RegistrationStatus, self.on_status, queue_size=200)
+
+    def on_tf(self, msg):
+        with self.lock:
+            self.last_message = time.time()
+            for t in msg.transforms:
+                stamp = round(t.header.stamp.to_sec(), 4)
+                if t.header.frame_id == self.args.odom_frame:
+                    self.estimated[stamp] = matrix(t.transform)
+                elif t.header.frame_id == "gt_world":
+                    self.truth[stamp] = matrix(t.transform)
+
+    def on_status(self, msg):
+        with self.lock:
+            self.last_message = time.time()
+            self.statuses.append(msg)
+
+    def wait(self):
+        start = time.time()
+        while not rospy.is_shutdown() and time.time() - start < self.args.timeout:
+            with self.lock:
+                quiet = self.last_message is not None and time.time() - self.last_message > self.args.idle
+            if quiet:
+                return
+            time.sleep(0.2)
+
+    def summary(self):
+        tracked = [s for s in self.statuses if s.stage_names]
+        errors = errors_against_truth(self.estimated, self.truth)
+        keyframe_stamps, seen = [], set()
+        for s in tracked:
+            if s.success and s.keyframe_id not in seen:
+                seen.add(s.keyframe_id)
+                keyframe_stamps.append((s.keyframe_id, round(s.header.stamp.to_sec(), 4)))
+        by_stamp = {e[0]: e for e in errors}
+        latencies = np.array([s.latency_seconds for s in tracked if s.success]) if tracked else np.zeros(0)
+        last = self.statuses[-1] if self.statuses else None
+        return {
+            "frames_in_bag": len(self.truth),
+            "frames_received": last.frames_received if last else 0,
+            "frames_processed": last.frames_processed if last else 0,
+            "frames_dropped": last.frames_dropped if last else 0,
+            "frames_rejected": last.frames_rejected if last else 0,
+            "tracked": int(sum(s.success for s in tracked)),
+            "lost": int(sum(not s.success for s in tracked)),
+            "latency_median_s": float(np.median(latencies)) if latencies.size else None,
+            "latency_p95_s": float(np.percentile(latencies, 95)) if latencies.size else None,
+            "ate_rmse_m": float(np.sqrt(np.mean([e[2] ** 2 for e in errors]))) if errors else None,
+            "max_translation_error_m": max((e[2] for e in errors), default=None),
+            "max_rotation_error_deg": max((e[1] for e in errors), default=None),
+            "keyframes": [{"id": k, "stamp": s, "rre_deg": by_stamp[s][1], "rte_m": by_stamp[s][2]}
+                          for k, s in keyframe_stamps if s in by_stamp],
+            "trajectory": [{"stamp": e[0], "rre_deg": e[1], "rte_m": e[2]} for e in errors],
+        }
+
+    def plot(self, path):
+        import matplotlib
+        matplotlib.use("Agg")
+        import matplotlib.pyplot as plt
+        stamps = sorted(set(self.estimated) & set(self.truth))
+        if not stamps:
+            return
+        e0, g0 = np.linalg.inv(self.estimated[stamps[0]]), np.linalg.inv(self.truth[stamps[0]])
+        est = np.array([(e0 @ self.estimated[s])[:3, 3] for s in stamps])
+        gt = np.array([(g0 @ self.truth[s])[:3, 3] for s in stamps])
+        fig, axes = plt.subplots(1, 2, figsize=(10, 4.5))
+        for ax, (a, b, name) in zip(axes, [(0, 2, "x-z (top view)"), (0, 1, "x-y")]):
+            ax.plot(gt[:, a], gt[:, b], "k.-", label="ground truth")
+            ax.plot(est[:, a], est[:, b], "r.-", label="cmhanet_ros")
+            ax.set_title(f"camera path, first frame's camera axes, {name}")
+            ax.set_xlabel("xyz"[a] + " (m)")
+            ax.set_ylabel("xyz"[b] + " (m)")
+            ax.axis("equal")
+            ax.grid(True)
+            ax.legend()
+        fig.tight_layout()
+        fig.savefig(path, dpi=90)
+
+
+def main():
+    parser = argparse.ArgumentParser(description=__doc__)
+    parser.add_argument("--status", default="/cmhanet/status")
+    parser.add_argument("--odom-frame", default="odom")
+    parser.add_argument("--png", default="")
+    parser.add_argument("--json", default="")
+    parser.add_argument("--idle", type=float, default=5.0)
+    parser.add_argument("--timeout", type=float, default=600.0)
+    args = parser.parse_args(rospy.myargv()[1:])
+    rospy.init_node("replay_report")
+    report = Report(args)
+    report.wait()
+    with report.lock:
+        result = report.summary()
+        if args.png:
+            report.plot(args.png)
+    print("\nPer keyframe (error of the estimated pose against ground truth, relative to the first frame):")
+    for k in result["keyframes"]:
+        print(f"  keyframe {k['id']:3d}  stamp {k['stamp']:.3f}  rotation {k['rre_deg']:.2f} deg  "
+              f"translation {k['rte_m']:.3f} m")
+    print(f"\nSummary: {result['frames_in_bag']} frames in the bag, {result['frames_received']} synchronised, "
+          f"{result['frames_processed']} processed, {result['frames_dropped']} dropped by the newest-frame policy, "
+          f"{result['frames_rejected']} rejected; {result['tracked']} tracked, {result['lost']} lost")
+    if result["latency_median_s"] is not None:
+        print(f"stamp-to-tf latency: median {1000 * result['latency_median_s']:.0f} ms, "
+              f"p95 {1000 * result['latency_p95_s']:.0f} ms")
+    if result["ate_rmse_m"] is not None:
+        print(f"trajectory error: RMSE {result['ate_rmse_m']:.3f} m, worst {result['max_translation_error_m']:.3f} m"
+              f" / {result['max_rotation_error_deg']:.2f} deg over {len(result['trajectory'])} poses")
+    if args.png:
+        print(f"trajectory plot: {args.png}")
+    if args.json:
+        with open(args.json, "w") as out:
+            json.dump(result, out, indent=1)
+
+
+if __name__ == "__main__":
+    main()
