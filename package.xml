@@ -38,6 +38,10 @@
   <depend>libpcl-all-dev</depend>
   <depend>libnanoflann-dev</depend>
   <build_depend>nlohmann-json-dev</build_depend>
+  <build_depend>pybind11-dev</build_depend>
+  <exec_depend>python3-torch</exec_depend>
+  <exec_depend>python3-yaml</exec_depend>
+  <exec_depend>python3-tqdm</exec_depend>
   <exec_depend>libopenblas0-pthread</exec_depend>
 
   <test_depend>rostest</test_depend>

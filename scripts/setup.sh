@@ -12,6 +12,7 @@ PACKAGES=(
   librosbag-dev python3-rosbag python3-roslaunch python3-rostest rosbash python3-rosnode python3-rosservice
   python3-rostopic python3-tf2-ros python3-tf2-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs
   python3-std-srvs python3-visualization-msgs python3-diagnostic-msgs python3-pil python3-matplotlib
+  python3-torch libtorch-dev pybind11-dev python3-dev python3-yaml python3-tqdm
   libgtest-dev googletest python3-pytest python3-numpy python3-open3d
 )
 missing=()

@@ -46,6 +46,10 @@ struct RegistrationOptions {
   int threads = 2;
 };
 
+/// Sets both grids and the thresholds that scale with them: RANSAC inliers at
+/// 1.5 x voxel, ICP passes at 2 x and 0.8 x icp_voxel.
+void setVoxelSizes(RegistrationOptions& options, float voxel, float icp_voxel);
+
 /// What a frame costs to prepare once: reusable for any number of pairs (a
 /// keyframe is prepared once, then matched against every new frame).
 struct StageTiming {

@@ -52,6 +52,13 @@ void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTi
   }
 }
 
+void setVoxelSizes(RegistrationOptions& options, float voxel, float icp_voxel) {
+  options.voxel = voxel;
+  options.icp_voxel = icp_voxel;
+  options.ransac.inlier_threshold = 1.5 * voxel;
+  options.icp_distances = {2.0 * icp_voxel, 0.8 * icp_voxel};
+}
+
 double RegistrationResult::totalSeconds() const {
   double total = 0.0;
   for (const auto& t : timings) total += t.seconds;

@@ -25,13 +25,11 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   std::string estimator = cmhanet::toString(r.estimator);
   pnh.param("estimator", estimator, estimator);
   r.estimator = cmhanet::estimatorFromString(estimator);
-  double value = r.voxel;
-  pnh.param("voxel", value, value);
-  r.voxel = static_cast<float>(value);
-  value = r.icp_voxel;
-  pnh.param("icp_voxel", value, value);
-  r.icp_voxel = static_cast<float>(value);
-  value = r.depth.depth_min;
+  double voxel = r.voxel, icp_voxel = r.icp_voxel;
+  pnh.param("voxel", voxel, voxel);
+  pnh.param("icp_voxel", icp_voxel, icp_voxel);
+  cmhanet::setVoxelSizes(r, static_cast<float>(voxel), static_cast<float>(icp_voxel));
+  double value = r.depth.depth_min;
   pnh.param("depth_min", value, value);
   r.depth.depth_min = static_cast<float>(value);
   value = r.depth.depth_max;
@@ -41,8 +39,6 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("threads", r.threads, r.threads);
   pnh.param("min_inliers", r.min_inliers, r.min_inliers);
   pnh.param("min_overlap", r.min_overlap, r.min_overlap);
-  r.ransac.inlier_threshold = 1.5 * r.voxel;
-  r.icp_distances = {2.0 * r.icp_voxel, 0.8 * r.icp_voxel};
 
   auto& t = o.tracker;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);

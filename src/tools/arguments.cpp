@@ -78,15 +78,13 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   RegistrationOptions o;
   o.method = args.text("method", o.method);
   o.estimator = estimatorFromString(args.text("estimator", toString(o.estimator)));
-  o.voxel = static_cast<float>(args.number("voxel", o.voxel));
-  o.icp_voxel = static_cast<float>(args.number("icp-voxel", o.icp_voxel));
+  setVoxelSizes(o, static_cast<float>(args.number("voxel", o.voxel)),
+                static_cast<float>(args.number("icp-voxel", o.icp_voxel)));
   o.depth.depth_min = static_cast<float>(args.number("depth-min", o.depth.depth_min));
   o.depth.depth_max = static_cast<float>(args.number("depth-max", o.depth.depth_max));
   o.threads = args.integer("threads", o.threads);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
-  o.ransac.inlier_threshold = 1.5 * o.voxel;
-  o.icp_distances = {2.0 * o.icp_voxel, 0.8 * o.icp_voxel};
   return o;
 }
 

@@ -1,0 +1,66 @@
+# Every hyper-parameter of CMHANet lives here; export.py embeds this file in
+# the TorchScript model so the C++ runtime never hard-codes one.
+version: 1
+data:
+  frames: ../shared/data/7scenes-redkitchen
+  train_pairs: ../shared/data/pairs/redkitchen-train.txt   # frames 0-699 only
+  min_overlap: 0.1          # pairs below are dropped
+  max_frame: 699            # never read a frame above this (700-999 are validation)
+  held_in_every: 25         # every 25th training pair is held in for periodic validation
+  depth_min: 0.1
+  depth_max: 4.0
+augmentation:
+  source_rotation_deg: 15.0  # random rotation of the source about its camera origin
+  depth_noise: 0.002         # sigma at 1 m, grows with z^2 (Kinect)
+  color_jitter: 0.2          # brightness / contrast
+  drop_patches: 3            # random rectangles of depth set to 0
+  drop_patch_size: 60        # pixels
+pyramid:
+  num_stages: 4
+  voxel: 0.025               # stage 0; stage s uses voxel * 2^s
+  radius_factor: 2.5
+  neighbor_limits: [38, 36, 36, 38]
+  dense_stage: 1             # dense (fine) correspondences on stage 1 points (5 cm)
+image:
+  width: 160                 # network input; features come out at half this size
+  height: 120
+model:
+  kpconv_kernel_points: 15
+  kpconv_sigma: 1.0          # influence radius in voxels of the stage
+  backbone_dims: [16, 32, 64, 128]
+  dense_dim: 32
+  hidden_dim: 64             # superpoint feature / attention width
+  num_heads: 4
+  image_dims: [16, 32, 48]
+  image_dim: 32
+  patch_size: 32             # dense points per superpoint patch
+  rounds: 2                  # hybrid attention rounds (self -> aggregation -> cross)
+  sigma_d: 0.2               # distance embedding scale (m)
+  sigma_a: 15.0              # angle embedding scale (deg)
+  angle_k: 3
+  image_branch: true         # ablation switch: images off
+  hybrid_attention: true     # ablation switch: no attention (backbone features only)
+matching:
+  sinkhorn_iterations: 100
+  superpoint_matches: 128
+  fine_topk: 3
+  fine_confidence: 0.05
+  acceptance_radius: 0.1
+loss:
+  positive_margin: 0.1
+  negative_margin: 1.4
+  log_scale: 24.0
+  positive_overlap: 0.1
+  positive_radius: 0.05      # GT point matches
+  fine_pairs: 64             # GT superpoint pairs per sample for the fine loss
+  cross_modal_weight: 0.5    # lambda
+  temperature: 0.1
+train:
+  learning_rate: 0.001
+  weight_decay: 0.000001
+  lr_decay: 0.95             # per 1000 steps
+  steps: 100000
+  validate_every: 250
+  checkpoint_every: 250
+  threads: 2
+  seed: 1
