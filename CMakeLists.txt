@@ -22,7 +22,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cmhanet_core cmhanet_ros_layer
+  LIBRARIES cmhanet_core cmhanet_model cmhanet_registration cmhanet_ros_layer
   CATKIN_DEPENDS message_runtime std_msgs geometry_msgs ${CMHANET_ROS_DEPS}
 )
 
@@ -40,13 +40,24 @@ add_library(cmhanet_core
   src/core/local_to_global.cpp
   src/core/icp.cpp
   src/core/metrics.cpp
-  src/core/registration.cpp
   src/core/datasets.cpp
   src/core/fragments.cpp
 )
 target_include_directories(cmhanet_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(cmhanet_core PUBLIC ${PCL_DEFINITIONS})
 target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
+
+# ---- model: the CMHANet runtime (libtorch) ----------------------------------
+find_package(Torch REQUIRED)
+find_package(nlohmann_json REQUIRED)
+add_library(cmhanet_model src/model/cmhanet_model.cpp)
+target_include_directories(cmhanet_model PUBLIC include)
+target_compile_options(cmhanet_model PRIVATE ${TORCH_CXX_FLAGS})
+target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
+
+# ---- registration: Registrar over core + model -----------------------------
+add_library(cmhanet_registration src/registration/registration.cpp)
+target_link_libraries(cmhanet_registration PUBLIC cmhanet_core cmhanet_model)
 
 # ---- ros: thin wrapper over the core ----------------------------------------
 add_library(cmhanet_ros_layer
@@ -58,7 +69,7 @@ add_library(cmhanet_ros_layer
   src/ros/node_options.cpp
 )
 target_include_directories(cmhanet_ros_layer PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_core ${catkin_LIBRARIES})
+target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_registration ${catkin_LIBRARIES})
 add_dependencies(cmhanet_ros_layer ${PROJECT_NAME}_generate_messages_cpp)
 
 add_library(cmhanet_nodelets src/ros/registration_nodelet.cpp src/ros/point_cloud_xyzrgb_nodelet.cpp)
@@ -86,10 +97,11 @@ set_target_properties(cmhanet_py PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION})
 
 # ---- tools ------------------------------------------------------------------
-find_package(nlohmann_json REQUIRED)
 add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp)
 target_include_directories(cmhanet_tools_common PUBLIC src/tools)
-target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_core nlohmann_json::nlohmann_json)
+target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_registration nlohmann_json::nlohmann_json)
+target_compile_definitions(cmhanet_tools_common PRIVATE
+  CMHANET_DEFAULT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")
 
 foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
   add_executable(${tool} src/tools/${tool}.cpp)
@@ -97,7 +109,7 @@ foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
-install(TARGETS cmhanet_core
+install(TARGETS cmhanet_core cmhanet_model cmhanet_registration
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/cmhanet/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/cmhanet)
@@ -115,7 +127,7 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_registrar.cpp
   )
   target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
-  target_link_libraries(test_core cmhanet_core gtest_main)
+  target_link_libraries(test_core cmhanet_registration gtest_main)
 
   catkin_add_gtest(test_ros_layer test/gtest/test_tracker.cpp test/gtest/test_ros_layer.cpp)
   target_compile_definitions(test_ros_layer PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")

@@ -41,7 +41,7 @@ model:
   image_branch: true         # ablation switch: images off
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
 matching:
-  sinkhorn_iterations: 100
+  sinkhorn_iterations: 50   # paper: L = 50
   superpoint_matches: 128
   fine_topk: 3
   fine_confidence: 0.05

@@ -3,6 +3,7 @@
 // front end (CMHANet when a model is loaded, else classical FPFH), estimator
 // and refinement, and reports honestly whether it succeeded.
 #include <Eigen/Core>
+#include <memory>
 #include <string>
 #include <vector>
 
@@ -16,6 +17,11 @@
 
 namespace cmhanet {
 
+namespace model {
+class CmhanetModel;
+struct FrameEncoding;
+}  // namespace model
+
 enum class Estimator { Ransac, Lgr, WeightedSvd };
 
 /// Parses "ransac", "lgr", "svd"; throws InputError("estimator", ...) otherwise.
@@ -23,7 +29,9 @@ Estimator estimatorFromString(const std::string& name);
 std::string toString(Estimator estimator);
 
 struct RegistrationOptions {
-  std::string method = "classical";  ///< "classical" (FPFH); "cmhanet" once a model is loaded
+  std::string method = "classical";  ///< "classical" (FPFH) or "cmhanet" (needs model_path)
+  std::string model_path;            ///< TorchScript model for "cmhanet"
+  std::string device = "cpu";        ///< "cpu" or "cuda" for the model
   DepthOptions depth;
   float voxel = 0.05f;                ///< classical front end: features on this grid
   float normal_radius_factor = 2.0f;  ///< normal radius = factor * voxel
@@ -61,10 +69,11 @@ struct StageTiming {
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from);
 
 struct PreparedFrame {
-  PointCloud coarse;  ///< features live here (points + normals)
-  PointCloud fine;    ///< ICP cloud (points + normals)
-  Descriptors descriptors;
-  std::vector<StageTiming> timings;  ///< points, voxel, normals, fpfh
+  PointCloud coarse;                                     ///< features live here (points + normals)
+  PointCloud fine;                                       ///< ICP cloud (points + normals)
+  Descriptors descriptors;                               ///< classical front end
+  std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
+  std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
 
   double prepareSeconds() const;
 };
@@ -87,9 +96,13 @@ struct RegistrationResult {
 
 class Registrar {
  public:
+  /// Loads the model for method "cmhanet": throws model::ModelError when it cannot.
   explicit Registrar(RegistrationOptions options = {});
+  ~Registrar();
 
   const RegistrationOptions& options() const { return options_; }
+  /// The loaded network, or null for the classical front end.
+  const model::CmhanetModel* network() const { return model_.get(); }
 
   /// Back-projects, subsamples and describes a frame. Throws InputError.
   PreparedFrame prepare(const RgbdFrame& frame) const;
@@ -105,8 +118,10 @@ class Registrar {
 
  private:
   EstimateResult estimate(const Correspondences& correspondences) const;
+  PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
   RegistrationOptions options_;
+  std::shared_ptr<const model::CmhanetModel> model_;
 };
 
 }  // namespace cmhanet

@@ -7,8 +7,10 @@ namespace cmhanet::tools {
 
 const char* const kRegistrationUsage =
     "Registration options:\n"
-    "  --method M        classical (FPFH + RANSAC + ICP; default)\n"
-    "  --estimator E     ransac (default), lgr, svd\n"
+    "  --method M        classical (FPFH + RANSAC + ICP; default) or cmhanet (network + LGR + ICP)\n"
+    "  --model FILE      CMHANet TorchScript model (default: the shipped models/cmhanet.pt)\n"
+    "  --device D        cpu (default) or cuda, for the model\n"
+    "  --estimator E     ransac (classical default), lgr (cmhanet default), svd\n"
     "  --voxel V         feature voxel in metres (default 0.05)\n"
     "  --icp-voxel V     ICP voxel in metres (default 0.025)\n"
     "  --depth-min Z     nearest valid depth in metres (default 0.1)\n"
@@ -17,8 +19,8 @@ const char* const kRegistrationUsage =
     "  --no-icp          skip point-to-plane ICP refinement\n"
     "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
 
-const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel",  "icp-voxel",
-                                                 "depth-min", "depth-max", "threads"};
+const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel", "icp-voxel", "depth-min",
+                                                 "depth-max", "threads",   "model", "device"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual"};
 
 std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b) {
@@ -77,7 +79,10 @@ int Arguments::integer(const std::string& name, int fallback) const { return sta
 RegistrationOptions registrationOptions(const Arguments& args) {
   RegistrationOptions o;
   o.method = args.text("method", o.method);
-  o.estimator = estimatorFromString(args.text("estimator", toString(o.estimator)));
+  o.model_path = args.text("model", CMHANET_DEFAULT_MODEL);
+  o.device = args.text("device", o.device);
+  const Estimator fallback = o.method == "cmhanet" ? Estimator::Lgr : o.estimator;
+  o.estimator = estimatorFromString(args.text("estimator", toString(fallback)));
   setVoxelSizes(o, static_cast<float>(args.number("voxel", o.voxel)),
                 static_cast<float>(args.number("icp-voxel", o.icp_voxel)));
   o.depth.depth_min = static_cast<float>(args.number("depth-min", o.depth.depth_min));

@@ -9,6 +9,7 @@
 #include "bench_table.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/voxel_grid.hpp"
 #include "frame_source.hpp"
 
@@ -96,6 +97,9 @@ int main(int argc, char** argv) {
     }
     return 0;
   } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const model::ModelError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }

@@ -7,17 +7,20 @@
 #include "bench_table.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "frame_source.hpp"
 
 using namespace cmhanet;
 
 namespace {
 
-const std::string kUsage = std::string(
-                               "usage: cmhanet_register --frames DIR --source I --target J [--json] [options]\n"
-                               "Registers frame I (source) onto frame J (target) and prints T_target_source.\n"
-                               "DIR holds 7-Scenes/3DMatch frames, a TUM sequence or 3DMatch fragments.\n\n") +
-                           tools::kRegistrationUsage;
+const std::string kUsage =
+    std::string(
+        "usage: cmhanet_register --frames DIR --source I --target J [--json] [--dump DIR] [options]\n"
+        "Registers frame I (source) onto frame J (target) and prints T_target_source.\n"
+        "DIR holds 7-Scenes/3DMatch frames, a TUM sequence or 3DMatch fragments.\n"
+        "--dump DIR (cmhanet): writes source.pt, target.pt, match.pt (torch.load-able).\n\n") +
+    tools::kRegistrationUsage;
 
 nlohmann::json resultJson(const RegistrationResult& r) {
   nlohmann::json j;
@@ -41,7 +44,7 @@ nlohmann::json resultJson(const RegistrationResult& r) {
 
 int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
-                              tools::merged({"frames", "source", "target"}, tools::kRegistrationOptions),
+                              tools::merged({"frames", "source", "target", "dump"}, tools::kRegistrationOptions),
                               tools::merged({"json"}, tools::kRegistrationSwitches));
   try {
     const Registrar registrar(tools::registrationOptions(args));
@@ -51,6 +54,14 @@ int main(int argc, char** argv) {
     source->load(j);
     const PreparedFrame s = source->prepare(i, registrar), t = source->prepare(j, registrar);
     RegistrationResult result = registrar.align(s, t);
+    if (args.has("dump")) {
+      const auto* network = registrar.network();
+      if (!network) throw InputError("dump", "needs --method cmhanet");
+      const std::string dir = args.text("dump", ".");
+      network->dump(*s.encoding, dir + "/source.pt");
+      network->dump(*t.encoding, dir + "/target.pt");
+      network->dumpMatch(*s.encoding, *t.encoding, dir + "/match.pt");
+    }
     std::vector<StageTiming> timings = s.timings;
     accumulateTimings(timings, t.timings);
     accumulateTimings(timings, result.timings);
@@ -82,6 +93,9 @@ int main(int argc, char** argv) {
     }
     return result.success ? 0 : 1;
   } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+    return 2;
+  } catch (const model::ModelError& e) {
     std::cerr << "error: " << e.what() << "\n";
     return 2;
   }

@@ -5,6 +5,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
@@ -66,15 +67,26 @@ double RegistrationResult::totalSeconds() const {
 }
 
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
-  if (options_.method != "classical")
-    throw InputError("method", "'" + options_.method +
-                                   "' needs a CMHANet model, which this build cannot load yet; "
-                                   "use 'classical'");
+  if (options_.method != "classical" && options_.method != "cmhanet")
+    throw InputError("method", "expected classical or cmhanet, got '" + options_.method + "'");
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
+  if (options_.method == "cmhanet") {
+    if (options_.model_path.empty()) throw InputError("model", "method cmhanet needs a model file");
+    model_ = std::make_shared<const model::CmhanetModel>(
+        model::ModelOptions{options_.model_path, options_.device, options_.threads});
+    options_.lgr.acceptance_radius = model_->config().acceptance_radius;
+  }
 }
 
+Registrar::~Registrar() = default;
+
 PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
+  if (model_) throw InputError("method", "cmhanet registers RGB-D frames (it needs the colour image), not clouds");
+  return prepareGeometry(cloud, true);
+}
+
+PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe) const {
   if (cloud.empty()) throw InputError("points", "cloud is empty");
   if (!cloud.points.allFinite()) throw InputError("points", "cloud contains NaN or infinite coordinates");
   PreparedFrame prepared;
@@ -94,17 +106,25 @@ PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
   if (options_.refine_icp)
     prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
   lap("normals");
-  prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
-  lap("fpfh");
+  if (describe) {
+    prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
+    lap("fpfh");
+  }
   return prepared;
 }
 
 PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
-  const auto start = Clock::now();
+  auto start = Clock::now();
   PointCloud cloud = depthToPoints(frame, options_.depth);
   const double points_seconds = secondsSince(start);
-  PreparedFrame prepared = prepare(cloud);
+  // The network replaces FPFH; the geometry (ICP cloud, overlap) stays classical.
+  PreparedFrame prepared = prepareGeometry(cloud, !model_);
   prepared.timings.insert(prepared.timings.begin(), {"points", points_seconds});
+  if (model_) {
+    start = Clock::now();
+    prepared.encoding = model_->encode(frame);
+    prepared.timings.push_back({"encode", secondsSince(start)});
+  }
   return prepared;
 }
 
@@ -139,15 +159,23 @@ EstimateResult Registrar::estimate(const Correspondences& correspondences) const
 RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
                                     const Eigen::Matrix4d* initial_guess) const {
   RegistrationResult result;
-  result.front_end = "classical";
+  const bool learned = model_ && source.encoding && target.encoding;
+  result.front_end = learned ? "cmhanet" : "classical";
   if (source.coarse.empty() || target.coarse.empty()) {
     result.message = "empty frame: nothing to register";
     return result;
   }
+  if (model_ && !learned) {
+    result.message = "frames were prepared without the network (prepare them with this registrar)";
+    return result;
+  }
 
   auto start = Clock::now();
-  result.correspondences =
-      matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
+  if (learned)
+    result.correspondences = model_->match(*source.encoding, *target.encoding);
+  else
+    result.correspondences =
+        matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
   result.timings.push_back({"match", secondsSince(start)});
 
   start = Clock::now();

@@ -1,0 +1,214 @@
+#include "cmhanet/model/cmhanet_model.hpp"
+
+#include <ATen/Parallel.h>
+#include <torch/csrc/jit/runtime/graph_executor.h>
+#include <torch/cuda.h>
+#include <torch/script.h>
+#include <torch/serialize.h>
+#include <torch/version.h>
+
+#include <fstream>
+#include <iomanip>
+#include <nlohmann/json.hpp>
+#include <sstream>
+
+#include "cmhanet/depth_projection.hpp"
+#include "cmhanet/errors.hpp"
+#include "cmhanet/voxel_grid.hpp"
+
+namespace cmhanet::model {
+
+namespace {
+
+constexpr const char* kFormat = "cmhanet-torchscript-1";
+
+std::string fnv1a(const std::string& path) {
+  std::ifstream in(path, std::ios::binary);
+  uint64_t h = 1469598103934665603ULL;
+  char buffer[65536];
+  while (in.read(buffer, sizeof(buffer)) || in.gcount() > 0) {
+    for (std::streamsize k = 0; k < in.gcount(); ++k) h = (h ^ static_cast<uint8_t>(buffer[k])) * 1099511628211ULL;
+  }
+  std::ostringstream out;
+  out << std::hex << std::setw(16) << std::setfill('0') << h;
+  return out.str();
+}
+
+ModelConfig parseConfig(const std::string& json, const std::string& path) {
+  ModelConfig c;
+  c.raw_json = json;
+  try {
+    const auto j = nlohmann::json::parse(json);
+    c.format = j.value("format", "");
+    if (c.format != kFormat)
+      throw ModelError(path + ": model format '" + c.format + "' is not '" + kFormat +
+                       "' (export it again with training/export.py)");
+    const auto& p = j.at("pyramid");
+    c.pyramid.num_stages = p.at("num_stages").get<int>();
+    c.pyramid.voxel = p.at("voxel").get<float>();
+    c.pyramid.radius_factor = p.at("radius_factor").get<float>();
+    c.pyramid.neighbor_limits = p.at("neighbor_limits").get<std::vector<int>>();
+    c.depth_min = j.at("data").at("depth_min").get<float>();
+    c.depth_max = j.at("data").at("depth_max").get<float>();
+    c.acceptance_radius = j.at("matching").at("acceptance_radius").get<double>();
+    c.parameters = j.value("parameters", 0L);
+    if (j.contains("training_step") && !j.at("training_step").is_null()) c.training_step = j.at("training_step");
+  } catch (const nlohmann::json::exception& e) {
+    throw ModelError(path + ": config.json inside the model is incomplete or not JSON (" + e.what() + ")");
+  }
+  if (static_cast<int>(c.pyramid.neighbor_limits.size()) != c.pyramid.num_stages)
+    throw ModelError(path + ": config has " + std::to_string(c.pyramid.neighbor_limits.size()) +
+                     " neighbour limits for " + std::to_string(c.pyramid.num_stages) + " stages");
+  return c;
+}
+
+at::Tensor pointsTensor(const Points& points) {
+  return torch::from_blob(const_cast<float*>(points.data()), {points.rows(), 3}, torch::kFloat32).clone();
+}
+
+at::Tensor indexTensor(const NeighborIndices& indices) {
+  return torch::from_blob(const_cast<int*>(indices.data()), {indices.rows(), indices.cols()}, torch::kInt32)
+      .to(torch::kInt64);
+}
+
+c10::List<at::Tensor> tensorList(const std::vector<at::Tensor>& tensors) {
+  c10::List<at::Tensor> list;
+  for (const auto& t : tensors) list.push_back(t);
+  return list;
+}
+
+}  // namespace
+
+struct FrameEncoding {
+  c10::Dict<std::string, at::Tensor> tensors;
+};
+
+struct CmhanetModel::Impl {
+  ModelOptions options;
+  ModelConfig config;
+  std::string hash;
+  torch::Device device{torch::kCPU};
+  mutable torch::jit::Module module;
+};
+
+CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique<Impl>()) {
+  impl_->options = options;
+  const std::string& path = options.path;
+  if (path.empty()) throw ModelError("model: no file given");
+  if (!std::ifstream(path).good()) throw ModelError(path + ": model file does not exist or cannot be read");
+  if (options.device == "cuda") {
+    if (!torch::cuda::is_available())
+      throw ModelError(path + ": device 'cuda' requested but CUDA is not available in this build/machine");
+    impl_->device = torch::Device(torch::kCUDA);
+  } else if (options.device != "cpu") {
+    throw ModelError(path + ": unknown device '" + options.device + "' (cpu or cuda)");
+  }
+  if (options.threads > 0) at::set_num_threads(options.threads);
+  // The profiling executor re-optimises the graph for each new input shape, and
+  // every frame has its own point counts: plain execution is faster here.
+  torch::jit::setGraphExecutorOptimize(false);
+  std::unordered_map<std::string, std::string> extra{{"config.json", ""}};
+  try {
+    impl_->module = torch::jit::load(path, impl_->device, extra);
+  } catch (const c10::Error& e) {
+    throw ModelError(path + ": not a TorchScript model this libtorch (" + std::string(TORCH_VERSION) +
+                     ") can load: " + std::string(e.what_without_backtrace()).substr(0, 300));
+  }
+  if (extra["config.json"].empty()) throw ModelError(path + ": no config.json inside (export with training/export.py)");
+  impl_->config = parseConfig(extra["config.json"], path);
+  for (const char* method : {"encode", "match"})
+    if (!impl_->module.find_method(method)) throw ModelError(path + ": the model has no '" + method + "' method");
+  impl_->module.eval();
+  impl_->hash = fnv1a(path);
+}
+
+CmhanetModel::~CmhanetModel() = default;
+
+const ModelConfig& CmhanetModel::config() const { return impl_->config; }
+const std::string& CmhanetModel::path() const { return impl_->options.path; }
+const std::string& CmhanetModel::hash() const { return impl_->hash; }
+
+std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame) const {
+  const ModelConfig& c = impl_->config;
+  DepthOptions depth;
+  depth.depth_min = c.depth_min;
+  depth.depth_max = c.depth_max;
+  if (frame.color.empty()) throw InputError("color", "CMHANet needs the colour image");
+  const Points points = gridSubsample(depthToPoints(frame, depth).points, c.pyramid.voxel);
+  const KpconvPyramid pyramid = buildKpconvPyramid(points, c.pyramid);
+  std::vector<at::Tensor> pts, nbr, sub, up;
+  for (const auto& p : pyramid.points) pts.push_back(pointsTensor(p).to(impl_->device));
+  for (const auto& n : pyramid.neighbors) nbr.push_back(indexTensor(n).to(impl_->device));
+  for (const auto& n : pyramid.subsampling) sub.push_back(indexTensor(n).to(impl_->device));
+  for (const auto& n : pyramid.upsampling) up.push_back(indexTensor(n).to(impl_->device));
+  cv::Mat rgb = frame.color;
+  if (!rgb.isContinuous()) rgb = rgb.clone();
+  at::Tensor image = torch::from_blob(rgb.data, {rgb.rows, rgb.cols, 3}, torch::kUInt8)
+                         .permute({2, 0, 1})
+                         .to(torch::kFloat32)
+                         .div(255.0)
+                         .contiguous()
+                         .to(impl_->device);
+  const auto& K = frame.depth_intrinsics;
+  at::Tensor Kt = torch::tensor({static_cast<float>(K.fx), 0.f, static_cast<float>(K.cx), 0.f, static_cast<float>(K.fy),
+                                 static_cast<float>(K.cy), 0.f, 0.f, 1.f})
+                      .reshape({3, 3})
+                      .to(impl_->device);
+  at::Tensor T = torch::eye(4, torch::kFloat32).to(impl_->device);
+
+  torch::NoGradGuard no_grad;
+  auto out = impl_->module.get_method("encode")(
+      {tensorList(pts), tensorList(nbr), tensorList(sub), tensorList(up), image, Kt, T});
+  auto encoding = std::make_shared<FrameEncoding>();
+  for (const auto& item : out.toGenericDict())
+    encoding->tensors.insert(item.key().toStringRef(), item.value().toTensor());
+  return encoding;
+}
+
+Correspondences CmhanetModel::match(const FrameEncoding& source, const FrameEncoding& target) const {
+  torch::NoGradGuard no_grad;
+  auto out = impl_->module.get_method("match")({source.tensors, target.tensors}).toGenericDict();
+  const at::Tensor s = out.at("source").toTensor().to(torch::kCPU).contiguous();
+  const at::Tensor t = out.at("target").toTensor().to(torch::kCPU).contiguous();
+  const at::Tensor w = out.at("weight").toTensor().to(torch::kCPU).contiguous();
+  const at::Tensor g = out.at("group").toTensor().to(torch::kCPU).to(torch::kInt64).contiguous();
+  Correspondences corr(static_cast<size_t>(s.size(0)));
+  const float* sp = s.data_ptr<float>();
+  const float* tp = t.data_ptr<float>();
+  const float* wp = w.data_ptr<float>();
+  const int64_t* gp = g.data_ptr<int64_t>();
+  for (size_t k = 0; k < corr.size(); ++k) {
+    corr[k].source = Eigen::Vector3f(sp[3 * k], sp[3 * k + 1], sp[3 * k + 2]);
+    corr[k].target = Eigen::Vector3f(tp[3 * k], tp[3 * k + 1], tp[3 * k + 2]);
+    corr[k].weight = wp[k];
+    corr[k].group = static_cast<int>(gp[k]);
+  }
+  return corr;
+}
+
+namespace {
+
+void pickleToFile(const c10::Dict<std::string, at::Tensor>& tensors, const std::string& path) {
+  c10::Dict<std::string, at::Tensor> cpu;
+  for (const auto& item : tensors) cpu.insert(item.key(), item.value().to(torch::kCPU));
+  const std::vector<char> bytes = torch::pickle_save(c10::IValue(cpu));
+  std::ofstream out(path, std::ios::binary);
+  if (!out) throw InputError("dump", "cannot write '" + path + "'");
+  out.write(bytes.data(), static_cast<std::streamsize>(bytes.size()));
+}
+
+}  // namespace
+
+void CmhanetModel::dump(const FrameEncoding& encoding, const std::string& path) const {
+  pickleToFile(encoding.tensors, path);
+}
+
+void CmhanetModel::dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const {
+  torch::NoGradGuard no_grad;
+  auto out = impl_->module.get_method("match")({source.tensors, target.tensors}).toGenericDict();
+  c10::Dict<std::string, at::Tensor> tensors;
+  for (const auto& item : out) tensors.insert(item.key().toStringRef(), item.value().toTensor());
+  pickleToFile(tensors, path);
+}
+
+}  // namespace cmhanet::model

@@ -1,0 +1,120 @@
+"""The training package and the C++ runtime on shipped frames: one training
+step, TorchScript export round trip, and C++/Python parity (features, top-k
+superpoint pairs, transform)."""
+import json
+import subprocess
+import sys
+
+import numpy as np
+import pytest
+import torch
+import yaml
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT))
+from training.data import PairDataset, frame_inputs, FrameLoader  # noqa: E402
+from training.export import export  # noqa: E402
+from training.losses import total_loss  # noqa: E402
+from training.model import CMHANet  # noqa: E402
+from training.registration import errors, local_to_global  # noqa: E402
+
+torch.set_num_threads(2)
+
+
+@pytest.fixture(scope="module")
+def cfg(data):
+    c = yaml.safe_load(open(ROOT / "training" / "config.yaml"))
+    c["data"]["frames"] = str(data)
+    return c
+
+
+def shipped_pair(data, i, j):
+    pi, pj = (np.loadtxt(data / f"frame-{n:06d}.pose.txt") for n in (i, j))
+    return (i, j, 0.9, np.linalg.inv(pj) @ pi)
+
+
+def encode(model, inputs):
+    return model.encode(inputs["points"], inputs["neighbors"], inputs["subsampling"], inputs["upsampling"],
+                        inputs["image"], inputs["K"], inputs["T_cam_points"])
+
+
+def test_one_training_step_lowers_nothing_to_nan_and_moves_weights(cfg, data):
+    torch.manual_seed(0)
+    model = CMHANet(cfg)
+    sample = PairDataset([shipped_pair(data, 100, 110)], cfg, augment=True, seed=3).sample(0)
+    optimizer = torch.optim.Adam(model.parameters(), lr=1e-3)
+    before = [p.detach().clone() for p in model.parameters()]
+    loss, terms, _ = total_loss(model, sample, cfg)
+    assert torch.isfinite(loss)
+    assert {"coarse", "fine", "cross_modal"} <= set(terms)
+    assert all(float(v) > 0 for v in terms.values())
+    loss.backward()
+    optimizer.step()
+    moved = sum(not torch.equal(a, b) for a, b in zip(before, model.parameters()))
+    assert moved > len(before) // 2
+
+
+def test_ablation_switches_change_the_model(cfg, data):
+    off = json.loads(json.dumps(cfg))
+    off["model"]["image_branch"] = False
+    sample = PairDataset([shipped_pair(data, 100, 110)], off, augment=False).sample(0)
+    loss, terms, _ = total_loss(CMHANet(off), sample, off)
+    assert "cross_modal" not in terms and torch.isfinite(loss)
+
+
+@pytest.fixture(scope="module")
+def exported(cfg, tmp_path_factory):
+    torch.manual_seed(1)
+    model = CMHANet(cfg).eval()
+    path = tmp_path_factory.mktemp("model") / "model.pt"
+    export(model.state_dict(), cfg, str(path))
+    return model, path
+
+
+def test_export_round_trip(cfg, data, exported):
+    model, path = exported
+    scripted = torch.jit.load(str(path))
+    loader = FrameLoader(str(data))
+    inputs = frame_inputs(*loader.load(100), loader.K, np.eye(4), cfg)
+    with torch.no_grad():
+        a, b = encode(model, inputs), scripted.encode(inputs["points"], inputs["neighbors"], inputs["subsampling"],
+                                                     inputs["upsampling"], inputs["image"], inputs["K"],
+                                                     inputs["T_cam_points"])
+    for key in ("superpoint_feats", "dense_feats", "tokens"):
+        torch.testing.assert_close(a[key], b[key], atol=1e-5, rtol=1e-5)
+
+
+def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
+    model, path = exported
+    proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
+                           "--method", "cmhanet", "--model", str(path), "--no-icp", "--json", "--dump",
+                           str(tmp_path)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode in (0, 1), proc.stderr
+    cpp = json.loads(proc.stdout)
+    assert cpp["front_end"] == "cmhanet"
+    loader = FrameLoader(str(data))
+    with torch.no_grad():
+        a = encode(model, frame_inputs(*loader.load(100), loader.K, np.eye(4), cfg))
+        b = encode(model, frame_inputs(*loader.load(110), loader.K, np.eye(4), cfg))
+        match = model.match(a, b)
+    cpp_a = torch.load(tmp_path / "source.pt")
+    for key in ("superpoints", "superpoint_feats", "dense_feats", "tokens"):
+        torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
+    cpp_match = torch.load(tmp_path / "match.pt")
+    python_pairs = set(zip(match["superpoint_rows"].tolist(), match["superpoint_cols"].tolist()))
+    cpp_pairs = set(zip(cpp_match["superpoint_rows"].tolist(), cpp_match["superpoint_cols"].tolist()))
+    assert python_pairs == cpp_pairs
+    T_python = local_to_global(match, cfg["matching"]["acceptance_radius"])
+    rre, rte = errors(torch.tensor(cpp["T_target_source"], dtype=torch.float32), T_python)
+    assert rre < 0.01 and rte < 1e-3
+
+
+def test_runtime_refuses_bad_model_files(tool, data, tmp_path):
+    bad = tmp_path / "bad.pt"
+    bad.write_text("not a model")
+    for model, words in ((tmp_path / "missing.pt", "does not exist"), (bad, "not a TorchScript model")):
+        proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
+                               "--method", "cmhanet", "--model", str(model)], capture_output=True, text=True)
+        assert proc.returncode == 2
+        assert str(model) in proc.stderr and words in proc.stderr

@@ -1,0 +1,1 @@
+"""CMHANet training package: model, losses, data, training loop and export."""

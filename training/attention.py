@@ -1,0 +1,153 @@
+"""Hybrid attention: geometric self-attention (distance and angle embeddings in
+the key), geometric aggregation-attention (superpoints query the image features
+at their patch pixels, with 3-D and 2-D positional embeddings; invalid pixels
+are masked out) and cross-attention between source and target."""
+import math
+from typing import Optional, Tuple
+
+import torch
+from torch import nn
+
+
+def sinusoidal(x: torch.Tensor, dim: int) -> torch.Tensor:
+    """x (...) -> (..., dim) sin/cos embedding."""
+    half = dim // 2
+    freq = torch.exp(torch.arange(half, dtype=torch.float32, device=x.device) * (-math.log(10000.0) / half))
+    angles = x.unsqueeze(-1) * freq
+    return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
+
+
+def position_embedding(coords: torch.Tensor, dim: int, scale: float) -> torch.Tensor:
+    """coords (..., c) -> (..., dim): a sinusoidal embedding per coordinate, concatenated, zero-padded."""
+    c = coords.shape[-1]
+    per = (dim // c) // 2 * 2
+    parts = sinusoidal(coords * scale, per)  # (..., c, per)
+    shape = list(coords.shape[:-1])
+    shape.append(c * per)
+    flat = parts.reshape(shape)
+    return nn.functional.pad(flat, (0, dim - c * per))
+
+
+class GeometricEmbedding(nn.Module):
+    """E_ij = E^D_ij W_D + max_r E^A_ijr W_A over the angle_k nearest neighbours of i."""
+
+    def __init__(self, dim: int, sigma_d: float, sigma_a_deg: float, angle_k: int, raw_dim: int = 16):
+        super().__init__()
+        self.dim = dim
+        self.raw_dim = raw_dim  # sinusoid width before the projections (speed)
+        self.sigma_d = sigma_d
+        self.factor_a = 180.0 / (sigma_a_deg * math.pi)
+        self.angle_k = angle_k
+        self.proj_d = nn.Linear(raw_dim, dim)
+        self.proj_a = nn.Linear(raw_dim, dim)
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
+        m = points.shape[0]
+        dist = torch.cdist(points, points)  # (M, M)
+        embedding = self.proj_d(sinusoidal(dist / self.sigma_d, self.raw_dim))
+        k = min(self.angle_k, m - 1)
+        if k > 0:
+            knn = dist.topk(k + 1, dim=1, largest=False)[1][:, 1:]  # (M, k), skip itself
+            ref = points[knn] - points.unsqueeze(1)  # (M, k, 3)
+            anc = points.unsqueeze(0) - points.unsqueeze(1)  # (M, M, 3): p_j - p_i
+            ref = ref.unsqueeze(1).expand(m, m, k, 3)
+            anc = anc.unsqueeze(2).expand(m, m, k, 3)
+            sin = torch.linalg.norm(torch.cross(ref, anc, dim=-1), dim=-1)
+            cos = (ref * anc).sum(-1)
+            angle = torch.atan2(sin, cos)  # (M, M, k)
+            angle_embedding = self.proj_a(sinusoidal(angle * self.factor_a, self.raw_dim))
+            embedding = embedding + angle_embedding.max(dim=2)[0]
+        return embedding
+
+
+class AttentionLayer(nn.Module):
+    """Multi-head attention + residual + LayerNorm + feed-forward."""
+
+    def __init__(self, dim: int, heads: int):
+        super().__init__()
+        self.heads = heads
+        self.dim = dim
+        self.q = nn.Linear(dim, dim)
+        self.k = nn.Linear(dim, dim)
+        self.v = nn.Linear(dim, dim)
+        self.g = nn.Linear(dim, dim)  # pairwise (self) or positional (aggregation) embedding projection
+        self.f = nn.Linear(dim, dim)  # key-side positional projection (aggregation)
+        self.out = nn.Linear(dim, dim)
+        self.norm1 = nn.LayerNorm(dim)
+        self.ffn = nn.Sequential(nn.Linear(dim, 2 * dim), nn.ReLU(), nn.Linear(2 * dim, dim))
+        self.norm2 = nn.LayerNorm(dim)
+
+    def split(self, x: torch.Tensor) -> torch.Tensor:  # (N, D) -> (H, N, D/H)
+        return x.reshape(x.shape[0], self.heads, self.dim // self.heads).transpose(0, 1)
+
+    def finish(self, x: torch.Tensor, context: torch.Tensor) -> torch.Tensor:
+        x = self.norm1(x + self.out(context))
+        return self.norm2(x + self.ffn(x))
+
+    def self_attention(self, x: torch.Tensor, pairwise: Optional[torch.Tensor]) -> torch.Tensor:
+        """x (M, D); pairwise (M, M, D) added to the key (geometric self-attention)."""
+        q, k, v = self.split(self.q(x)), self.split(self.k(x)), self.split(self.v(x))  # (H, M, d)
+        scores = torch.matmul(q, k.transpose(-1, -2))
+        if pairwise is not None:
+            # q . (E W_g^T + b) per head, as (W_g,h^T q) . E: no (M, M, D) projection
+            h, d = self.heads, self.dim // self.heads
+            w = self.g.weight.reshape(h, d, self.dim)  # (H, d, D)
+            q_e = torch.matmul(q, w)  # (H, M, D)
+            bias = torch.matmul(q, self.g.bias.reshape(h, d, 1))  # (H, M, 1)
+            scores = scores + torch.einsum("hmD,mnD->hmn", q_e, pairwise) + bias
+        attn = torch.softmax(scores / math.sqrt(self.dim // self.heads), dim=-1)
+        context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
+        return self.finish(x, context)
+
+    def cross_attention(self, x: torch.Tensor, memory: torch.Tensor) -> torch.Tensor:
+        q, k, v = self.split(self.q(x)), self.split(self.k(memory)), self.split(self.v(memory))
+        attn = torch.softmax(torch.matmul(q, k.transpose(-1, -2)) / math.sqrt(self.dim // self.heads), dim=-1)
+        context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
+        return self.finish(x, context)
+
+    def aggregation_attention(self, x: torch.Tensor, x_pos: torch.Tensor, tokens: torch.Tensor,
+                              token_pos: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """Each superpoint (x (M, D), 3-D embedding x_pos (M, D)) attends to its own image
+        tokens (M, T, D) with 2-D embeddings token_pos (M, T, D); mask (M, T) marks valid
+        pixels. A superpoint without a valid pixel keeps its features (no fill value)."""
+        m, t = tokens.shape[0], tokens.shape[1]
+        h, d = self.heads, self.dim // self.heads
+        q = (self.q(x) + self.g(x_pos)).reshape(m, h, d)
+        k = (self.k(tokens) + self.f(token_pos)).reshape(m, t, h, d)
+        v = self.v(tokens).reshape(m, t, h, d)
+        scores = torch.einsum("mhd,mthd->mht", q, k) / math.sqrt(d)
+        scores = scores.masked_fill(~mask.unsqueeze(1), -1e9)
+        attn = torch.softmax(scores, dim=-1) * mask.unsqueeze(1).float()
+        context = torch.einsum("mht,mthd->mhd", attn, v).reshape(m, self.dim)
+        has_pixels = mask.any(dim=1, keepdim=True).float()
+        updated = self.finish(x, context)
+        return has_pixels * updated + (1.0 - has_pixels) * x
+
+
+class HybridAttention(nn.Module):
+    def __init__(self, dim: int, heads: int, rounds: int, sigma_d: float, sigma_a: float, angle_k: int,
+                 image_branch: bool):
+        super().__init__()
+        self.embedding = GeometricEmbedding(dim, sigma_d, sigma_a, angle_k)
+        self.self_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
+        self.aggregation_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
+        self.cross_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
+        self.image_branch = image_branch
+        self.dim = dim
+
+    def forward(self, a: torch.Tensor, a_points: torch.Tensor, ea: torch.Tensor, a_tokens: torch.Tensor,
+                a_token_pos: torch.Tensor, a_mask: torch.Tensor, b: torch.Tensor, b_points: torch.Tensor,
+                eb: torch.Tensor, b_tokens: torch.Tensor, b_token_pos: torch.Tensor,
+                b_mask: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
+        """ea, eb: geometric embeddings of each cloud (self.embedding, cached per frame)."""
+        pa = position_embedding(a_points, self.dim, 100.0)  # camera-frame coordinates, cm scale
+        pb = position_embedding(b_points, self.dim, 100.0)
+        for self_layer, aggregation_layer, cross_layer in zip(self.self_layers, self.aggregation_layers,
+                                                              self.cross_layers):
+            a = self_layer.self_attention(a, ea)
+            b = self_layer.self_attention(b, eb)
+            if self.image_branch:
+                a = aggregation_layer.aggregation_attention(a, pa, a_tokens, a_token_pos, a_mask)
+                b = aggregation_layer.aggregation_attention(b, pb, b_tokens, b_token_pos, b_mask)
+            a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
+        return a, b

@@ -1,0 +1,145 @@
+"""KPConv-FPN point encoder (rigid kernel points), TorchScript-friendly.
+
+Inputs are the pyramid built by the C++ core (cmhanet_py.build_pyramid): per
+stage points and neighbour / subsampling / upsampling index lists padded with
+the size of the support set they index."""
+import math
+from typing import List
+
+import torch
+from torch import nn
+
+
+def kernel_points(count: int) -> torch.Tensor:
+    """One point at the centre and the rest spread over the unit sphere
+    (Fibonacci lattice): a deterministic, well-spread rigid kernel."""
+    points = [[0.0, 0.0, 0.0]]
+    n = count - 1
+    golden = math.pi * (3.0 - math.sqrt(5.0))
+    for i in range(n):
+        y = 1.0 - 2.0 * (i + 0.5) / n
+        r = math.sqrt(max(0.0, 1.0 - y * y))
+        points.append([math.cos(golden * i) * r, y, math.sin(golden * i) * r])
+    return torch.tensor(points, dtype=torch.float32) * 0.66  # inside the neighbourhood ball
+
+
+def gather(features: torch.Tensor, indices: torch.Tensor) -> torch.Tensor:
+    """features (N, C), indices (M, H) with padding index N -> (M, H, C), padded rows zero."""
+    padded = torch.cat([features, torch.zeros_like(features[:1])], dim=0)
+    return padded[indices]
+
+
+class KPConv(nn.Module):
+    def __init__(self, in_dim: int, out_dim: int, num_kernel_points: int, radius: float, sigma: float):
+        super().__init__()
+        self.register_buffer("kernel", kernel_points(num_kernel_points) * radius)
+        self.weights = nn.Parameter(torch.empty(num_kernel_points, in_dim, out_dim))
+        nn.init.kaiming_uniform_(self.weights, a=math.sqrt(5))
+        self.sigma = sigma
+        self.out_dim = out_dim
+
+    def forward(self, q_points: torch.Tensor, s_points: torch.Tensor, s_feats: torch.Tensor,
+                neighbors: torch.Tensor) -> torch.Tensor:
+        far = torch.full_like(s_points[:1], 1e6)
+        s_padded = torch.cat([s_points, far], dim=0)
+        offsets = s_padded[neighbors] - q_points.unsqueeze(1)  # (M, H, 3)
+        # |o - k|^2 = |o|^2 - 2 o.k + |k|^2, without an (M, H, K, 3) temporary
+        sq = (offsets * offsets).sum(-1, keepdim=True) - 2.0 * torch.matmul(offsets, self.kernel.t()) \
+            + (self.kernel * self.kernel).sum(-1)
+        influence = torch.clamp(1.0 - torch.sqrt(sq.clamp(min=1e-12)) / self.sigma, min=0.0)  # (M, H, K)
+        neighbor_feats = gather(s_feats, neighbors)  # (M, H, C)
+        weighted = torch.matmul(influence.transpose(1, 2), neighbor_feats)  # (M, K, C)
+        out = torch.einsum("mkc,kcd->md", weighted, self.weights)
+        valid = (neighbors < s_points.shape[0]).sum(1, keepdim=True).clamp(min=1).float()
+        return out / valid
+
+
+class UnaryBlock(nn.Module):
+    def __init__(self, in_dim: int, out_dim: int, activation: bool = True):
+        super().__init__()
+        self.linear = nn.Linear(in_dim, out_dim)
+        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+        self.activation = activation
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        x = self.norm(self.linear(x).transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1)
+        return nn.functional.leaky_relu(x, 0.1) if self.activation else x
+
+
+class ResidualBlock(nn.Module):
+    """KPConv bottleneck residual block; strided when it maps stage s to s+1."""
+
+    def __init__(self, in_dim: int, out_dim: int, num_kernel_points: int, radius: float, sigma: float,
+                 strided: bool):
+        super().__init__()
+        mid = max(out_dim // 4, 8)
+        self.reduce = UnaryBlock(in_dim, mid)
+        self.conv = KPConv(mid, mid, num_kernel_points, radius, sigma)
+        self.conv_norm = nn.GroupNorm(min(8, mid), mid)
+        self.expand = UnaryBlock(mid, out_dim, activation=False)
+        self.shortcut = UnaryBlock(in_dim, out_dim, activation=False) if in_dim != out_dim else nn.Identity()
+        self.strided = strided
+
+    def forward(self, q_points: torch.Tensor, s_points: torch.Tensor, s_feats: torch.Tensor,
+                neighbors: torch.Tensor) -> torch.Tensor:
+        x = self.reduce(s_feats)
+        x = self.conv(q_points, s_points, x, neighbors)
+        x = nn.functional.leaky_relu(self.conv_norm(x.transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1), 0.1)
+        x = self.expand(x)
+        shortcut = s_feats
+        if self.strided:  # max-pool the input over the neighbourhood
+            shortcut = gather(s_feats, neighbors).max(dim=1)[0]
+        return nn.functional.leaky_relu(x + self.shortcut(shortcut), 0.1)
+
+
+class KPConvFPN(nn.Module):
+    """Encoder: one (strided) residual block and one plain one per stage.
+    Decoder: nearest upsampling + skip + unary, from the coarsest stage down to
+    `dense_stage`. Returns (coarse features at the last stage, dense features)."""
+
+    def __init__(self, dims: List[int], dense_dim: int, voxel: float, radius_factor: float, sigma: float,
+                 num_kernel_points: int, dense_stage: int):
+        super().__init__()
+        self.num_stages = len(dims)
+        self.dense_stage = dense_stage
+        self.stem = UnaryBlock(1, dims[0])
+        down, same = [], []
+        for s, dim in enumerate(dims):
+            voxel_s = voxel * (2 ** s)
+            radius = radius_factor * voxel_s
+            kp_sigma = sigma * voxel_s
+            if s == 0:
+                down.append(ResidualBlock(dims[0], dim, num_kernel_points, radius, kp_sigma, False))
+            else:
+                # strided: queries on stage s, support on stage s-1 (its radius)
+                down.append(ResidualBlock(dims[s - 1], dim, num_kernel_points, radius / 2, kp_sigma / 2, True))
+            same.append(ResidualBlock(dim, dim, num_kernel_points, radius, kp_sigma, False))
+        self.down = nn.ModuleList(down)
+        self.same = nn.ModuleList(same)
+        ups = []
+        for s in range(self.num_stages - 2, dense_stage - 1, -1):
+            ups.append(UnaryBlock(dims[s + 1] + dims[s], dims[s]))
+        self.ups = nn.ModuleList(ups)
+        self.dense_head = nn.Linear(dims[dense_stage], dense_dim)
+
+    def forward(self, points: List[torch.Tensor], neighbors: List[torch.Tensor], subsampling: List[torch.Tensor],
+                upsampling: List[torch.Tensor]):
+        feats = self.stem(torch.ones_like(points[0][:, :1]))
+        skips: List[torch.Tensor] = []
+        s = 0
+        for down, same in zip(self.down, self.same):
+            if s == 0:
+                feats = down(points[0], points[0], feats, neighbors[0])
+            else:
+                feats = down(points[s], points[s - 1], feats, subsampling[s - 1])
+            feats = same(points[s], points[s], feats, neighbors[s])
+            skips.append(feats)
+            s += 1
+        coarse = feats
+        x = feats
+        s = self.num_stages - 2
+        for up in self.ups:
+            nearest = upsampling[s][:, 0]
+            x = up(torch.cat([gather(x, nearest.unsqueeze(1)).squeeze(1), skips[s]], dim=1))
+            s -= 1
+        return coarse, self.dense_head(x)
