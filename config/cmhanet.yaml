@@ -14,9 +14,10 @@ sync_queue_size: 10        # synchroniser queue
 warn_period: 5.0           # s without a synchronised frame before the node explains why
 
 # --- registration ---
-method: classical          # front end: classical (FPFH); cmhanet once a model runtime is built
-model: ""                  # CMHANet TorchScript file (reported in diagnostics)
-estimator: ransac          # ransac | lgr | svd
+method: auto               # auto: cmhanet when `model` is set, else classical (FPFH) | classical | cmhanet
+model: ""                  # CMHANet TorchScript file; one that cannot be loaded falls back to classical with an error
+device: cpu                # cpu | cuda for the model (cuda without CUDA is refused, then classical)
+estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac for classical) | ransac | lgr | svd
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)

@@ -116,6 +116,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
   std::map<std::string, double> input_rates_;
   std::string last_problem_;
+  std::string model_problem_;  // why the configured model is not in use
   TrackingState last_state_ = TrackingState::Initializing;
   bool warned_frame_ids_ = false;
 };

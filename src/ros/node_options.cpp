@@ -21,10 +21,19 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("marker_target_offset", o.marker_target_offset, o.marker_target_offset);
 
   auto& r = o.registration;
-  pnh.param("method", r.method, r.method);
-  std::string estimator = cmhanet::toString(r.estimator);
+  // method "auto": the network when a model file is given, else the classical front end.
+  std::string method = "auto";
+  pnh.param("method", method, method);
+  if (method != "auto" && method != "classical" && method != "cmhanet")
+    throw cmhanet::InputError("method", "expected auto, classical or cmhanet, got '" + method + "'");
+  r.method = method == "auto" ? (o.model.empty() ? "classical" : "cmhanet") : method;
+  r.model_path = o.model;
+  pnh.param("device", r.device, r.device);
+  // estimator "" = the front end's own: LGR for the network's grouped matches, RANSAC for FPFH.
+  std::string estimator;
   pnh.param("estimator", estimator, estimator);
-  r.estimator = cmhanet::estimatorFromString(estimator);
+  r.estimator = estimator.empty() ? (r.method == "cmhanet" ? cmhanet::Estimator::Lgr : cmhanet::Estimator::Ransac)
+                                  : cmhanet::estimatorFromString(estimator);
   double voxel = r.voxel, icp_voxel = r.icp_voxel;
   pnh.param("voxel", voxel, voxel);
   pnh.param("icp_voxel", icp_voxel, icp_voxel);

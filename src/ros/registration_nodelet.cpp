@@ -8,6 +8,7 @@
 #include <pluginlib/class_list_macros.hpp>
 
 #include "cmhanet/errors.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet_ros/RegistrationStatus.h"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/ros_output.hpp"
@@ -45,13 +46,17 @@ void RegistrationNodelet::onInit() {
   ros::NodeHandle& pnh = getPrivateNodeHandle();
   try {
     options_ = loadNodeOptions(pnh);
-    if (!options_.model.empty() && options_.registration.method == "classical")
-      NODELET_WARN("model '%s' is set but this build has no CMHANet runtime yet: using the classical front end",
-                   options_.model.c_str());
-    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
   } catch (const cmhanet::InputError& e) {
     NODELET_ERROR("bad parameter %s; falling back to the defaults", e.what());
     options_ = NodeOptions{};
+  }
+  try {
+    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
+  } catch (const std::exception& e) {  // model::ModelError, InputError: a model that cannot be used
+    model_problem_ = e.what();
+    NODELET_ERROR("cannot use the CMHANet model: %s; falling back to the classical front end", e.what());
+    options_.registration.method = "classical";
+    options_.registration.estimator = cmhanet::Estimator::Ransac;
     registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
   }
   store_ = std::make_unique<KeyframeStore>(options_.max_keyframes);
@@ -420,6 +425,11 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("frames rejected (bad input)", rejected_);
   status.add("front end", options_.registration.method);
   status.add("model file", options_.model.empty() ? std::string("none") : options_.model);
+  if (const auto* network = registrar_->network()) {
+    status.add("model hash (FNV-1a 64)", network->hash());
+    status.add("model training step", network->config().training_step);
+  }
+  if (!model_problem_.empty()) status.add("model problem", model_problem_);
   status.add("keyframes", store_->size());
 }
 

@@ -11,6 +11,7 @@ import rospy
 import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
+from diagnostic_msgs.msg import DiagnosticArray
 from sensor_msgs.msg import CameraInfo, Image
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -33,7 +34,9 @@ class BadInput(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_bad_input")
         cls.statuses = []
+        cls.diagnostics = []
         rospy.Subscriber("/cmhanet/status", RegistrationStatus, cls.statuses.append, queue_size=100)
+        rospy.Subscriber("/diagnostics", DiagnosticArray, cls.diagnostics.append, queue_size=20)
         cls.rgb = rospy.Publisher("/rgb/image", Image, queue_size=5)
         cls.info = rospy.Publisher("/rgb/camera_info", CameraInfo, queue_size=5)
         cls.depth = rospy.Publisher("/depth/image", Image, queue_size=5)
@@ -105,6 +108,18 @@ class BadInput(unittest.TestCase):
         res = register(source_id=12345, target_id=0)
         self.assertFalse(res.success)
         self.assertIn("unknown keyframe id", res.message)
+
+    def test_0_unloadable_model_falls_back_to_classical(self):
+        deadline = time.time() + 20
+        values = {}
+        while time.time() < deadline and "model problem" not in values:
+            for msg in list(self.diagnostics):
+                for status in msg.status:
+                    values.update({kv.key: kv.value for kv in status.values})
+            time.sleep(0.2)
+        self.assertIn("/nonexistent/cmhanet.pt", values.get("model problem", ""))
+        self.assertIn("does not exist", values["model problem"])
+        self.assertEqual(values["front end"], "classical")
 
     def test_6_still_registers_good_frames(self):
         self.statuses.clear()
