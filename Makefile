@@ -4,7 +4,7 @@ export PATH := /usr/bin:$(PATH)
 BIN := build/ws/devel/lib/cmhanet_ros
 DATA ?= $(if $(wildcard ../shared/data/7scenes-redkitchen),../shared/data,)
 
-.PHONY: setup build test demo bench clean format
+.PHONY: setup build test demo bench train export clean format
 
 setup:
 	scripts/setup.sh
@@ -20,6 +20,15 @@ demo: build
 
 bench: build
 	bench/run_bench.sh $(DATA)
+
+# Training (hours on this CPU; see models/README.md). Continues from the last
+# checkpoint (training/runs/default/last.pt, else the committed models/checkpoint.pt).
+train: build
+	scripts/with_ros.sh /usr/bin/python3 -m training.train --resume $(ARGS)
+
+# TorchScript model for the C++ runtime from the best checkpoint of the run.
+export: build
+	scripts/with_ros.sh /usr/bin/python3 -m training.export --checkpoint training/runs/default/best.pt --out models/cmhanet.pt
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

@@ -21,6 +21,26 @@ echo "pairs: $pairs ($(wc -l <"$pairs") pairs), frames: $frames, threads: $threa
 "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --json "$out/classical.json" >/dev/null
 OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
   --threads "$threads" --json "$out/open3d.json" >/dev/null
-/usr/bin/python3 "$root/bench/compare.py" "$out/classical.json" "$out/open3d.json"
+runs=("$out/classical.json" "$out/open3d.json")
+model="$root/models/cmhanet.pt"
+if [ -f "$model" ]; then
+  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
+    --json "$out/cmhanet.json" >/dev/null
+  runs+=("$out/cmhanet.json")
+  if [ "${ABLATIONS:-0}" = "1" ]; then  # the same weights with a branch switched off at inference
+    for switch in image_branch hybrid_attention; do
+      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$root/models/checkpoint.pt" \
+        --out "$out/cmhanet-no-$switch.pt" --set "model.$switch=false" >/dev/null
+      "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
+        --model "$out/cmhanet-no-$switch.pt" --json "$out/cmhanet-no-$switch.json" >/dev/null
+      /usr/bin/python3 -c "
+import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ' off)'
+json.dump(d, open(p, 'w'))" \
+        "$out/cmhanet-no-$switch.json" "$switch"
+      runs+=("$out/cmhanet-no-$switch.json")
+    done
+  fi
+fi
+/usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
 echo
 "$root/bench/replay_bench.sh"

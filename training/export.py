@@ -47,8 +47,14 @@ def main():
     parser.add_argument("--checkpoint", required=True)
     parser.add_argument("--config", help="config for a bare state_dict")
     parser.add_argument("--out", required=True)
+    parser.add_argument("--set", nargs="*", default=[],
+                        help="config overrides, e.g. model.image_branch=false (inference-time ablation)")
     args = parser.parse_args()
     state, cfg, step = load_checkpoint(args.checkpoint, args.config)
+    for item in args.set:
+        key, value = item.split("=", 1)
+        section, name = key.split(".")
+        cfg[section][name] = yaml.safe_load(value)
     meta = export(state, cfg, args.out, step)
     print(f"wrote {args.out}: {meta['parameters']} parameters, step {step}, format {FORMAT}")
 

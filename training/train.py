@@ -89,7 +89,10 @@ def main():
     parser.add_argument("--config", default=os.path.join(HERE, "config.yaml"))
     parser.add_argument("--run", default=os.path.join(HERE, "runs", "default"))
     parser.add_argument("--root", default=os.path.dirname(HERE), help="paths in the config are relative to this")
-    parser.add_argument("--resume", action="store_true")
+    parser.add_argument("--resume", action="store_true",
+                        help="continue from <run>/last.pt, or from --checkpoint when the run has none")
+    parser.add_argument("--checkpoint", default=os.path.join(os.path.dirname(HERE), "models", "checkpoint.pt"),
+                        help="committed checkpoint to continue from in a fresh clone")
     parser.add_argument("--steps", type=int, help="stop after this many steps in total")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--val-pairs", type=int, default=16)
@@ -119,12 +122,14 @@ def main():
     os.makedirs(args.run, exist_ok=True)
     last, best_path, log_path = (os.path.join(args.run, n) for n in ("last.pt", "best.pt", "log.jsonl"))
     step, best = 0, float("inf")
-    if args.resume and os.path.exists(last):
-        state = torch.load(last, map_location=device)
+    source = last if os.path.exists(last) else args.checkpoint
+    if args.resume and os.path.exists(source):
+        last_source = source
+        state = torch.load(source, map_location=device)
         model.load_state_dict(state["model"])
         optimizer.load_state_dict(state["optimizer"])
         step, best = state["step"], state["best"]
-        print(f"resumed from {last} at step {step}")
+        print(f"resumed from {last_source} at step {step}")
     with open(os.path.join(args.run, "config.json"), "w") as out:
         json.dump(cfg, out, indent=1)
     total_steps = args.steps or t["steps"]

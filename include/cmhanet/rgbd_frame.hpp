@@ -15,6 +15,9 @@ struct CameraIntrinsics {
 
   /// Throws InputError naming `field`.fx etc. when a value cannot be a camera.
   void validate(const std::string& field) const;
+
+  /// From a 3x3 camera matrix K for images of width x height.
+  static CameraIntrinsics fromMatrix(const Eigen::Matrix3d& K, int width, int height);
 };
 
 struct RgbdFrame {

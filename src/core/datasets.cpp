@@ -25,17 +25,6 @@ std::vector<double> readNumbers(const std::string& path) {
   return values;
 }
 
-CameraIntrinsics fromK(const Eigen::Matrix3d& K, int width, int height) {
-  CameraIntrinsics c;
-  c.fx = K(0, 0);
-  c.fy = K(1, 1);
-  c.cx = K(0, 2);
-  c.cy = K(1, 2);
-  c.width = width;
-  c.height = height;
-  return c;
-}
-
 Eigen::Matrix3d readK(const std::string& path) {
   const auto v = readNumbers(path);
   if (v.size() != 9) throw InputError(path, "expected a 3x3 matrix (9 numbers), got " + std::to_string(v.size()));
@@ -97,7 +86,7 @@ const StampedLine* nearestStamp(const std::vector<StampedLine>& lines, double st
 }  // namespace
 
 CameraIntrinsics readIntrinsics(const std::string& path, int width, int height) {
-  return fromK(readK(path), width, height);
+  return CameraIntrinsics::fromMatrix(readK(path), width, height);
 }
 
 Eigen::Matrix4d readMatrix4(const std::string& path) {
@@ -140,7 +129,7 @@ RgbdFrame SevenScenesDataset::load(size_t index) const {
       frame.color = bgrToRgb(readImage(base + ext, cv::IMREAD_COLOR));
       break;
     }
-  frame.depth_intrinsics = fromK(K_, frame.depth.cols, frame.depth.rows);
+  frame.depth_intrinsics = CameraIntrinsics::fromMatrix(K_, frame.depth.cols, frame.depth.rows);
   frame.color_intrinsics = frame.depth_intrinsics;
   // 7-Scenes gives one K; its colour is only roughly aligned with depth (10-20 px).
   frame.depth_registered_to_color = frame.color.empty() || frame.color.size() == frame.depth.size();
@@ -182,7 +171,7 @@ RgbdFrame TumDataset::load(size_t index) const {
   if (raw.type() != CV_16UC1) throw InputError(e.depth, "expected 16-bit TUM depth (scale 5000)");
   raw.convertTo(frame.depth, CV_32FC1, 1.0 / 5000.0);  // 0 stays 0 (invalid)
   if (!e.rgb.empty()) frame.color = bgrToRgb(readImage(directory_ + "/" + e.rgb, cv::IMREAD_COLOR));
-  frame.depth_intrinsics = fromK(K_, frame.depth.cols, frame.depth.rows);
+  frame.depth_intrinsics = CameraIntrinsics::fromMatrix(K_, frame.depth.cols, frame.depth.rows);
   frame.color_intrinsics = frame.depth_intrinsics;
   frame.depth_registered_to_color = true;
   frame.stamp = e.stamp;

@@ -47,6 +47,17 @@ float depthMetres(const cv::Mat& depth, int v, int u) {
 
 }  // namespace
 
+CameraIntrinsics CameraIntrinsics::fromMatrix(const Eigen::Matrix3d& K, int width, int height) {
+  CameraIntrinsics c;
+  c.fx = K(0, 0);
+  c.fy = K(1, 1);
+  c.cx = K(0, 2);
+  c.cy = K(1, 2);
+  c.width = width;
+  c.height = height;
+  return c;
+}
+
 void CameraIntrinsics::validate(const std::string& field) const {
   auto positive = [&](double value, const char* name) {
     if (!(value > 0.0) || !std::isfinite(value)) throw InputError(field + "." + name, "must be a finite value > 0");

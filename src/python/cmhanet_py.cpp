@@ -15,17 +15,6 @@ using namespace cmhanet;
 
 namespace {
 
-CameraIntrinsics intrinsics(const Eigen::Matrix3d& K, int width, int height) {
-  CameraIntrinsics c;
-  c.fx = K(0, 0);
-  c.fy = K(1, 1);
-  c.cx = K(0, 2);
-  c.cy = K(1, 2);
-  c.width = width;
-  c.height = height;
-  return c;
-}
-
 // Depth (uint16 millimetres or float32 metres, H x W) -> N x 3 points.
 Points depthToPointsPy(py::array depth, const Eigen::Matrix3d& K, float depth_min, float depth_max) {
   if (depth.ndim() != 2) throw InputError("depth", "expected a 2-D array");
@@ -40,7 +29,7 @@ Points depthToPointsPy(py::array depth, const Eigen::Matrix3d& K, float depth_mi
   } else {
     throw InputError("depth.dtype", "expected uint16 (millimetres) or float32 (metres)");
   }
-  frame.depth_intrinsics = intrinsics(K, cols, rows);
+  frame.depth_intrinsics = CameraIntrinsics::fromMatrix(K, cols, rows);
   DepthOptions options;
   options.depth_min = depth_min;
   options.depth_max = depth_max;

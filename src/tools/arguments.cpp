@@ -3,6 +3,9 @@
 #include <cstdlib>
 #include <iostream>
 
+#include "cmhanet/errors.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
+
 namespace cmhanet::tools {
 
 const char* const kRegistrationUsage =
@@ -22,6 +25,17 @@ const char* const kRegistrationUsage =
 const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel", "icp-voxel", "depth-min",
                                                  "depth-max", "threads",   "model", "device"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual"};
+
+int runGuarded(const std::function<int()>& body) {
+  try {
+    return body();
+  } catch (const InputError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+  } catch (const model::ModelError& e) {
+    std::cerr << "error: " << e.what() << "\n";
+  }
+  return 2;
+}
 
 std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b) {
   a.insert(b.begin(), b.end());

@@ -1,5 +1,6 @@
 #pragma once
 // Command-line parsing shared by the tools: "--key value" options and "--flag" switches.
+#include <functional>
 #include <map>
 #include <set>
 #include <string>
@@ -35,6 +36,10 @@ extern const std::set<std::string> kRegistrationSwitches;
 /// Builds RegistrationOptions from --method, --estimator, --voxel, --icp-voxel,
 /// --depth-min, --depth-max, --threads, --no-icp, --no-mutual.
 RegistrationOptions registrationOptions(const Arguments& args);
+
+/// Runs a tool's body; bad input or an unusable model ends it with the message
+/// and exit code 2 instead of an uncaught exception.
+int runGuarded(const std::function<int()>& body);
 
 /// Merges option sets (tool-specific + shared).
 std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b);

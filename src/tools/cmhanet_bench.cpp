@@ -50,7 +50,7 @@ int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
                               tools::merged({"frames", "pairs", "json", "limit"}, tools::kRegistrationOptions),
                               tools::merged({"verbose"}, tools::kRegistrationSwitches));
-  try {
+  return tools::runGuarded([&] {
     const Registrar registrar(tools::registrationOptions(args));
     const std::string pairs_path = args.required("pairs");
     auto pairs = endsWith(pairs_path, ".log") ? readGtLog(pairs_path) : readPairsFile(pairs_path);
@@ -96,11 +96,5 @@ int main(int argc, char** argv) {
       out << tools::toJson(method, records, bands).dump(1) << "\n";
     }
     return 0;
-  } catch (const InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const model::ModelError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
+  });
 }

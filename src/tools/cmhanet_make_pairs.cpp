@@ -19,7 +19,7 @@ int main(int argc, char** argv) {
       "For every gap g, pairs (i, i+g) with i stepping by S (default 10) over the folder's frames.\n"
       "Overlap = fraction of frame-i points (5 cm voxels) with a frame-j point within 5 cm after T_j_i.\n";
   const tools::Arguments args(argc, argv, usage, {"frames", "gaps", "stride", "out"}, {});
-  try {
+  return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int stride = args.integer("stride", 10);
     std::vector<int> gaps;
@@ -44,8 +44,5 @@ int main(int argc, char** argv) {
       }
     }
     return 0;
-  } catch (const InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
+  });
 }

@@ -46,7 +46,7 @@ int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
                               tools::merged({"frames", "source", "target", "dump"}, tools::kRegistrationOptions),
                               tools::merged({"json"}, tools::kRegistrationSwitches));
-  try {
+  return tools::runGuarded([&] {
     const Registrar registrar(tools::registrationOptions(args));
     auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
     const int i = std::stoi(args.required("source")), j = std::stoi(args.required("target"));
@@ -92,11 +92,5 @@ int main(int argc, char** argv) {
                   << " deg, translation " << out["ground_truth"]["rte_m"].get<double>() << " m\n";
     }
     return result.success ? 0 : 1;
-  } catch (const InputError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  } catch (const model::ModelError& e) {
-    std::cerr << "error: " << e.what() << "\n";
-    return 2;
-  }
+  });
 }
