@@ -29,7 +29,7 @@ if [ -f "$model" ]; then
   runs+=("$out/cmhanet.json")
   if [ "${ABLATIONS:-0}" = "1" ]; then  # the same weights with a branch switched off at inference
     for switch in image_branch hybrid_attention; do
-      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$root/models/checkpoint.pt" \
+      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
         --out "$out/cmhanet-no-$switch.pt" --set "model.$switch=false" >/dev/null
       "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
         --model "$out/cmhanet-no-$switch.pt" --json "$out/cmhanet-no-$switch.json" >/dev/null

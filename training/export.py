@@ -19,6 +19,13 @@ FORMAT = "cmhanet-torchscript-1"
 
 
 def load_checkpoint(path, config_path):
+    try:  # an exported model: its weights and embedded config (used for inference-time ablations)
+        extra = {"config.json": ""}
+        scripted = torch.jit.load(path, map_location="cpu", _extra_files=extra)
+        meta = json.loads(extra["config.json"])
+        return {k: v for k, v in scripted.state_dict().items()}, meta, meta.get("training_step")
+    except RuntimeError:
+        pass
     state = torch.load(path, map_location="cpu")
     if isinstance(state, dict) and "model" in state and "config" in state:
         return state["model"], state["config"], state.get("step")
