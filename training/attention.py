@@ -50,13 +50,16 @@ class GeometricEmbedding(nn.Module):
             knn = dist.topk(k + 1, dim=1, largest=False)[1][:, 1:]  # (M, k), skip itself
             ref = points[knn] - points.unsqueeze(1)  # (M, k, 3)
             anc = points.unsqueeze(0) - points.unsqueeze(1)  # (M, M, 3): p_j - p_i
-            ref = ref.unsqueeze(1).expand(m, m, k, 3)
-            anc = anc.unsqueeze(2).expand(m, m, k, 3)
-            sin = torch.linalg.norm(torch.cross(ref, anc, dim=-1), dim=-1)
-            cos = (ref * anc).sum(-1)
-            angle = torch.atan2(sin, cos)  # (M, M, k)
-            angle_embedding = self.proj_a(sinusoidal(angle * self.factor_a, self.raw_dim))
-            embedding = embedding + angle_embedding.max(dim=2)[0]
+            # One reference neighbour at a time and an elementwise running maximum:
+            # the same max over r as one (M, M, k, D) tensor, without its slow reduction.
+            best = torch.empty(0)
+            for r in range(k):
+                ref_r = ref[:, r:r + 1, :].expand(m, m, 3)
+                sin = torch.linalg.norm(torch.cross(ref_r, anc, dim=-1), dim=-1)
+                cos = (ref_r * anc).sum(-1)
+                angle_embedding = self.proj_a(sinusoidal(torch.atan2(sin, cos) * self.factor_a, self.raw_dim))
+                best = angle_embedding if r == 0 else torch.maximum(best, angle_embedding)
+            embedding = embedding + best
         return embedding
 
 

@@ -16,24 +16,26 @@ augmentation:
   drop_patches: 3            # random rectangles of depth set to 0
   drop_patch_size: 60        # pixels
 pyramid:
-  num_stages: 4
-  voxel: 0.025               # stage 0; stage s uses voxel * 2^s
+  # Three stages from 5 cm (5 / 10 / 20 cm): a 2.5 cm stage cost 3/4 of the
+  # encoder's time on 2 cores for no finer dense or superpoint level.
+  num_stages: 3
+  voxel: 0.05                # stage 0; stage s uses voxel * 2^s
   radius_factor: 2.5
-  neighbor_limits: [38, 36, 36, 38]
-  dense_stage: 1             # dense (fine) correspondences on stage 1 points (5 cm)
+  neighbor_limits: [36, 36, 38]
+  dense_stage: 0             # dense (fine) correspondences on stage 0 points (5 cm)
 image:
   width: 160                 # network input; features come out at half this size
   height: 120
 model:
   kpconv_kernel_points: 15
   kpconv_sigma: 1.0          # influence radius in voxels of the stage
-  backbone_dims: [16, 32, 64, 128]
+  backbone_dims: [32, 64, 128]
   dense_dim: 32
   hidden_dim: 64             # superpoint feature / attention width
   num_heads: 4
   image_dims: [16, 32, 48]
   image_dim: 32
-  patch_size: 32             # dense points per superpoint patch
+  patch_size: 16             # dense points per superpoint patch (about 12 on average at 5 / 20 cm)
   rounds: 2                  # hybrid attention rounds (self -> aggregation -> cross)
   sigma_d: 0.2               # distance embedding scale (m)
   sigma_a: 15.0              # angle embedding scale (deg)
@@ -41,7 +43,7 @@ model:
   image_branch: true         # ablation switch: images off
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
 matching:
-  sinkhorn_iterations: 50   # paper: L = 50
+  sinkhorn_iterations: 20   # paper: L = 50; 20 ranks the same top-k at 2/5 of the time
   superpoint_matches: 128
   fine_topk: 3
   fine_confidence: 0.05
@@ -56,7 +58,7 @@ loss:
   cross_modal_weight: 0.5    # lambda
   temperature: 0.1
 train:
-  learning_rate: 0.001
+  learning_rate: 0.0005     # warm-started from the 4-stage model (train.py --init)
   weight_decay: 0.000001
   lr_decay: 0.95             # per 1000 steps
   steps: 100000

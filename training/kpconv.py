@@ -43,10 +43,9 @@ class KPConv(nn.Module):
         far = torch.full_like(s_points[:1], 1e6)
         s_padded = torch.cat([s_points, far], dim=0)
         offsets = s_padded[neighbors] - q_points.unsqueeze(1)  # (M, H, 3)
-        # |o - k|^2 = |o|^2 - 2 o.k + |k|^2, without an (M, H, K, 3) temporary
-        sq = (offsets * offsets).sum(-1, keepdim=True) - 2.0 * torch.matmul(offsets, self.kernel.t()) \
-            + (self.kernel * self.kernel).sum(-1)
-        influence = torch.clamp(1.0 - torch.sqrt(sq.clamp(min=1e-12)) / self.sigma, min=0.0)  # (M, H, K)
+        m, h = neighbors.shape[0], neighbors.shape[1]
+        dist = torch.cdist(offsets.reshape(m * h, 3), self.kernel).reshape(m, h, -1)  # (M, H, K)
+        influence = torch.clamp(1.0 - dist / self.sigma, min=0.0)
         neighbor_feats = gather(s_feats, neighbors)  # (M, H, C)
         weighted = torch.matmul(influence.transpose(1, 2), neighbor_feats)  # (M, K, C)
         out = torch.einsum("mkc,kcd->md", weighted, self.weights)

@@ -20,6 +20,7 @@ from .data import PairDataset, read_pairs, split_held_in
 from .losses import total_loss
 from .model import CMHANet
 from .registration import errors, local_to_global
+from .warm_start import warm_start
 
 HERE = os.path.dirname(os.path.abspath(__file__))
 
@@ -93,6 +94,8 @@ def main():
                         help="continue from <run>/last.pt, or from --checkpoint when the run has none")
     parser.add_argument("--checkpoint", default=os.path.join(os.path.dirname(HERE), "models", "checkpoint.pt"),
                         help="committed checkpoint to continue from in a fresh clone")
+    parser.add_argument("--init", help="checkpoint of another configuration to start the weights from "
+                        "(warm start; see training/warm_start.py); ignored when resuming")
     parser.add_argument("--steps", type=int, help="stop after this many steps in total")
     parser.add_argument("--device", default="cpu")
     parser.add_argument("--val-pairs", type=int, default=16)
@@ -130,6 +133,11 @@ def main():
         optimizer.load_state_dict(state["optimizer"])
         step, best = state["step"], state["best"]
         print(f"resumed from {last_source} at step {step}")
+    elif args.init:
+        state = torch.load(args.init, map_location=device)
+        copied, fresh = warm_start(model, state["model"], int(state["config"]["pyramid"]["num_stages"]),
+                                   int(cfg["pyramid"]["num_stages"]))
+        print(f"warm start from {args.init}: {len(copied)} tensors copied, {len(fresh)} new: {', '.join(fresh)}")
     with open(os.path.join(args.run, "config.json"), "w") as out:
         json.dump(cfg, out, indent=1)
     total_steps = args.steps or t["steps"]

@@ -128,13 +128,22 @@ const ModelConfig& CmhanetModel::config() const { return impl_->config; }
 const std::string& CmhanetModel::path() const { return impl_->options.path; }
 const std::string& CmhanetModel::hash() const { return impl_->hash; }
 
-std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame) const {
-  const ModelConfig& c = impl_->config;
+DepthOptions CmhanetModel::depthOptions() const {
   DepthOptions depth;
-  depth.depth_min = c.depth_min;
-  depth.depth_max = c.depth_max;
+  depth.depth_min = impl_->config.depth_min;
+  depth.depth_max = impl_->config.depth_max;
+  return depth;
+}
+
+std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame) const {
   if (frame.color.empty()) throw InputError("color", "CMHANet needs the colour image");
-  const Points points = gridSubsample(depthToPoints(frame, depth).points, c.pyramid.voxel);
+  return encode(frame, depthToPoints(frame, depthOptions()).points);
+}
+
+std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame, const Points& camera_points) const {
+  const ModelConfig& c = impl_->config;
+  if (frame.color.empty()) throw InputError("color", "CMHANet needs the colour image");
+  const Points points = gridSubsample(camera_points, c.pyramid.voxel);
   const KpconvPyramid pyramid = buildKpconvPyramid(points, c.pyramid);
   std::vector<at::Tensor> pts, nbr, sub, up;
   for (const auto& p : pyramid.points) pts.push_back(pointsTensor(p).to(impl_->device));

@@ -122,7 +122,11 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
   prepared.timings.insert(prepared.timings.begin(), {"points", points_seconds});
   if (model_) {
     start = Clock::now();
-    prepared.encoding = model_->encode(frame);
+    // Reuse this frame's points when they were back-projected as the model was trained.
+    const DepthOptions trained = model_->depthOptions();
+    const bool same = trained.depth_min == options_.depth.depth_min && trained.depth_max == options_.depth.depth_max &&
+                      options_.depth.stride == 1;
+    prepared.encoding = same ? model_->encode(frame, cloud.points) : model_->encode(frame);
     prepared.timings.push_back({"encode", secondsSince(start)});
   }
   return prepared;

@@ -18,6 +18,7 @@ from training.export import export  # noqa: E402
 from training.losses import total_loss  # noqa: E402
 from training.model import CMHANet  # noqa: E402
 from training.registration import errors, local_to_global  # noqa: E402
+from training.warm_start import warm_start  # noqa: E402
 
 torch.set_num_threads(2)
 
@@ -61,6 +62,31 @@ def test_ablation_switches_change_the_model(cfg, data):
     sample = PairDataset([shipped_pair(data, 100, 110)], off, augment=False).sample(0)
     loss, terms, _ = total_loss(CMHANet(off), sample, off)
     assert "cross_modal" not in terms and torch.isfinite(loss)
+
+
+def test_warm_start_from_a_model_with_a_finer_stage(cfg):
+    """A source with one more (finer) stage: stage s takes the source's s + 1, the
+    attention comes across unchanged, and kernel radii stay the new model's own."""
+    finer = json.loads(json.dumps(cfg))
+    p, m = finer["pyramid"], finer["model"]
+    p["num_stages"] += 1
+    p["voxel"] /= 2
+    p["dense_stage"] += 1
+    p["neighbor_limits"] = p["neighbor_limits"][:1] + p["neighbor_limits"]
+    m["backbone_dims"] = [m["backbone_dims"][0] // 2] + m["backbone_dims"]
+    torch.manual_seed(2)
+    source = CMHANet(finer)
+    torch.manual_seed(3)
+    model = CMHANet(cfg)
+    kernel = model.backbone.down[0].conv.kernel.clone()
+    copied, fresh = warm_start(model, source.state_dict(), p["num_stages"], cfg["pyramid"]["num_stages"])
+    assert torch.equal(model.backbone.same[0].conv.weights, source.backbone.same[1].conv.weights)
+    assert torch.equal(model.backbone.down[1].conv.weights, source.backbone.down[2].conv.weights)
+    assert torch.equal(model.attention.cross_layers[0].q.weight, source.attention.cross_layers[0].q.weight)
+    assert "backbone.stem.linear.weight" in fresh and "backbone.stem.linear.weight" not in copied
+    assert torch.equal(model.backbone.down[0].conv.kernel, kernel)  # not the strided source block's radius
+    with pytest.raises(ValueError):
+        warm_start(source, model.state_dict(), cfg["pyramid"]["num_stages"], p["num_stages"])
 
 
 @pytest.fixture(scope="module")

@@ -8,6 +8,7 @@
 #include <vector>
 
 #include "cmhanet/correspondence.hpp"
+#include "cmhanet/depth_projection.hpp"
 #include "cmhanet/kpconv_pyramid.hpp"
 #include "cmhanet/rgbd_frame.hpp"
 
@@ -53,6 +54,13 @@ class CmhanetModel {
 
   /// Back-projects, builds the pyramid and runs the encoders. Throws InputError on bad frames.
   std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame) const;
+
+  /// The same, from this frame's camera-frame points when the caller has
+  /// already back-projected them with depthOptions() (saves a pass over the image).
+  std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame, const Points& camera_points) const;
+
+  /// The back-projection the model was trained with.
+  DepthOptions depthOptions() const;
 
   /// Correspondences source -> target; `group` is the superpoint pair index.
   Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const;
