@@ -97,7 +97,8 @@ set_target_properties(cmhanet_py PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION})
 
 # ---- tools ------------------------------------------------------------------
-add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp)
+add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp
+            src/tools/stage_medians.cpp)
 target_include_directories(cmhanet_tools_common PUBLIC src/tools)
 target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_registration nlohmann_json::nlohmann_json)
 target_compile_definitions(cmhanet_tools_common PRIVATE

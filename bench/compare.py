@@ -18,6 +18,8 @@ def main(paths):
     for run in runs:
         print()
         print(format_table(run["method"], run["bands"]))
+        for unit, stages in run.get("stage_median_ms", {}).items():  # ours only; the peer has no stages
+            print(f"median ms per {unit:<5}:" + "".join(f"  {k} {v:.1f}" for k, v in stages.items()))
     base = runs[0]
     for run in runs[1:]:
         ratio = base["bands"]["all"]["median_time_s"] / max(run["bands"]["all"]["median_time_s"], 1e-12)

@@ -12,6 +12,7 @@
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/voxel_grid.hpp"
 #include "frame_source.hpp"
+#include "stage_medians.hpp"
 
 using namespace cmhanet;
 
@@ -59,6 +60,7 @@ int main(int argc, char** argv) {
     auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
 
     std::vector<tools::PairRecord> records;
+    tools::StageMedians stages;
     for (const auto& pair : pairs) {
       source->keepOnly({pair.i, pair.j});
       source->load(pair.i);
@@ -74,6 +76,9 @@ int main(int argc, char** argv) {
       const PreparedFrame t = source->prepare(pair.j, registrar);
       const RegistrationResult result = registrar.align(s, t);
       record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      stages.addFrame(s.timings);
+      stages.addFrame(t.timings);
+      stages.addPair(result.timings);
       record.rre_deg = rotationErrorDeg(result.T_target_source, pair.T_j_i);
       record.rte_m = translationErrorM(result.T_target_source, pair.T_j_i);
       record.success = isRegistered(result.T_target_source, pair.T_j_i);
@@ -90,10 +95,13 @@ int main(int argc, char** argv) {
     const std::string method = registrar.options().method + "/" + toString(registrar.options().estimator) +
                                (registrar.options().refine_icp ? "+icp" : "");
     tools::printTable(std::cout, method, bands);
+    stages.print(std::cout);
     if (args.has("json")) {
       std::ofstream out(args.text("json", ""));
       if (!out) throw InputError("json", "cannot write '" + args.text("json", "") + "'");
-      out << tools::toJson(method, records, bands).dump(1) << "\n";
+      nlohmann::json json = tools::toJson(method, records, bands);
+      json["stage_median_ms"] = stages.toJson();
+      out << json.dump(1) << "\n";
     }
     return 0;
   });
