@@ -1,6 +1,7 @@
 #include "cmhanet/model/cmhanet_model.hpp"
 
 #include <ATen/Parallel.h>
+#include <dlfcn.h>
 #include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/cuda.h>
 #include <torch/script.h>
@@ -19,6 +20,16 @@
 namespace cmhanet::model {
 
 namespace {
+
+// Debian's OpenBLAS (libopenblas0-pthread) keeps its own thread pool beside
+// libtorch's OpenMP one; on a 2-core machine the two fight, and single-threaded
+// BLAS made encode and match about 2x faster and far steadier (libtorch still
+// runs its own threads across operators). Looked up at run time: other BLAS
+// builds have no such call and are left alone.
+void singleThreadedBlas() {
+  using SetThreads = void (*)(int);
+  if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+}
 
 constexpr const char* kFormat = "cmhanet-torchscript-1";
 
@@ -104,6 +115,7 @@ CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique
     throw ModelError(path + ": unknown device '" + options.device + "' (cpu or cuda)");
   }
   if (options.threads > 0) at::set_num_threads(options.threads);
+  singleThreadedBlas();
   // The profiling executor re-optimises the graph for each new input shape, and
   // every frame has its own point counts: plain execution is faster here.
   torch::jit::setGraphExecutorOptimize(false);
