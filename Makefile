@@ -4,7 +4,7 @@ export PATH := /usr/bin:$(PATH)
 BIN := build/ws/devel/lib/cmhanet_ros
 DATA ?= $(if $(wildcard ../shared/data/7scenes-redkitchen),../shared/data,)
 
-.PHONY: setup build test demo bench train export clean format
+.PHONY: setup build test demo bench train export ablations clean format
 
 setup:
 	scripts/setup.sh
@@ -29,6 +29,11 @@ train: build
 # TorchScript model for the C++ runtime from the best checkpoint of the run.
 export: build
 	scripts/with_ros.sh /usr/bin/python3 -m training.export --checkpoint training/runs/default/best.pt --out models/cmhanet.pt
+
+# Retrained ablation models (image branch off; hybrid attention off), fine-tuned
+# from the last checkpoint for STEPS steps (default 1000): models/ablations/.
+ablations: build
+	scripts/train_ablations.sh
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

@@ -27,17 +27,25 @@ if [ -f "$model" ]; then
   "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
     --json "$out/cmhanet.json" >/dev/null
   runs+=("$out/cmhanet.json")
-  if [ "${ABLATIONS:-0}" = "1" ]; then  # the same weights with a branch switched off at inference
-    for switch in image_branch hybrid_attention; do
-      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
-        --out "$out/cmhanet-no-$switch.pt" --set "model.$switch=false" >/dev/null
+  if [ "${ABLATIONS:-0}" = "1" ]; then
+    # Retrained ablations (make ablations) when they are there, and always the
+    # same weights as the default model with the branch switched off at inference.
+    ablation() {  # model file, label
+      local name
+      name=$(basename "$1" .pt)
       "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
-        --model "$out/cmhanet-no-$switch.pt" --json "$out/cmhanet-no-$switch.json" >/dev/null
+        --model "$1" --json "$out/$name.json" >/dev/null
       /usr/bin/python3 -c "
-import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ' off)'
-json.dump(d, open(p, 'w'))" \
-        "$out/cmhanet-no-$switch.json" "$switch"
-      runs+=("$out/cmhanet-no-$switch.json")
+import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ')'
+json.dump(d, open(p, 'w'))" "$out/$name.json" "$2"
+      runs+=("$out/$name.json")
+    }
+    for switch in image_branch hybrid_attention; do
+      retrained="$root/models/ablations/cmhanet-no-$switch.pt"
+      [ -f "$retrained" ] && ablation "$retrained" "$switch off, retrained"
+      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
+        --out "$out/cmhanet-no-$switch-at-inference.pt" --set "model.$switch=false" >/dev/null
+      ablation "$out/cmhanet-no-$switch-at-inference.pt" "$switch off at inference"
     done
   fi
 fi
