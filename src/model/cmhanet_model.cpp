@@ -88,6 +88,29 @@ c10::List<at::Tensor> tensorList(const std::vector<at::Tensor>& tensors) {
   return list;
 }
 
+/// A synthetic room corner seen from 1 m above the floor (floor, back wall at
+/// 2.5 m, side wall), with a checkered image: enough structure for every pyramid
+/// stage and every network branch to run.
+RgbdFrame warmUpFrame() {
+  RgbdFrame frame;
+  frame.depth_intrinsics = CameraIntrinsics::fromMatrix(
+      (Eigen::Matrix3d() << 525.0, 0.0, 319.5, 0.0, 525.0, 239.5, 0.0, 0.0, 1.0).finished(), 640, 480);
+  frame.depth = cv::Mat(480, 640, CV_32FC1);
+  frame.color = cv::Mat(480, 640, CV_8UC3);
+  for (int v = 0; v < 480; ++v) {
+    for (int u = 0; u < 640; ++u) {
+      const double x = (u - 319.5) / 525.0, y = (v - 239.5) / 525.0;
+      double z = 2.5;                       // back wall
+      if (y > 0) z = std::min(z, 1.0 / y);  // floor 1 m below the camera
+      if (x > 0) z = std::min(z, 1.2 / x);  // side wall 1.2 m to the right
+      frame.depth.at<float>(v, u) = static_cast<float>(z);
+      const uint8_t shade = ((u / 32 + v / 32) % 2) ? 200 : 60;
+      frame.color.at<cv::Vec3b>(v, u) = cv::Vec3b(shade, static_cast<uint8_t>(u * 255 / 640), 128);
+    }
+  }
+  return frame;
+}
+
 }  // namespace
 
 struct FrameEncoding {
@@ -132,6 +155,20 @@ CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique
     if (!impl_->module.find_method(method)) throw ModelError(path + ": the model has no '" + method + "' method");
   impl_->module.eval();
   impl_->hash = fnv1a(path);
+  warmUp();
+}
+
+void CmhanetModel::warmUp() const {
+  // libtorch sets up its thread pool, allocator caches and the interpreter's
+  // plans on the first calls (about a second here): pay that at load, not on
+  // a live frame. It also refuses a file whose methods load but cannot run.
+  try {
+    const RgbdFrame frame = warmUpFrame();
+    const auto a = encode(frame);
+    match(*a, *encode(frame));
+  } catch (const std::exception& e) {
+    throw ModelError(impl_->options.path + ": the model does not run on a test frame (" + e.what() + ")");
+  }
 }
 
 CmhanetModel::~CmhanetModel() = default;

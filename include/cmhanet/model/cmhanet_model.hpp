@@ -43,7 +43,8 @@ struct ModelOptions {
 
 class CmhanetModel {
  public:
-  /// Throws ModelError naming the file and what is wrong.
+  /// Throws ModelError naming the file and what is wrong. Runs the model once
+  /// on a synthetic frame (warmUp) before returning.
   explicit CmhanetModel(const ModelOptions& options);
   ~CmhanetModel();
 
@@ -72,6 +73,7 @@ class CmhanetModel {
   void dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const;
 
  private:
+  void warmUp() const;
   struct Impl;
   std::unique_ptr<Impl> impl_;
 };
