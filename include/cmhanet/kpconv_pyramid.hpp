@@ -23,7 +23,8 @@ struct KpconvPyramid {
   std::vector<Points> points;                ///< stage s points
   std::vector<NeighborIndices> neighbors;    ///< s -> s, limit[s], padded with |points[s]|
   std::vector<NeighborIndices> subsampling;  ///< s+1 queries into s, limit[s], padded with |points[s]|
-  std::vector<NeighborIndices> upsampling;   ///< s queries into s+1 (2x radius), limit[s+1], padded with |points[s+1]|
+  std::vector<NeighborIndices>
+      upsampling;  ///< s queries into s+1: the nearest within 2x radius (one column), else |points[s+1]|
 };
 
 /// `points` must already be voxelised at options.voxel (stage 0 is taken as is).

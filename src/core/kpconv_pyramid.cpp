@@ -1,24 +1,48 @@
 #include "cmhanet/kpconv_pyramid.hpp"
 
+#include <memory>
+
 #include "cmhanet/errors.hpp"
 #include "cmhanet/kdtree.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
 namespace cmhanet {
 
-NeighborIndices radiusNeighbors(const Points& queries, const Points& support, float radius, int limit) {
+namespace {
+
+NeighborIndices radiusNeighbors(const Points& queries, const PointKdTree& support, float radius, int limit) {
   if (limit < 1) throw InputError("neighbor_limit", "must be >= 1");
-  const int pad = static_cast<int>(support.rows());
+  const int pad = static_cast<int>(support.size());
   NeighborIndices out = NeighborIndices::Constant(queries.rows(), limit, pad);
-  if (support.rows() == 0) return out;
-  const PointKdTree tree(support);
+  if (support.size() == 0) return out;
   std::vector<int> found;
   for (Eigen::Index q = 0; q < queries.rows(); ++q) {
-    tree.radius(queries.row(q).data(), radius, found);
+    support.radius(queries.row(q).data(), radius, found);
     const int n = std::min<int>(limit, static_cast<int>(found.size()));
     for (int k = 0; k < n; ++k) out(q, k) = found[k];
   }
   return out;
+}
+
+/// Nearest support point within `radius`, else the padding index: one column.
+NeighborIndices nearestWithin(const Points& queries, const PointKdTree& support, float radius) {
+  const int pad = static_cast<int>(support.size());
+  NeighborIndices out = NeighborIndices::Constant(queries.rows(), 1, pad);
+  if (support.size() == 0) return out;
+  for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+    float sq = 0.f;
+    const int idx = support.nearest(queries.row(q).data(), sq);
+    if (idx >= 0 && sq <= radius * radius) out(q, 0) = idx;
+  }
+  return out;
+}
+
+}  // namespace
+
+NeighborIndices radiusNeighbors(const Points& queries, const Points& support, float radius, int limit) {
+  if (limit < 1) throw InputError("neighbor_limit", "must be >= 1");
+  if (support.rows() == 0) return NeighborIndices::Constant(queries.rows(), limit, 0);
+  return radiusNeighbors(queries, PointKdTree(support), radius, limit);
 }
 
 KpconvPyramid buildKpconvPyramid(const Points& points, const PyramidOptions& options) {
@@ -35,14 +59,17 @@ KpconvPyramid buildKpconvPyramid(const Points& points, const PyramidOptions& opt
     pyramid.points.push_back(s == 0 ? points : gridSubsample(pyramid.points.back(), voxel));
     voxel *= 2.f;
   }
+  // One tree per stage, shared by the searches that use the stage as support.
+  std::vector<std::unique_ptr<PointKdTree>> trees;
+  for (const auto& stage : pyramid.points) trees.push_back(std::make_unique<PointKdTree>(stage));
   float radius = options.radius_factor * options.voxel;
   for (int s = 0; s < options.num_stages; ++s) {
     const auto& current = pyramid.points[s];
-    pyramid.neighbors.push_back(radiusNeighbors(current, current, radius, options.neighbor_limits[s]));
+    pyramid.neighbors.push_back(radiusNeighbors(current, *trees[s], radius, options.neighbor_limits[s]));
     if (s + 1 < options.num_stages) {
       const auto& coarser = pyramid.points[s + 1];
-      pyramid.subsampling.push_back(radiusNeighbors(coarser, current, radius, options.neighbor_limits[s]));
-      pyramid.upsampling.push_back(radiusNeighbors(current, coarser, 2.f * radius, options.neighbor_limits[s + 1]));
+      pyramid.subsampling.push_back(radiusNeighbors(coarser, *trees[s], radius, options.neighbor_limits[s]));
+      pyramid.upsampling.push_back(nearestWithin(current, *trees[s + 1], 2.f * radius));
     }
     radius *= 2.f;
   }

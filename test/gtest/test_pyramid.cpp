@@ -64,7 +64,7 @@ TEST(Pyramid, RealFrameIndicesAreValid) {
       EXPECT_EQ(pyramid.subsampling[s].rows(), coarse.rows());
       EXPECT_LE(pyramid.subsampling[s].maxCoeff(), pts.rows());
       EXPECT_EQ(pyramid.upsampling[s].rows(), pts.rows());
-      EXPECT_EQ(pyramid.upsampling[s].cols(), options.neighbor_limits[s + 1]);
+      EXPECT_EQ(pyramid.upsampling[s].cols(), 1);  // the decoder takes the nearest parent
       EXPECT_LE(pyramid.upsampling[s].maxCoeff(), coarse.rows());
       // Every fine point has a coarse parent within 2x radius.
       EXPECT_LT(pyramid.upsampling[s].col(0).maxCoeff(), coarse.rows());
