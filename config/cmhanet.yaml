@@ -26,6 +26,8 @@ depth_max: 4.0             # m, farther depth is invalid
 threads: 2                 # OpenMP threads of the worker
 min_inliers: 5             # success needs this many matches within the inlier threshold ...
 min_overlap: 0.2           # ... and this estimated overlap (fraction of source points)
+min_inlier_ratio: 0.0      # ... and this fraction of matches as inliers. With a model, the model file's own
+                           # thresholds replace min_overlap and min_inlier_ratio (training/config.yaml 'success')
 
 # --- tracking ---
 keyframe_delta_trans: 0.10       # m from the keyframe before the frame becomes a keyframe

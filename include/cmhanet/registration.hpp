@@ -51,6 +51,10 @@ struct RegistrationOptions {
   /// ... and this estimated overlap. Both chosen on bench/pairs/redkitchen-train-tune.txt
   /// (training frames), where they separate right from wrong registrations best.
   double min_overlap = 0.2;
+  /// ... and this fraction of the correspondences as inliers. The network path
+  /// takes min_overlap and this from the model file (its "success" section,
+  /// chosen for that model on the same training pairs) when it has them.
+  double min_inlier_ratio = 0.0;
   int threads = 2;
 };
 

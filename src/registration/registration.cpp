@@ -76,6 +76,8 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     model_ = std::make_shared<const model::CmhanetModel>(
         model::ModelOptions{options_.model_path, options_.device, options_.threads});
     options_.lgr.acceptance_radius = model_->config().acceptance_radius;
+    if (model_->config().min_inlier_ratio) options_.min_inlier_ratio = *model_->config().min_inlier_ratio;
+    if (model_->config().min_overlap) options_.min_overlap = *model_->config().min_overlap;
   }
 }
 
@@ -222,13 +224,15 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
 
   const bool enough_inliers = result.inliers >= options_.min_inliers;
   const bool enough_overlap = result.overlap >= options_.min_overlap;
-  result.success = enough_inliers && enough_overlap;
+  const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
+  result.success = enough_inliers && enough_overlap && enough_ratio;
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
   } else {
     result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
                      std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
-                     std::to_string(options_.min_overlap) + ")";
+                     std::to_string(options_.min_overlap) + "), inlier ratio " + std::to_string(result.inlier_ratio) +
+                     " (need " + std::to_string(options_.min_inlier_ratio) + ")";
   }
   return result;
 }

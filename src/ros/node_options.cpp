@@ -48,6 +48,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("threads", r.threads, r.threads);
   pnh.param("min_inliers", r.min_inliers, r.min_inliers);
   pnh.param("min_overlap", r.min_overlap, r.min_overlap);
+  pnh.param("min_inlier_ratio", r.min_inlier_ratio, r.min_inlier_ratio);
 
   auto& t = o.tracker;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);
