@@ -27,6 +27,10 @@ if [ -f "$model" ]; then
   "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
     --json "$out/cmhanet.json" >/dev/null
   runs+=("$out/cmhanet.json")
+  # The network alone (no classical retry of rejected results): what the rows below ablate.
+  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
+    --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
+  runs+=("$out/cmhanet-network-only.json")
   if [ "${ABLATIONS:-0}" = "1" ]; then
     # Retrained ablations (make ablations) when they are there, and always the
     # same weights as the default model with the branch switched off at inference.
@@ -34,7 +38,7 @@ if [ -f "$model" ]; then
       local name
       name=$(basename "$1" .pt)
       "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
-        --model "$1" --json "$out/$name.json" >/dev/null
+        --model "$1" --no-fallback --json "$out/$name.json" >/dev/null
       /usr/bin/python3 -c "
 import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ')'
 json.dump(d, open(p, 'w'))" "$out/$name.json" "$2"

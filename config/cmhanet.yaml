@@ -28,6 +28,7 @@ min_inliers: 5             # success needs this many matches within the inlier t
 min_overlap: 0.2           # ... and this estimated overlap (fraction of source points)
 min_inlier_ratio: 0.0      # ... and this fraction of matches as inliers. With a model, the model file's own
                            # thresholds replace min_overlap and min_inlier_ratio (training/config.yaml 'success')
+classical_fallback: true   # with a model: a rejected network result is retried with the classical front end
 
 # --- tracking ---
 keyframe_delta_trans: 0.10       # m from the keyframe before the frame becomes a keyframe

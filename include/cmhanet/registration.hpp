@@ -55,6 +55,9 @@ struct RegistrationOptions {
   /// takes min_overlap and this from the model file (its "success" section,
   /// chosen for that model on the same training pairs) when it has them.
   double min_inlier_ratio = 0.0;
+  /// Network path: when its own result is rejected, register the frames again
+  /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
+  bool classical_fallback = true;
   int threads = 2;
 };
 
@@ -124,8 +127,12 @@ class Registrar {
   EstimateResult estimate(const Correspondences& correspondences) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
+  RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
+                                       const Eigen::Matrix4d* initial_guess, RegistrationResult rejected) const;
+
   RegistrationOptions options_;
   std::shared_ptr<const model::CmhanetModel> model_;
+  std::shared_ptr<const Registrar> fallback_;  ///< classical, for classical_fallback
 };
 
 }  // namespace cmhanet

@@ -73,6 +73,13 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
   if (options_.method == "cmhanet") {
     if (options_.model_path.empty()) throw InputError("model", "method cmhanet needs a model file");
+    if (options_.classical_fallback) {
+      RegistrationOptions classical = options_;
+      classical.method = "classical";
+      classical.model_path.clear();
+      classical.estimator = Estimator::Ransac;
+      fallback_ = std::make_shared<const Registrar>(classical);
+    }
     model_ = std::make_shared<const model::CmhanetModel>(
         model::ModelOptions{options_.model_path, options_.device, options_.threads});
     options_.lgr.acceptance_radius = model_->config().acceptance_radius;
@@ -226,6 +233,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const bool enough_overlap = result.overlap >= options_.min_overlap;
   const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
   result.success = enough_inliers && enough_overlap && enough_ratio;
+  if (!result.success && learned && fallback_) return alignWithFallback(source, target, initial_guess, result);
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
   } else {
@@ -235,6 +243,32 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
                      " (need " + std::to_string(options_.min_inlier_ratio) + ")";
   }
   return result;
+}
+
+RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
+                                                const Eigen::Matrix4d* initial_guess,
+                                                RegistrationResult rejected) const {
+  rejected.message = "rejected: " + std::to_string(rejected.inliers) + " inliers (" +
+                     std::to_string(rejected.inlier_ratio) + " of the matches), overlap " +
+                     std::to_string(rejected.overlap);
+  if (source.fine.empty() || target.fine.empty()) return rejected;
+  // The ICP clouds (2.5 cm) hold everything the classical front end needs:
+  // its 5 cm grid, normals and FPFH are built from them, only now.
+  const PreparedFrame s = fallback_->prepare(source.fine);
+  const PreparedFrame t = fallback_->prepare(target.fine);
+  RegistrationResult classical = fallback_->align(s, t, initial_guess);
+  std::vector<StageTiming> timings = rejected.timings;
+  for (const auto& stage : {s.timings, t.timings, classical.timings})
+    for (const auto& timing : stage) timings.push_back({"fallback " + timing.stage, timing.seconds});
+  if (!classical.success) {
+    rejected.message += "; classical fallback also failed (" + classical.message + ")";
+    rejected.timings = timings;
+    return rejected;
+  }
+  classical.front_end = "classical (fallback)";
+  classical.message = "ok (classical fallback; the network's result was " + rejected.message + ")";
+  classical.timings = timings;
+  return classical;
 }
 
 RegistrationResult Registrar::align(const RgbdFrame& source, const RgbdFrame& target) const {

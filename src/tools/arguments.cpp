@@ -20,11 +20,12 @@ const char* const kRegistrationUsage =
     "  --depth-max Z     farthest valid depth in metres (default 4.0)\n"
     "  --threads N       worker threads (default 2)\n"
     "  --no-icp          skip point-to-plane ICP refinement\n"
+    "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
     "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
 
 const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel", "icp-voxel", "depth-min",
                                                  "depth-max", "threads",   "model", "device"};
-const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual"};
+const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
   try {
@@ -104,6 +105,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.threads = args.integer("threads", o.threads);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
+  o.classical_fallback = !args.has("no-fallback");
   return o;
 }
 

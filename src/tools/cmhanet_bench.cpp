@@ -92,8 +92,10 @@ int main(int argc, char** argv) {
       progress(records.size(), pairs.size(), record);
     }
     const auto bands = tools::summarise(records);
-    const std::string method = registrar.options().method + "/" + toString(registrar.options().estimator) +
-                               (registrar.options().refine_icp ? "+icp" : "");
+    const std::string method =
+        registrar.options().method + "/" + toString(registrar.options().estimator) +
+        (registrar.options().refine_icp ? "+icp" : "") +
+        (registrar.network() && registrar.options().classical_fallback ? "+classical fallback" : "");
     tools::printTable(std::cout, method, bands);
     stages.print(std::cout);
     if (args.has("json")) {

@@ -114,7 +114,7 @@ def test_export_round_trip(cfg, data, exported):
 def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
     model, path = exported
     proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
-                           "--method", "cmhanet", "--model", str(path), "--no-icp", "--json", "--dump",
+                           "--method", "cmhanet", "--model", str(path), "--no-icp", "--no-fallback", "--json", "--dump",
                            str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert proc.returncode in (0, 1), proc.stderr
     cpp = json.loads(proc.stdout)
@@ -134,6 +134,23 @@ def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
     T_python = local_to_global(match, cfg["matching"]["acceptance_radius"])
     rre, rte = errors(torch.tensor(cpp["T_target_source"], dtype=torch.float32), T_python)
     assert rre < 0.01 and rte < 1e-3
+
+
+def test_rejected_network_result_falls_back_to_classical(data, exported, tool):
+    """An untrained network's result fails its own success test; the classical front
+    end then registers the (easy) pair, and says so. With --no-fallback it stays rejected."""
+    _, path = exported
+    base = [tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
+            "--method", "cmhanet", "--model", str(path), "--json"]
+    alone = subprocess.run(base + ["--no-fallback"], capture_output=True, text=True, timeout=300)
+    assert alone.returncode == 1, alone.stderr
+    out = json.loads(alone.stdout)
+    assert out["front_end"] == "cmhanet" and not out["success"] and "rejected" in out["message"]
+    rescued = subprocess.run(base, capture_output=True, text=True, timeout=300)
+    assert rescued.returncode == 0, rescued.stderr
+    out = json.loads(rescued.stdout)
+    assert out["front_end"] == "classical (fallback)" and out["success"]
+    assert "classical fallback" in out["message"]
 
 
 def test_runtime_refuses_bad_model_files(tool, data, tmp_path):
