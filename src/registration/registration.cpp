@@ -233,7 +233,6 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const bool enough_overlap = result.overlap >= options_.min_overlap;
   const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
   result.success = enough_inliers && enough_overlap && enough_ratio;
-  if (!result.success && learned && fallback_) return alignWithFallback(source, target, initial_guess, result);
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
   } else {
@@ -241,6 +240,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
                      std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
                      std::to_string(options_.min_overlap) + "), inlier ratio " + std::to_string(result.inlier_ratio) +
                      " (need " + std::to_string(options_.min_inlier_ratio) + ")";
+    if (learned && fallback_) return alignWithFallback(source, target, initial_guess, std::move(result));
   }
   return result;
 }
@@ -248,9 +248,6 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                                 const Eigen::Matrix4d* initial_guess,
                                                 RegistrationResult rejected) const {
-  rejected.message = "rejected: " + std::to_string(rejected.inliers) + " inliers (" +
-                     std::to_string(rejected.inlier_ratio) + " of the matches), overlap " +
-                     std::to_string(rejected.overlap);
   if (source.fine.empty() || target.fine.empty()) return rejected;
   // The ICP clouds (2.5 cm) hold everything the classical front end needs:
   // its 5 cm grid, normals and FPFH are built from them, only now.
@@ -258,8 +255,12 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   const PreparedFrame t = fallback_->prepare(target.fine);
   RegistrationResult classical = fallback_->align(s, t, initial_guess);
   std::vector<StageTiming> timings = rejected.timings;
-  for (const auto& stage : {s.timings, t.timings, classical.timings})
-    for (const auto& timing : stage) timings.push_back({"fallback " + timing.stage, timing.seconds});
+  const auto append = [&](const std::vector<StageTiming>& from) {
+    for (const auto& timing : from) timings.push_back({"fallback " + timing.stage, timing.seconds});
+  };
+  append(s.timings);
+  append(t.timings);
+  append(classical.timings);
   if (!classical.success) {
     rejected.message += "; classical fallback also failed (" + classical.message + ")";
     rejected.timings = timings;

@@ -2,7 +2,6 @@
 // Median time of every registration stage over a benchmark: per frame
 // (back-projection, grids, normals, FPFH or the network's encoder) and per pair
 // (matching, estimation, ICP). The speed targets are stated per stage.
-#include <map>
 #include <nlohmann/json.hpp>
 #include <ostream>
 #include <string>
