@@ -6,3 +6,16 @@ import os
 # BLAS made a forward pass about 2x faster and far steadier here. Torch still
 # uses its threads across operators. Must be set before torch is imported.
 os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
+
+# glibc hands every block over 128 kB (adaptively up to 32 MB) straight back to
+# the kernel, so each forward pass page-faults its large tensors in afresh;
+# keeping freed memory in the heap made the encoder 10-15 % faster here (the
+# C++ runtime does the same, cmhanet_model.cpp).
+try:
+    import ctypes
+
+    _libc = ctypes.CDLL(None)
+    _libc.mallopt(-3, 1 << 30)  # M_MMAP_THRESHOLD
+    _libc.mallopt(-1, 1 << 30)  # M_TRIM_THRESHOLD
+except (OSError, AttributeError):  # not glibc: nothing to tune
+    pass

@@ -3,7 +3,7 @@ the key), geometric aggregation-attention (superpoints query the image features
 at their patch pixels, with 3-D and 2-D positional embeddings; invalid pixels
 are masked out) and cross-attention between source and target."""
 import math
-from typing import Optional, Tuple
+from typing import List, Optional, Tuple
 
 import torch
 from torch import nn
@@ -29,7 +29,13 @@ def position_embedding(coords: torch.Tensor, dim: int, scale: float) -> torch.Te
 
 
 class GeometricEmbedding(nn.Module):
-    """E_ij = E^D_ij W_D + max_r E^A_ijr W_A over the angle_k nearest neighbours of i."""
+    """E_ij = E^D_ij W_D + max_r E^A_ijr W_A over the angle_k nearest neighbours of i.
+
+    With one reference neighbour (angle_k <= 1) there is no max and E is linear in
+    the raw sinusoids, so forward() returns those (M, M, 2 raw_dim) and the
+    attention layers fold W_D, W_A into their key projection (key_projection()):
+    the same scores without ever building the (M, M, dim) tensor, which cost most
+    of the encoder's time on a 2-core CPU."""
 
     def __init__(self, dim: int, sigma_d: float, sigma_a_deg: float, angle_k: int, raw_dim: int = 16):
         super().__init__()
@@ -38,29 +44,47 @@ class GeometricEmbedding(nn.Module):
         self.sigma_d = sigma_d
         self.factor_a = 180.0 / (sigma_a_deg * math.pi)
         self.angle_k = angle_k
+        self.linear = angle_k <= 1
         self.proj_d = nn.Linear(raw_dim, dim)
         self.proj_a = nn.Linear(raw_dim, dim)
 
-    def forward(self, points: torch.Tensor) -> torch.Tensor:
+    def angles(self, points: torch.Tensor, dist: torch.Tensor, k: int) -> List[torch.Tensor]:
+        """(M, M) angles between p_j - p_i and each of the k reference vectors p_r - p_i."""
         m = points.shape[0]
+        knn = dist.topk(k + 1, dim=1, largest=False)[1][:, 1:]  # (M, k), skip itself
+        ref = points[knn] - points.unsqueeze(1)  # (M, k, 3)
+        anc = points.unsqueeze(0) - points.unsqueeze(1)  # (M, M, 3): p_j - p_i
+        out: List[torch.Tensor] = []
+        for r in range(k):
+            ref_r = ref[:, r:r + 1, :].expand(m, m, 3)
+            sin = torch.linalg.norm(torch.cross(ref_r, anc, dim=-1), dim=-1)
+            cos = (ref_r * anc).sum(-1)
+            out.append(torch.atan2(sin, cos))
+        return out
+
+    def forward(self, points: torch.Tensor) -> torch.Tensor:
         dist = torch.cdist(points, points)  # (M, M)
-        embedding = self.proj_d(sinusoidal(dist / self.sigma_d, self.raw_dim))
-        k = min(self.angle_k, m - 1)
-        if k > 0:
-            knn = dist.topk(k + 1, dim=1, largest=False)[1][:, 1:]  # (M, k), skip itself
-            ref = points[knn] - points.unsqueeze(1)  # (M, k, 3)
-            anc = points.unsqueeze(0) - points.unsqueeze(1)  # (M, M, 3): p_j - p_i
-            # One reference neighbour at a time and an elementwise running maximum:
-            # the same max over r as one (M, M, k, D) tensor, without its slow reduction.
-            best = torch.empty(0)
-            for r in range(k):
-                ref_r = ref[:, r:r + 1, :].expand(m, m, 3)
-                sin = torch.linalg.norm(torch.cross(ref_r, anc, dim=-1), dim=-1)
-                cos = (ref_r * anc).sum(-1)
-                angle_embedding = self.proj_a(sinusoidal(torch.atan2(sin, cos) * self.factor_a, self.raw_dim))
-                best = angle_embedding if r == 0 else torch.maximum(best, angle_embedding)
-            embedding = embedding + best
-        return embedding
+        raw_d = sinusoidal(dist / self.sigma_d, self.raw_dim)
+        k = min(self.angle_k, points.shape[0] - 1)
+        angles = self.angles(points, dist, k) if k > 0 else []
+        if self.linear:
+            raw_a = sinusoidal(angles[0] * self.factor_a, self.raw_dim) if k > 0 else torch.zeros_like(raw_d)
+            return torch.cat([raw_d, raw_a], dim=-1)
+        embedding = self.proj_d(raw_d)
+        # One reference neighbour at a time and an elementwise running maximum:
+        # the same max over r as one (M, M, k, D) tensor, without its slow reduction.
+        best = torch.empty(0)
+        for r, angle in enumerate(angles):
+            angle_embedding = self.proj_a(sinusoidal(angle * self.factor_a, self.raw_dim))
+            best = angle_embedding if r == 0 else torch.maximum(best, angle_embedding)
+        return embedding + best if k > 0 else embedding
+
+    def key_projection(self) -> Tuple[torch.Tensor, torch.Tensor]:
+        """(W (dim, G), b (dim)) with E = forward(points) W^T + b."""
+        if self.linear:
+            return torch.cat([self.proj_d.weight, self.proj_a.weight], dim=1), self.proj_d.bias + self.proj_a.bias
+        eye = torch.eye(self.dim, device=self.proj_d.weight.device)
+        return eye, torch.zeros(self.dim, device=eye.device)
 
 
 class AttentionLayer(nn.Module):
@@ -87,17 +111,22 @@ class AttentionLayer(nn.Module):
         x = self.norm1(x + self.out(context))
         return self.norm2(x + self.ffn(x))
 
-    def self_attention(self, x: torch.Tensor, pairwise: Optional[torch.Tensor]) -> torch.Tensor:
-        """x (M, D); pairwise (M, M, D) added to the key (geometric self-attention)."""
+    def self_attention(self, x: torch.Tensor, pairwise: Optional[torch.Tensor], pairwise_weight: torch.Tensor,
+                       pairwise_bias: torch.Tensor) -> torch.Tensor:
+        """x (M, D); the pairwise embedding E = pairwise (M, M, G) pairwise_weight^T + pairwise_bias
+        is added to the key (geometric self-attention)."""
         q, k, v = self.split(self.q(x)), self.split(self.k(x)), self.split(self.v(x))  # (H, M, d)
         scores = torch.matmul(q, k.transpose(-1, -2))
         if pairwise is not None:
-            # q . (E W_g^T + b) per head, as (W_g,h^T q) . E: no (M, M, D) projection
+            # q . (E W_g^T + b_g) per head, as (W^T W_g,h^T q) . pairwise: no (M, M, D) projection
             h, d = self.heads, self.dim // self.heads
-            w = self.g.weight.reshape(h, d, self.dim)  # (H, d, D)
-            q_e = torch.matmul(q, w)  # (H, M, D)
-            bias = torch.matmul(q, self.g.bias.reshape(h, d, 1))  # (H, M, 1)
-            scores = scores + torch.einsum("hmD,mnD->hmn", q_e, pairwise) + bias
+            w = torch.matmul(self.g.weight, pairwise_weight).reshape(h, d, pairwise.shape[-1])  # (H, d, G)
+            b = torch.matmul(self.g.weight, pairwise_bias) + self.g.bias
+            q_e = torch.matmul(q, w)  # (H, M, G)
+            bias = torch.matmul(q, b.reshape(h, d, 1))  # (H, M, 1)
+            # (M, N, G) x (M, G, H): one batched product that reads pairwise in place
+            # (einsum copied it to (M, G, N) first, 1/4 slower at 350 superpoints)
+            scores = scores + torch.bmm(pairwise, q_e.permute(1, 2, 0)).permute(2, 0, 1) + bias
         attn = torch.softmax(scores / math.sqrt(self.dim // self.heads), dim=-1)
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
@@ -145,10 +174,11 @@ class HybridAttention(nn.Module):
         """ea, eb: geometric embeddings of each cloud (self.embedding, cached per frame)."""
         pa = position_embedding(a_points, self.dim, 100.0)  # camera-frame coordinates, cm scale
         pb = position_embedding(b_points, self.dim, 100.0)
+        geometry_weight, geometry_bias = self.embedding.key_projection()
         for self_layer, aggregation_layer, cross_layer in zip(self.self_layers, self.aggregation_layers,
                                                               self.cross_layers):
-            a = self_layer.self_attention(a, ea)
-            b = self_layer.self_attention(b, eb)
+            a = self_layer.self_attention(a, ea, geometry_weight, geometry_bias)
+            b = self_layer.self_attention(b, eb, geometry_weight, geometry_bias)
             if self.image_branch:
                 a = aggregation_layer.aggregation_attention(a, pa, a_tokens, a_token_pos, a_mask)
                 b = aggregation_layer.aggregation_attention(b, pb, b_tokens, b_token_pos, b_mask)

@@ -15,11 +15,17 @@ NeighborIndices radiusNeighbors(const Points& queries, const PointKdTree& suppor
   const int pad = static_cast<int>(support.size());
   NeighborIndices out = NeighborIndices::Constant(queries.rows(), limit, pad);
   if (support.size() == 0) return out;
-  std::vector<int> found;
-  for (Eigen::Index q = 0; q < queries.rows(); ++q) {
-    support.radius(queries.row(q).data(), radius, found);
-    const int n = std::min<int>(limit, static_cast<int>(found.size()));
-    for (int k = 0; k < n; ++k) out(q, k) = found[k];
+#pragma omp parallel
+  {
+    // Queries are independent and write their own row: the same result on any
+    // number of threads (OpenMP's, which libtorch sets for the network path).
+    std::vector<int> found;
+#pragma omp for schedule(static)
+    for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+      support.radius(queries.row(q).data(), radius, found);
+      const int n = std::min<int>(limit, static_cast<int>(found.size()));
+      for (int k = 0; k < n; ++k) out(q, k) = found[k];
+    }
   }
   return out;
 }
@@ -29,6 +35,7 @@ NeighborIndices nearestWithin(const Points& queries, const PointKdTree& support,
   const int pad = static_cast<int>(support.size());
   NeighborIndices out = NeighborIndices::Constant(queries.rows(), 1, pad);
   if (support.size() == 0) return out;
+#pragma omp parallel for schedule(static)
   for (Eigen::Index q = 0; q < queries.rows(); ++q) {
     float sq = 0.f;
     const int idx = support.nearest(queries.row(q).data(), sq);

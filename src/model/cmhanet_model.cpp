@@ -2,6 +2,7 @@
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+#include <malloc.h>
 #include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/cuda.h>
 #include <torch/script.h>
@@ -29,6 +30,19 @@ namespace {
 void singleThreadedBlas() {
   using SetThreads = void (*)(int);
   if (auto set = reinterpret_cast<SetThreads>(dlsym(RTLD_DEFAULT, "openblas_set_num_threads"))) set(1);
+}
+
+// glibc hands every freed block over 128 kB (adaptively up to 32 MB) back to
+// the kernel, so each encode page-faulted its large tensors in afresh (the
+// pairwise geometry of 300 superpoints alone is several MB): keeping freed
+// memory in the heap made the encoder 10-15 % faster here. Process-wide, and
+// it only changes when memory goes back to the system, not how much is used
+// at the peak. Not glibc: nothing to do.
+void keepFreedMemoryInHeap() {
+#ifdef __GLIBC__
+  mallopt(M_MMAP_THRESHOLD, 1 << 30);
+  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+#endif
 }
 
 constexpr const char* kFormat = "cmhanet-torchscript-1";
@@ -143,6 +157,7 @@ CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique
   }
   if (options.threads > 0) at::set_num_threads(options.threads);
   singleThreadedBlas();
+  keepFreedMemoryInHeap();
   // The profiling executor re-optimises the graph for each new input shape, and
   // every frame has its own point counts: plain execution is faster here.
   torch::jit::setGraphExecutorOptimize(false);

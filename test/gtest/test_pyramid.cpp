@@ -1,4 +1,5 @@
 #include <gtest/gtest.h>
+#include <omp.h>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/kpconv_pyramid.hpp"
@@ -73,6 +74,23 @@ TEST(Pyramid, RealFrameIndicesAreValid) {
   }
   // Stage 1 sits on a 5 cm grid: about a quarter of the 2.5 cm points or fewer.
   EXPECT_LT(pyramid.points[1].rows(), pyramid.points[0].rows() / 2);
+}
+
+TEST(Pyramid, SameIndicesOnOneOrTwoThreads) {
+  // The searches run in parallel over queries; the result must not depend on it.
+  const Points points = test::shippedPoints(120, 0.025f);
+  const int threads = omp_get_max_threads();
+  omp_set_num_threads(1);
+  const KpconvPyramid one = buildKpconvPyramid(points, PyramidOptions());
+  omp_set_num_threads(2);
+  const KpconvPyramid two = buildKpconvPyramid(points, PyramidOptions());
+  omp_set_num_threads(threads);
+  ASSERT_EQ(one.neighbors.size(), two.neighbors.size());
+  for (size_t s = 0; s < one.neighbors.size(); ++s) EXPECT_TRUE(one.neighbors[s] == two.neighbors[s]) << s;
+  for (size_t s = 0; s < one.subsampling.size(); ++s) {
+    EXPECT_TRUE(one.subsampling[s] == two.subsampling[s]) << s;
+    EXPECT_TRUE(one.upsampling[s] == two.upsampling[s]) << s;
+  }
 }
 
 TEST(Pyramid, RejectsBadOptions) {

@@ -64,6 +64,30 @@ def test_ablation_switches_change_the_model(cfg, data):
     assert "cross_modal" not in terms and torch.isfinite(loss)
 
 
+def test_folded_geometry_matches_the_projected_one(cfg, data):
+    """With one angle neighbour the encoder caches the raw sinusoids and the keys
+    fold the projections in: the same matches as building the (M, M, D) embedding."""
+    one = json.loads(json.dumps(cfg))
+    one["model"]["angle_k"] = 1
+    torch.manual_seed(4)
+    folded = CMHANet(one).eval()
+    projected = CMHANet(one).eval()
+    projected.load_state_dict(folded.state_dict())
+    projected.attention.embedding.linear = False
+    loader = FrameLoader(str(data))
+    frames = [frame_inputs(*loader.load(n), loader.K, np.eye(4), one) for n in (100, 120)]
+    with torch.no_grad():
+        a = [encode(folded, f) for f in frames]
+        b = [encode(projected, f) for f in frames]
+        assert a[0]["geometry"].shape[-1] == 2 * folded.attention.embedding.raw_dim
+        assert b[0]["geometry"].shape[-1] == one["model"]["hidden_dim"]
+        ma, mb = folded.match(a[0], a[1]), projected.match(b[0], b[1])
+    assert torch.equal(ma["superpoint_rows"], mb["superpoint_rows"])
+    assert torch.equal(ma["superpoint_cols"], mb["superpoint_cols"])
+    assert torch.allclose(ma["superpoint_scores"], mb["superpoint_scores"], atol=1e-5)
+    assert torch.allclose(ma["source"], mb["source"]) and torch.allclose(ma["weight"], mb["weight"], atol=1e-5)
+
+
 def test_warm_start_from_a_model_with_a_finer_stage(cfg):
     """A source with one more (finer) stage: stage s takes the source's s + 1, the
     attention comes across unchanged, and kernel radii stay the new model's own."""

@@ -1,7 +1,8 @@
 #!/usr/bin/python3
 """rostest on the shipped bag: (a) tf odom -> camera for the replayed frames,
 (b) trajectory error against the ground truth in the bag, (c) ~register between
-two keyframes, (d) the nodelet in a manager shared with another nodelet, fed by it."""
+two keyframes, (d) the nodelet in a manager shared with another nodelet, fed by it,
+(e) status counts and timings, (f) every display of rviz/cmhanet.rviz gets data."""
 import os
 import sys
 import threading
@@ -10,6 +11,7 @@ import unittest
 
 import numpy as np
 import rospy
+import yaml
 import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
@@ -32,6 +34,18 @@ BAG_START, BAG_RATE = 1000.0, 30.0
 # 0.1-0.3 deg (frames 120-135 carry a 1.5 deg ground-truth offset, see above).
 KEYFRAME_INDICES = (60, 68)
 MAX_ROTATION_DEG = 4.0
+RVIZ_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "rviz", "cmhanet.rviz")
+
+
+def rviz_displays(path):
+    """(fixed frame, {topic: display class}) of an RViz config."""
+    config = yaml.safe_load(open(path))["Visualization Manager"]
+    topics = {}
+    for display in config["Displays"]:
+        for key in ("Topic", "Marker Topic", "Image Topic"):
+            if display.get(key):
+                topics[display[key]] = display["Class"]
+    return config["Global Options"]["Fixed Frame"], topics
 
 
 class Replay(unittest.TestCase):
@@ -47,6 +61,10 @@ class Replay(unittest.TestCase):
         rospy.Subscriber("/cmhanet_cloud/status", RegistrationStatus, lambda m: cls.status_cloud.append(m),
                          queue_size=100)
         rospy.Subscriber("/camera/rgb/image_raw", Image, cls.on_image, queue_size=1)
+        cls.fixed_frame, cls.rviz_topics = rviz_displays(RVIZ_CONFIG)
+        cls.rviz_seen = set()
+        for topic in cls.rviz_topics:
+            rospy.Subscriber(topic, rospy.AnyMsg, lambda _, t=topic: cls.rviz_seen.add(t), queue_size=1)
         cls.keyframes = cls.take_keyframes()
         cls.wait_for_end()
 
@@ -141,6 +159,13 @@ class Replay(unittest.TestCase):
         self.assertTrue(timed)
         self.assertIn("fpfh", timed[-1].stage_names)
         self.assertEqual(len(timed[-1].stage_names), len(timed[-1].stage_seconds))
+
+    def test_f_every_rviz_display_gets_data(self):
+        self.assertGreaterEqual(len(self.rviz_topics), 4, self.rviz_topics)
+        silent = {t: c for t, c in self.rviz_topics.items() if t not in self.rviz_seen}
+        self.assertEqual(silent, {}, "RViz displays (rviz/cmhanet.rviz) with no messages in the replay")
+        self.assertEqual(self.fixed_frame, "odom")
+        self.assertTrue(self.odom, "no tf from the fixed frame 'odom'")
 
 
 if __name__ == "__main__":

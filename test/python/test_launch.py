@@ -1,0 +1,62 @@
+"""The launch files resolve with roslaunch's own loader and wire the nodelet to
+each driver's topics. The camera drivers (realsense2_camera, openni2_launch) are
+not installed here, so the wrappers are loaded with driver:=false: what is
+checked is our side of the wiring, not the drivers'."""
+import pytest
+import roslaunch.config
+import roslaunch.xmlloader
+
+from conftest import ROOT
+
+LAUNCH = ROOT / "launch"
+
+
+def load(name, *args):
+    config = roslaunch.config.ROSLaunchConfig()
+    loader = roslaunch.xmlloader.XmlLoader()
+    loader.ignore_unset_args = False  # what `roslaunch` sets; the loader reads it on a missing arg
+    loader.load(str(LAUNCH / name), config, argv=["roslaunch", *args], verbose=False)
+    return config
+
+
+def node(config, name):
+    found = [n for n in config.nodes if n.name == name]
+    assert len(found) == 1, [n.name for n in config.nodes]
+    return found[0]
+
+
+@pytest.mark.parametrize("launch, rgb, depth, info", [
+    ("openni2.launch", "/camera/rgb/image_raw", "/camera/depth_registered/image_raw", "/camera/rgb/camera_info"),
+    ("realsense.launch", "/camera/color/image_raw", "/camera/aligned_depth_to_color/image_raw",
+     "/camera/color/camera_info"),
+])
+def test_driver_wrappers_remap_to_the_driver_topics(launch, rgb, depth, info):
+    config = load(launch, "driver:=false", "model:=/tmp/m.pt")
+    cmhanet = node(config, "cmhanet")
+    assert cmhanet.package == "nodelet" and "cmhanet_ros/RegistrationNodelet" in cmhanet.args
+    remaps = dict(cmhanet.remap_args)
+    assert remaps["rgb/image"] == rgb
+    assert remaps["depth/image"] == depth
+    assert remaps["rgb/camera_info"] == info
+    assert config.params["/cmhanet/model"].value == "/tmp/m.pt"
+    # Without the driver the nodelet needs a manager of its own.
+    assert "manager" in node(config, "cmhanet_manager").args
+
+
+def test_main_launch_loads_the_shipped_parameters_and_rviz_config():
+    config = load("cmhanet.launch", "rviz:=true", "camera:=cam")
+    assert config.params["/cmhanet/model"].value == ""  # classical unless a model is given
+    assert "/cmhanet/classical_fallback" in config.params
+    assert dict(node(config, "cmhanet").remap_args)["rgb/image"] == "/cam/rgb/image_raw"
+    rviz = node(config, "cmhanet_rviz")
+    rviz_file = rviz.args.split()[-1]
+    assert rviz_file.endswith("rviz/cmhanet.rviz") and (ROOT / "rviz" / "cmhanet.rviz").exists()
+
+
+def test_replay_launch_needs_a_bag_and_then_resolves():
+    with pytest.raises(roslaunch.core.RLException, match="bag"):
+        load("replay.launch")
+    config = load("replay.launch", "bag:=/tmp/x.bag", "report:=true")
+    assert "/tmp/x.bag" in node(config, "player").args
+    assert node(config, "replay_report").required
+    assert config.params["/use_sim_time"].value is True
