@@ -3,7 +3,7 @@ the key), geometric aggregation-attention (superpoints query the image features
 at their patch pixels, with 3-D and 2-D positional embeddings; invalid pixels
 are masked out) and cross-attention between source and target."""
 import math
-from typing import List, Optional, Tuple
+from typing import Dict, List, Optional, Tuple
 
 import torch
 from torch import nn
@@ -137,16 +137,23 @@ class AttentionLayer(nn.Module):
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
 
-    def aggregation_attention(self, x: torch.Tensor, x_pos: torch.Tensor, tokens: torch.Tensor,
-                              token_pos: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """Each superpoint (x (M, D), 3-D embedding x_pos (M, D)) attends to its own image
-        tokens (M, T, D) with 2-D embeddings token_pos (M, T, D); mask (M, T) marks valid
-        pixels. A superpoint without a valid pixel keeps its features (no fill value)."""
-        m, t = tokens.shape[0], tokens.shape[1]
+    def image_memory(self, positions: torch.Tensor, tokens: torch.Tensor,
+                     token_pos: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """What aggregation_attention needs of one frame alone: the superpoints' 3-D
+        query offsets (M, D) from their embeddings positions (M, D), and the keys and
+        values (M, T, D) of their image tokens (M, T, D) with 2-D embeddings token_pos."""
+        return self.g(positions), self.k(tokens) + self.f(token_pos), self.v(tokens)
+
+    def aggregation_attention(self, x: torch.Tensor, query_offset: torch.Tensor, keys: torch.Tensor,
+                              values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
+        """Each superpoint (x (M, D)) attends to its own image tokens (image_memory);
+        mask (M, T) marks valid pixels. A superpoint without a valid pixel keeps its
+        features (no fill value)."""
+        m, t = keys.shape[0], keys.shape[1]
         h, d = self.heads, self.dim // self.heads
-        q = (self.q(x) + self.g(x_pos)).reshape(m, h, d)
-        k = (self.k(tokens) + self.f(token_pos)).reshape(m, t, h, d)
-        v = self.v(tokens).reshape(m, t, h, d)
+        q = (self.q(x) + query_offset).reshape(m, h, d)
+        k = keys.reshape(m, t, h, d)
+        v = values.reshape(m, t, h, d)
         scores = torch.einsum("mhd,mthd->mht", q, k) / math.sqrt(d)
         scores = scores.masked_fill(~mask.unsqueeze(1), -1e9)
         attn = torch.softmax(scores, dim=-1) * mask.unsqueeze(1).float()
@@ -167,20 +174,39 @@ class HybridAttention(nn.Module):
         self.image_branch = image_branch
         self.dim = dim
 
-    def forward(self, a: torch.Tensor, a_points: torch.Tensor, ea: torch.Tensor, a_tokens: torch.Tensor,
-                a_token_pos: torch.Tensor, a_mask: torch.Tensor, b: torch.Tensor, b_points: torch.Tensor,
-                eb: torch.Tensor, b_tokens: torch.Tensor, b_token_pos: torch.Tensor,
-                b_mask: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
-        """ea, eb: geometric embeddings of each cloud (self.embedding, cached per frame)."""
-        pa = position_embedding(a_points, self.dim, 100.0)  # camera-frame coordinates, cm scale
-        pb = position_embedding(b_points, self.dim, 100.0)
+    def image_memory(self, points: torch.Tensor, tokens: torch.Tensor,
+                     token_pos: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """The aggregation layers' per-frame inputs, stacked over rounds: computed once
+        per frame by encode and cached with it (about 1/6 of a match's time when it was
+        redone for every pair). points: superpoints in camera-frame coordinates."""
+        positions = position_embedding(points, self.dim, 100.0)  # cm scale
+        offsets, keys, values = [], [], []
+        for layer in self.aggregation_layers:
+            offset, key, value = layer.image_memory(positions, tokens, token_pos)
+            offsets.append(offset)
+            keys.append(key)
+            values.append(value)
+        return {"image_query_offsets": torch.stack(offsets), "image_keys": torch.stack(keys),
+                "image_values": torch.stack(values)}
+
+    def forward(self, a: torch.Tensor, a_frame: Dict[str, torch.Tensor], b: torch.Tensor,
+                b_frame: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
+        """a, b: superpoint features; a_frame, b_frame: the frames' encodings (the
+        geometric embedding and, with the image branch, image_memory)."""
+        ea, eb = a_frame["geometry"], b_frame["geometry"]
         geometry_weight, geometry_bias = self.embedding.key_projection()
+        r = 0
         for self_layer, aggregation_layer, cross_layer in zip(self.self_layers, self.aggregation_layers,
                                                               self.cross_layers):
             a = self_layer.self_attention(a, ea, geometry_weight, geometry_bias)
             b = self_layer.self_attention(b, eb, geometry_weight, geometry_bias)
             if self.image_branch:
-                a = aggregation_layer.aggregation_attention(a, pa, a_tokens, a_token_pos, a_mask)
-                b = aggregation_layer.aggregation_attention(b, pb, b_tokens, b_token_pos, b_mask)
+                a = aggregation_layer.aggregation_attention(a, a_frame["image_query_offsets"][r],
+                                                            a_frame["image_keys"][r], a_frame["image_values"][r],
+                                                            a_frame["token_mask"])
+                b = aggregation_layer.aggregation_attention(b, b_frame["image_query_offsets"][r],
+                                                            b_frame["image_keys"][r], b_frame["image_values"][r],
+                                                            b_frame["token_mask"])
             a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
+            r += 1
         return a, b

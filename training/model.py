@@ -89,19 +89,21 @@ class CMHANet(nn.Module):
             tokens, token_pos, token_mask = self.image_tokens(image, K, T_cam_points, patch_points, patch_mask)
         else:
             tokens = torch.zeros(superpoints.shape[0], 1, self.hidden)
-            token_pos = torch.zeros(superpoints.shape[0], 1, self.hidden)
+            token_pos = tokens
             token_mask = torch.zeros(superpoints.shape[0], 1, dtype=torch.bool)
-        geometry = self.attention.embedding(superpoints) if self.hybrid_attention else torch.zeros(1, 1, 1)
-        return {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse), "geometry": geometry,
-                "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,
-                "patch_mask": patch_mask, "tokens": tokens, "token_pos": token_pos, "token_mask": token_mask}
+        out = {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse),
+               "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,
+               "patch_mask": patch_mask, "tokens": tokens, "token_mask": token_mask}
+        if self.hybrid_attention:
+            out["geometry"] = self.attention.embedding(superpoints)
+            if self.image_branch:
+                out.update(self.attention.image_memory(superpoints, tokens, token_pos))
+        return out
 
     def attend(self, a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
         fa, fb = a["superpoint_feats"], b["superpoint_feats"]
         if self.hybrid_attention:
-            fa, fb = self.attention(fa, a["superpoints"], a["geometry"], a["tokens"], a["token_pos"],
-                                    a["token_mask"], fb, b["superpoints"], b["geometry"], b["tokens"],
-                                    b["token_pos"], b["token_mask"])
+            fa, fb = self.attention(fa, a, fb, b)
         return nn.functional.normalize(fa, dim=1), nn.functional.normalize(fb, dim=1)
 
     def patch_features(self, enc: Dict[str, torch.Tensor],

@@ -149,7 +149,8 @@ def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
         b = encode(model, frame_inputs(*loader.load(110), loader.K, np.eye(4), cfg))
         match = model.match(a, b)
     cpp_a = torch.load(tmp_path / "source.pt")
-    for key in ("superpoints", "superpoint_feats", "dense_feats", "tokens"):
+    cached = ("superpoints", "superpoint_feats", "dense_feats", "tokens", "geometry", "image_keys", "image_values")
+    for key in cached:
         torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
     cpp_match = torch.load(tmp_path / "match.pt")
     python_pairs = set(zip(match["superpoint_rows"].tolist(), match["superpoint_cols"].tolist()))
