@@ -39,7 +39,7 @@ model:
   rounds: 2                  # hybrid attention rounds (self -> aggregation -> cross)
   sigma_d: 0.2               # distance embedding scale (m)
   sigma_a: 15.0              # angle embedding scale (deg)
-  angle_k: 3
+  angle_k: 1                 # one reference neighbour: the embedding stays linear and is folded into the keys (attention.py), 3 cost ~20 ms per frame more
   image_branch: true         # ablation switch: images off
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
 matching:

@@ -143,11 +143,15 @@ def main():
     total_steps = args.steps or t["steps"]
     running = {}
     order = list(range(len(train_set)))
+    # A resumed run continues its epoch in that epoch's order (the file's order would
+    # feed hundreds of neighbouring, near-identical pairs in a row).
+    random.Random(t["seed"] + step - step % len(order)).shuffle(order)
     bar = tqdm(total=total_steps, initial=step, desc="train", dynamic_ncols=True)
     started = time.time()
     model.train()
     while step < total_steps:
         if step % len(order) == 0:
+            order = list(range(len(train_set)))
             random.Random(t["seed"] + step).shuffle(order)
         sample = to_device(train_set.sample(order[step % len(order)]), device)
         for group in optimizer.param_groups:
