@@ -9,8 +9,8 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 
 # glibc hands every block over 128 kB (adaptively up to 32 MB) straight back to
 # the kernel, so each forward pass page-faults its large tensors in afresh;
-# keeping freed memory in the heap made the encoder 10-15 % faster here (the
-# C++ runtime does the same, cmhanet_model.cpp).
+# keeping freed memory in the heap made the encoder 10-15 % faster here in four
+# A/Bs (the C++ runtime does the same, cmhanet_model.cpp).
 try:
     import ctypes
 

@@ -34,8 +34,8 @@ class GeometricEmbedding(nn.Module):
     With one reference neighbour (angle_k <= 1) there is no max and E is linear in
     the raw sinusoids, so forward() returns those (M, M, 2 raw_dim) and the
     attention layers fold W_D, W_A into their key projection (key_projection()):
-    the same scores without ever building the (M, M, dim) tensor, which cost most
-    of the encoder's time on a 2-core CPU."""
+    the same scores without ever building the (M, M, dim) tensors, which cost
+    about a third of the encoder's time on a 2-core CPU (~250 superpoints)."""
 
     def __init__(self, dim: int, sigma_d: float, sigma_a_deg: float, angle_k: int, raw_dim: int = 16):
         super().__init__()

@@ -35,7 +35,8 @@ void singleThreadedBlas() {
 // glibc hands every freed block over 128 kB (adaptively up to 32 MB) back to
 // the kernel, so each encode page-faulted its large tensors in afresh (the
 // pairwise geometry of 300 superpoints alone is several MB): keeping freed
-// memory in the heap made the encoder 10-15 % faster here. Process-wide, and
+// memory in the heap made the encoder 7 % (C++, one A/B) to 10-15 % (Python,
+// four A/Bs) faster here with the angle_k 3 model. Process-wide, and
 // it only changes when memory goes back to the system, not how much is used
 // at the peak. Not glibc: nothing to do.
 void keepFreedMemoryInHeap() {
