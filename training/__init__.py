@@ -10,12 +10,14 @@ os.environ.setdefault("OPENBLAS_NUM_THREADS", "1")
 # glibc hands every block over 128 kB (adaptively up to 32 MB) straight back to
 # the kernel, so each forward pass page-faults its large tensors in afresh;
 # keeping freed memory in the heap made the encoder 10-15 % faster here in four
-# A/Bs (the C++ runtime does the same, cmhanet_model.cpp).
+# A/Bs (the C++ runtime does the same, cmhanet_model.cpp). 32 MB is the largest
+# mmap threshold every 64-bit glibc accepts; the trim threshold is only raised
+# when that took (alone it would pin the mmap threshold at 128 kB).
 try:
     import ctypes
 
     _libc = ctypes.CDLL(None)
-    _libc.mallopt(-3, 1 << 30)  # M_MMAP_THRESHOLD
-    _libc.mallopt(-1, 1 << 30)  # M_TRIM_THRESHOLD
+    if _libc.mallopt(-3, 32 << 20) == 1:  # M_MMAP_THRESHOLD
+        _libc.mallopt(-1, 1 << 30)  # M_TRIM_THRESHOLD
 except (OSError, AttributeError):  # not glibc: nothing to tune
     pass

@@ -89,7 +89,7 @@ class CMHANet(nn.Module):
             tokens, token_pos, token_mask = self.image_tokens(image, K, T_cam_points, patch_points, patch_mask)
         else:
             tokens = torch.zeros(superpoints.shape[0], 1, self.hidden)
-            token_pos = tokens
+            token_pos = tokens  # defined for TorchScript; read only with the image branch
             token_mask = torch.zeros(superpoints.shape[0], 1, dtype=torch.bool)
         out = {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse),
                "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,

@@ -2,7 +2,9 @@
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+#ifdef __GLIBC__
 #include <malloc.h>
+#endif
 #include <torch/csrc/jit/runtime/graph_executor.h>
 #include <torch/cuda.h>
 #include <torch/script.h>
@@ -36,13 +38,14 @@ void singleThreadedBlas() {
 // the kernel, so each encode page-faulted its large tensors in afresh (the
 // pairwise geometry of 300 superpoints alone is several MB): keeping freed
 // memory in the heap made the encoder 7 % (C++, one A/B) to 10-15 % (Python,
-// four A/Bs) faster here with the angle_k 3 model. Process-wide, and
-// it only changes when memory goes back to the system, not how much is used
-// at the peak. Not glibc: nothing to do.
+// four A/Bs) faster here with the angle_k 3 model. 32 MB is the largest mmap
+// threshold every 64-bit glibc accepts; the trim threshold is only raised when
+// that took, as setting it alone would pin the mmap threshold at 128 kB.
+// Process-wide (every nodelet in the manager), and it only changes when memory
+// goes back to the system, not how much is used at the peak.
 void keepFreedMemoryInHeap() {
 #ifdef __GLIBC__
-  mallopt(M_MMAP_THRESHOLD, 1 << 30);
-  mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  if (mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1) mallopt(M_TRIM_THRESHOLD, 1 << 30);
 #endif
 }
 

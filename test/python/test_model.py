@@ -66,7 +66,8 @@ def test_ablation_switches_change_the_model(cfg, data):
 
 def test_folded_geometry_matches_the_projected_one(cfg, data):
     """With one angle neighbour the encoder caches the raw sinusoids and the keys
-    fold the projections in: the same matches as building the (M, M, D) embedding."""
+    fold the projections in: the same attention output as building the (M, M, D)
+    embedding (compared before matching, whose top-k could flip on a 1e-6 tie)."""
     one = json.loads(json.dumps(cfg))
     one["model"]["angle_k"] = 1
     torch.manual_seed(4)
@@ -81,11 +82,30 @@ def test_folded_geometry_matches_the_projected_one(cfg, data):
         b = [encode(projected, f) for f in frames]
         assert a[0]["geometry"].shape[-1] == 2 * folded.attention.embedding.raw_dim
         assert b[0]["geometry"].shape[-1] == one["model"]["hidden_dim"]
-        ma, mb = folded.match(a[0], a[1]), projected.match(b[0], b[1])
-    assert torch.equal(ma["superpoint_rows"], mb["superpoint_rows"])
-    assert torch.equal(ma["superpoint_cols"], mb["superpoint_cols"])
-    assert torch.allclose(ma["superpoint_scores"], mb["superpoint_scores"], atol=1e-5)
-    assert torch.allclose(ma["source"], mb["source"]) and torch.allclose(ma["weight"], mb["weight"], atol=1e-5)
+        fa, fb = folded.attend(a[0], a[1]), projected.attend(b[0], b[1])
+        # Without the geometry term the features differ: the comparison has teeth.
+        no_geometry = [dict(e, geometry=torch.zeros_like(e["geometry"])) for e in a]
+        fz = folded.attend(no_geometry[0], no_geometry[1])
+    for x, y, z in zip(fa, fb, fz):
+        torch.testing.assert_close(x, y, atol=1e-5, rtol=1e-5)
+        assert (x - z).abs().max() > 1e-3
+
+
+def test_three_angle_neighbours_script_and_match(cfg, data):
+    """angle_k 3 (the paper's max over three reference neighbours) builds the full
+    (M, M, D) embedding and still scripts, encodes and matches."""
+    three = json.loads(json.dumps(cfg))
+    three["model"]["angle_k"] = 3
+    torch.manual_seed(5)
+    model = torch.jit.script(CMHANet(three).eval())
+    loader = FrameLoader(str(data))
+    frames = [frame_inputs(*loader.load(n), loader.K, np.eye(4), three) for n in (100, 110)]
+    with torch.no_grad():
+        a, b = (encode(model, f) for f in frames)
+        m = a["superpoints"].shape[0]
+        assert a["geometry"].shape == (m, m, three["model"]["hidden_dim"])
+        match = model.match(a, b)
+    assert match["source"].shape[0] > 0 and torch.isfinite(match["weight"]).all()
 
 
 def test_warm_start_from_a_model_with_a_finer_stage(cfg):

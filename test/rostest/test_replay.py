@@ -39,7 +39,8 @@ RVIZ_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..
 
 def rviz_displays(path):
     """(fixed frame, {topic: display class}) of an RViz config."""
-    config = yaml.safe_load(open(path))["Visualization Manager"]
+    with open(path) as f:
+        config = yaml.safe_load(f)["Visualization Manager"]
     topics = {}
     for display in config["Displays"]:
         for key in ("Topic", "Marker Topic", "Image Topic"):
