@@ -195,9 +195,8 @@ class HybridAttention(nn.Module):
         geometric embedding and, with the image branch, image_memory)."""
         ea, eb = a_frame["geometry"], b_frame["geometry"]
         geometry_weight, geometry_bias = self.embedding.key_projection()
-        r = 0
-        for self_layer, aggregation_layer, cross_layer in zip(self.self_layers, self.aggregation_layers,
-                                                              self.cross_layers):
+        for r, (self_layer, aggregation_layer, cross_layer) in enumerate(
+                zip(self.self_layers, self.aggregation_layers, self.cross_layers)):
             a = self_layer.self_attention(a, ea, geometry_weight, geometry_bias)
             b = self_layer.self_attention(b, eb, geometry_weight, geometry_bias)
             if self.image_branch:
@@ -208,5 +207,4 @@ class HybridAttention(nn.Module):
                                                             b_frame["image_keys"][r], b_frame["image_values"][r],
                                                             b_frame["token_mask"])
             a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
-            r += 1
         return a, b

@@ -62,6 +62,15 @@ def validate(model, dataset, cfg, limit):
     return float(np.mean(losses)), hits / max(n, 1)
 
 
+def epoch_order(count, seed, step):
+    """The pair order of the epoch that `step` falls in, the same for a fresh and a
+    resumed run (resuming in the file's order would feed hundreds of neighbouring,
+    near-identical pairs in a row)."""
+    order = list(range(count))
+    random.Random(seed + step - step % count).shuffle(order)
+    return order
+
+
 def plot(log_path, png_path):
     import matplotlib
     matplotlib.use("Agg")
@@ -142,17 +151,13 @@ def main():
         json.dump(cfg, out, indent=1)
     total_steps = args.steps or t["steps"]
     running = {}
-    order = list(range(len(train_set)))
-    # A resumed run continues its epoch in that epoch's order (the file's order would
-    # feed hundreds of neighbouring, near-identical pairs in a row).
-    random.Random(t["seed"] + step - step % len(order)).shuffle(order)
+    order = epoch_order(len(train_set), t["seed"], step)
     bar = tqdm(total=total_steps, initial=step, desc="train", dynamic_ncols=True)
     started = time.time()
     model.train()
     while step < total_steps:
         if step % len(order) == 0:
-            order = list(range(len(train_set)))
-            random.Random(t["seed"] + step).shuffle(order)
+            order = epoch_order(len(train_set), t["seed"], step)
         sample = to_device(train_set.sample(order[step % len(order)]), device)
         for group in optimizer.param_groups:
             group["lr"] = t["learning_rate"] * t["lr_decay"] ** (step / 1000.0)

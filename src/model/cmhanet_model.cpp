@@ -187,8 +187,8 @@ void CmhanetModel::warmUp() const {
   // a live frame. It also refuses a file whose methods load but cannot run.
   try {
     const RgbdFrame frame = warmUpFrame();
-    const auto a = encode(frame);
-    match(*a, *encode(frame));
+    const auto encoding = encode(frame);
+    match(*encoding, *encoding);
   } catch (const std::exception& e) {
     throw ModelError(impl_->options.path + ": the model does not run on a test frame (" + e.what() + ")");
   }

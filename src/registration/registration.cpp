@@ -112,8 +112,8 @@ PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe)
   PointCloud coarse = voxelDownsample(fine_first ? fine : cloud, options_.voxel);
   lap("voxel");
   // Feature-grid normals only feed FPFH; the network brings its own features.
-  prepared.coarse =
-      describe ? withNormals(std::move(coarse), options_.normal_radius_factor * options_.voxel, threads) : coarse;
+  prepared.coarse = describe ? withNormals(std::move(coarse), options_.normal_radius_factor * options_.voxel, threads)
+                             : std::move(coarse);
   if (options_.refine_icp)
     prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
   lap("normals");
