@@ -1,9 +1,16 @@
 import os
 import pathlib
-
-import pytest
+import sys
 
 ROOT = pathlib.Path(__file__).resolve().parents[2]
+# Before any test module imports numpy or torch: the training package fixes the
+# BLAS threads (training/threads.py), so no result depends on the shell's
+# OMP_NUM_THREADS / OPENBLAS_NUM_THREADS.
+sys.path.insert(0, str(ROOT))
+import training  # noqa: E402,F401
+
+import pytest  # noqa: E402
+
 BIN = ROOT / "build" / "ws" / "devel" / "lib" / "cmhanet_ros"
 DATA = ROOT / "test" / "data"
 
