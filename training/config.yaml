@@ -2,19 +2,29 @@
 # the TorchScript model so the C++ runtime never hard-codes one.
 version: 1
 data:
-  frames: ../shared/data/7scenes-redkitchen
-  train_pairs: ../shared/data/pairs/redkitchen-train.txt   # frames 0-699 only
+  sources:                   # training scenes; never a validation frame (redkitchen 700-999, tum-fr3-cabinet)
+    - {frames: ../shared/data/7scenes-redkitchen, pairs: ../shared/data/pairs/redkitchen-train.txt, max_frame: 699}
+    - {frames: ../shared/data/tum-fr1-rpy, pairs: ../shared/data/pairs/tum-fr1-rpy-train.txt, max_frame: 1000000}
   min_overlap: 0.1          # pairs below are dropped
-  max_frame: 699            # never read a frame above this (700-999 are validation)
   held_in_every: 25         # every 25th training pair is held in for periodic validation
   depth_min: 0.1
   depth_max: 4.0
 augmentation:
   source_rotation_deg: 15.0  # random rotation of the source about its camera origin
-  depth_noise: 0.002         # sigma at 1 m, grows with z^2 (Kinect)
+  camera:                    # another lens and resolution (sensors.resample_camera)
+    probability: 0.7
+    fx: [450.0, 650.0]       # at 640 px width
+    principal_shift: 20.0    # px
+    half_resolution: 0.3     # share of 320x240 frames
+  sensors: [kinect, realsense, tof]  # depth noise family, one drawn per frame (sensors.sensor_noise)
+  synthetic_view:            # the target re-rendered from the source's own depth (exact T)
+    probability: 0.25
+    max_angle_deg: 40.0
+    max_translation: 0.3     # m
+    min_overlap: 0.2         # share of source pixels the new view must see
   color_jitter: 0.2          # brightness / contrast
   drop_patches: 3            # random rectangles of depth set to 0
-  drop_patch_size: 60        # pixels
+  drop_patch_size: 60        # pixels at 640 width
 pyramid:
   # Three stages from 5 cm (5 / 10 / 20 cm): a 2.5 cm stage cost 3/4 of the
   # encoder's time on 2 cores for no finer dense or superpoint level.
@@ -27,6 +37,7 @@ image:
   width: 160                 # network input; features come out at half this size
   height: 120
 model:
+  stem: kpconv               # KPConv on the constant feature (models without this key: the old linear stem)
   kpconv_kernel_points: 15
   kpconv_sigma: 1.0          # influence radius in voxels of the stage
   backbone_dims: [32, 64, 128]

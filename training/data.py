@@ -1,5 +1,7 @@
-"""Training pairs from the 7-Scenes frames 0-699 (never the validation frames),
-with augmentation, and the network inputs built by the C++ core (cmhanet_py)."""
+"""Training pairs from the training scenes (7-Scenes redkitchen 0-699, TUM
+fr1/rpy; never a validation frame), with camera / sensor randomisation and
+synthetic second views (sensors.py), and the network inputs built by the C++
+core (cmhanet_py)."""
 import math
 import os
 import random
@@ -10,6 +12,8 @@ import torch
 from PIL import Image
 
 import cmhanet_py
+
+from .sensors import look_around, render_view, resample_camera, sensor_noise
 
 
 def read_pairs(path: str, min_overlap: float, max_frame: int) -> List[Tuple[int, int, float, np.ndarray]]:
@@ -24,6 +28,17 @@ def read_pairs(path: str, min_overlap: float, max_frame: int) -> List[Tuple[int,
         if overlap >= min_overlap:
             pairs.append((i, j, overlap, np.array(v[3:19], float).reshape(4, 4)))
     return pairs
+
+
+def training_pairs(cfg: Dict, root: str = "."):
+    """Every training scene's pairs as (loader, i, j, overlap, T_j_i)."""
+    d = cfg["data"]
+    out = []
+    for src in d["sources"]:
+        loader = FrameLoader(os.path.join(root, src["frames"]))
+        pairs = read_pairs(os.path.join(root, src["pairs"]), d["min_overlap"], int(src["max_frame"]))
+        out += [(loader,) + p for p in pairs]
+    return out
 
 
 def split_held_in(pairs, every: int):
@@ -56,11 +71,14 @@ class FrameLoader:
         return depth, color
 
 
-def augment_frame(depth: np.ndarray, color: np.ndarray, aug: Dict, rng: random.Random):
-    depth = depth.copy()
-    noise = np.random.default_rng(rng.randrange(1 << 30)).normal(0.0, 1.0, depth.shape).astype(np.float32)
-    depth = np.where(depth > 0, depth + noise * aug["depth_noise"] * depth * depth, 0.0).astype(np.float32)
-    size = int(aug["drop_patch_size"])
+def augment_frame(depth: np.ndarray, color: np.ndarray, K: np.ndarray, aug: Dict, rng: random.Random):
+    """Another camera (intrinsics, resolution), another sensor's depth noise, missing
+    patches and colour jitter. Returns depth, colour and the new K."""
+    if rng.random() < float(aug["camera"]["probability"]):
+        depth, color, K = resample_camera(depth, color, K, aug["camera"], rng)
+    kind = rng.choice(list(aug["sensors"]))
+    depth = sensor_noise(depth, K[0, 0], kind, rng.uniform(0.5, 1.5), rng)
+    size = int(aug["drop_patch_size"]) * depth.shape[1] // 640
     for _ in range(int(aug["drop_patches"])):
         r, c = rng.randrange(0, depth.shape[0] - size), rng.randrange(0, depth.shape[1] - size)
         depth[r:r + size, c:c + size] = 0.0
@@ -68,7 +86,7 @@ def augment_frame(depth: np.ndarray, color: np.ndarray, aug: Dict, rng: random.R
     gain = 1.0 + rng.uniform(-jitter, jitter)
     bias = rng.uniform(-jitter, jitter) * 64
     color = np.clip(color.astype(np.float32) * gain + bias, 0, 255).astype(np.uint8)
-    return depth, color
+    return depth, color, K
 
 
 def frame_inputs(depth: np.ndarray, color: np.ndarray, K: np.ndarray, T_points_cam: np.ndarray, cfg: Dict):
@@ -92,26 +110,45 @@ def frame_inputs(depth: np.ndarray, color: np.ndarray, K: np.ndarray, T_points_c
 
 
 class PairDataset:
+    """pairs: (loader, i, j, overlap, T_j_i) as training_pairs returns them."""
+
     def __init__(self, pairs, cfg: Dict, augment: bool, seed: int = 0):
         self.pairs = pairs
         self.cfg = cfg
         self.augment = augment
-        self.loader = FrameLoader(cfg["data"]["frames"])
         self.rng = random.Random(seed)
 
     def __len__(self):
         return len(self.pairs)
 
+    def synthetic_target(self, depth, color, K):
+        """A second view rendered from the source frame itself (exact T), retried until
+        it sees enough of the source to share superpoints."""
+        view = self.cfg["augmentation"]["synthetic_view"]
+        for _ in range(5):
+            T = look_around(depth, K, view, self.rng)
+            d, c, seen = render_view(depth, color, K, T)
+            if seen >= float(view["min_overlap"]):
+                return d, c, T, seen
+        return depth.copy(), color.copy(), np.eye(4), 1.0
+
     def sample(self, index: int):
-        i, j, overlap, T_j_i = self.pairs[index]
-        (di, ci), (dj, cj) = self.loader.load(i), self.loader.load(j)
+        loader, i, j, overlap, T_j_i = self.pairs[index]
+        di, ci = loader.load(i)
+        Ki = Kj = loader.K
         T_aug = np.eye(4)
         if self.augment:
             aug = self.cfg["augmentation"]
-            di, ci = augment_frame(di, ci, aug, self.rng)
-            dj, cj = augment_frame(dj, cj, aug, self.rng)
+            if self.rng.random() < float(aug["synthetic_view"]["probability"]):
+                dj, cj, T_j_i, overlap = self.synthetic_target(di, ci, loader.K)
+            else:
+                dj, cj = loader.load(j)
+            di, ci, Ki = augment_frame(di, ci, loader.K, aug, self.rng)
+            dj, cj, Kj = augment_frame(dj, cj, loader.K, aug, self.rng)
             T_aug = random_rotation(float(aug["source_rotation_deg"]), self.rng)
-        source = frame_inputs(di, ci, self.loader.K, T_aug, self.cfg)
-        target = frame_inputs(dj, cj, self.loader.K, np.eye(4), self.cfg)
+        else:
+            dj, cj = loader.load(j)
+        source = frame_inputs(di, ci, Ki, T_aug, self.cfg)
+        target = frame_inputs(dj, cj, Kj, np.eye(4), self.cfg)
         T = torch.from_numpy((T_j_i @ np.linalg.inv(T_aug)).astype(np.float32))
         return {"source": source, "target": target, "T": T, "i": i, "j": j, "overlap": overlap}

@@ -65,6 +65,36 @@ class UnaryBlock(nn.Module):
         return nn.functional.leaky_relu(x, 0.1) if self.activation else x
 
 
+class ConvBlock(nn.Module):
+    """KPConv + GroupNorm + LeakyReLU: the stem, as in KPConv-FPN / GeoTransformer.
+    Fed the constant input feature, a KPConv returns the point layout around each
+    point seen through its kernel, which differs from point to point. A Linear of a
+    constant is the same at every point, and the per-channel normalisation after it
+    scaled rounding noise up to O(1): features that changed with the BLAS."""
+
+    def __init__(self, in_dim: int, out_dim: int, num_kernel_points: int, radius: float, sigma: float):
+        super().__init__()
+        self.conv = KPConv(in_dim, out_dim, num_kernel_points, radius, sigma)
+        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+
+    def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
+        x = self.conv(points, points, feats, neighbors)
+        return nn.functional.leaky_relu(self.norm(x.transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1), 0.1)
+
+
+class LinearStem(nn.Module):
+    """The first models' stem: a Linear of the constant input, then GroupNorm."""
+
+    def __init__(self, out_dim: int):
+        super().__init__()
+        self.linear = nn.Linear(1, out_dim)
+        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+
+    def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
+        x = self.norm(self.linear(feats).transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1)
+        return nn.functional.leaky_relu(x, 0.1)
+
+
 class ResidualBlock(nn.Module):
     """KPConv bottleneck residual block; strided when it maps stage s to s+1."""
 
@@ -97,11 +127,14 @@ class KPConvFPN(nn.Module):
     `dense_stage`. Returns (coarse features at the last stage, dense features)."""
 
     def __init__(self, dims: List[int], dense_dim: int, voxel: float, radius_factor: float, sigma: float,
-                 num_kernel_points: int, dense_stage: int):
+                 num_kernel_points: int, dense_stage: int, kpconv_stem: bool = True):
         super().__init__()
         self.num_stages = len(dims)
         self.dense_stage = dense_stage
-        self.stem = UnaryBlock(1, dims[0])
+        # The linear stem is what models exported before the KPConv stem carry; it
+        # stays so that they still load (export, ablations, the parity test).
+        self.stem = (ConvBlock(1, dims[0], num_kernel_points, radius_factor * voxel, sigma * voxel)
+                     if kpconv_stem else LinearStem(dims[0]))
         down, same = [], []
         for s, dim in enumerate(dims):
             voxel_s = voxel * (2 ** s)
@@ -123,7 +156,7 @@ class KPConvFPN(nn.Module):
 
     def forward(self, points: List[torch.Tensor], neighbors: List[torch.Tensor], subsampling: List[torch.Tensor],
                 upsampling: List[torch.Tensor]):
-        feats = self.stem(torch.ones_like(points[0][:, :1]))
+        feats = self.stem(points[0], torch.ones_like(points[0][:, :1]), neighbors[0])
         skips: List[torch.Tensor] = []
         s = 0
         for down, same in zip(self.down, self.same):

@@ -27,12 +27,12 @@ def superpoint_overlap(a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor], T
     d = torch.cdist(pa, pb)
     da, ja = d.min(dim=1)
     db, ib = d.min(dim=0)
-    ab = torch.zeros(ma, mb)
+    ab = torch.zeros(ma, mb, device=d.device)
     va = da < radius
-    ab.index_put_((oa[va], ob[ja[va]]), torch.ones(int(va.sum())), accumulate=True)
-    ba = torch.zeros(ma, mb)
+    ab.index_put_((oa[va], ob[ja[va]]), torch.ones(int(va.sum()), device=d.device), accumulate=True)
+    ba = torch.zeros(ma, mb, device=d.device)
     vb = db < radius
-    ba.index_put_((oa[ib[vb]], ob[vb]), torch.ones(int(vb.sum())), accumulate=True)
+    ba.index_put_((oa[ib[vb]], ob[vb]), torch.ones(int(vb.sum()), device=d.device), accumulate=True)
     size_a = torch.bincount(oa, minlength=ma).float().clamp(min=1)
     size_b = torch.bincount(ob, minlength=mb).float().clamp(min=1)
     return (0.5 * (ab / size_a.unsqueeze(1) + ba / size_b.unsqueeze(0))).clamp(max=1.0)
@@ -93,7 +93,7 @@ def cross_modal_loss(model, enc: Dict[str, torch.Tensor], temperature: float) ->
     g = nn.functional.normalize(model.geometry_head(enc["superpoint_feats"][visible]), dim=1)
     im = nn.functional.normalize(model.image_head(image[visible]), dim=1)
     logits = g @ im.t() / temperature
-    labels = torch.arange(g.shape[0])
+    labels = torch.arange(g.shape[0], device=g.device)
     return nn.functional.cross_entropy(logits, labels)
 
 

@@ -26,7 +26,8 @@ class CMHANet(nn.Module):
         self.hidden = int(m["hidden_dim"])
         self.backbone = KPConvFPN(m["backbone_dims"], int(m["dense_dim"]), float(p["voxel"]),
                                   float(p["radius_factor"]), float(m["kpconv_sigma"]),
-                                  int(m["kpconv_kernel_points"]), self.dense_stage)
+                                  int(m["kpconv_kernel_points"]), self.dense_stage,
+                                  m.get("stem", "linear") == "kpconv")
         self.superpoint_proj = nn.Linear(m["backbone_dims"][-1], self.hidden)
         self.image_encoder = ResUNet(m["image_dims"], int(m["image_dim"]))
         self.token_proj = nn.Linear(int(m["image_dim"]), self.hidden)
@@ -88,9 +89,9 @@ class CMHANet(nn.Module):
             patch_points = gather(dense_points, patch_idx)
             tokens, token_pos, token_mask = self.image_tokens(image, K, T_cam_points, patch_points, patch_mask)
         else:
-            tokens = torch.zeros(superpoints.shape[0], 1, self.hidden)
+            tokens = torch.zeros(superpoints.shape[0], 1, self.hidden, device=superpoints.device)
             token_pos = tokens  # defined for TorchScript; read only with the image branch
-            token_mask = torch.zeros(superpoints.shape[0], 1, dtype=torch.bool)
+            token_mask = torch.zeros(superpoints.shape[0], 1, dtype=torch.bool, device=superpoints.device)
         out = {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse),
                "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,
                "patch_mask": patch_mask, "tokens": tokens, "token_mask": token_mask}

@@ -18,11 +18,11 @@ def weighted_svd(src: torch.Tensor, tgt: torch.Tensor, w: torch.Tensor) -> Optio
     U, S, Vt = torch.linalg.svd(H)
     if not bool(S[1] > 1e-9 * max(1.0, float(S[0]))):
         return None
-    D = torch.eye(3, dtype=torch.float64)
+    D = torch.eye(3, dtype=torch.float64, device=src.device)
     D[2, 2] = -1.0 if float(torch.det(Vt.t() @ U.t())) < 0 else 1.0
     R = (Vt.t() @ D @ U.t()).float()
     cs, ct = cs.float(), ct.float()
-    T = torch.eye(4)
+    T = torch.eye(4, device=src.device)
     T[:3, :3] = R
     T[:3, 3] = ct - R @ cs
     return T
@@ -31,7 +31,7 @@ def weighted_svd(src: torch.Tensor, tgt: torch.Tensor, w: torch.Tensor) -> Optio
 def local_to_global(corr: Dict[str, torch.Tensor], acceptance_radius: float, min_group: int = 3,
                     refinement_steps: int = 5) -> torch.Tensor:
     src, tgt, w, group = corr["source"], corr["target"], corr["weight"], corr["group"]
-    best, best_count = torch.eye(4), -1
+    best, best_count = torch.eye(4, device=src.device), -1
     for g in torch.unique(group):
         sel = group == g
         if int(sel.sum()) < min_group:
@@ -54,5 +54,6 @@ def local_to_global(corr: Dict[str, torch.Tensor], acceptance_radius: float, min
 
 
 def errors(T: torch.Tensor, truth: torch.Tensor):
+    T, truth = T.cpu(), truth.cpu()
     cos = ((torch.trace(T[:3, :3].t() @ truth[:3, :3]) - 1) / 2).clamp(-1, 1)
     return float(torch.rad2deg(torch.acos(cos))), float((T[:3, 3] - truth[:3, 3]).norm())

@@ -1,4 +1,4 @@
-"""Train CMHANet on the 7-Scenes training frames (0-699).
+"""Train CMHANet on the training scenes of config.yaml (data.sources).
 
     python3 -m training.train                 # start (or continue: --resume)
     python3 -m training.train --resume        # continue from <run>/last.pt
@@ -16,7 +16,7 @@ import torch
 import yaml
 from tqdm import tqdm
 
-from .data import PairDataset, read_pairs, split_held_in
+from .data import PairDataset, split_held_in, training_pairs
 from .losses import total_loss
 from .model import CMHANet
 from .registration import errors, local_to_global
@@ -27,9 +27,9 @@ HERE = os.path.dirname(os.path.abspath(__file__))
 
 def load_config(path, root):
     cfg = yaml.safe_load(open(path))
-    for key in ("frames", "train_pairs"):
-        if not os.path.isabs(cfg["data"][key]):
-            cfg["data"][key] = os.path.normpath(os.path.join(root, cfg["data"][key]))
+    for src in cfg["data"]["sources"]:
+        for key in ("frames", "pairs"):
+            src[key] = os.path.normpath(os.path.join(root, src[key]))
     return cfg
 
 
@@ -46,12 +46,13 @@ def to_device(sample, device):
 
 
 @torch.no_grad()
-def validate(model, dataset, cfg, limit):
+def validate(model, dataset, cfg, limit, device):
     model.eval()
     losses, hits = [], 0
     n = min(limit, len(dataset))
-    for k in range(n):
-        sample = dataset.sample(k)
+    # Spread over the whole held-in list, which holds every training scene in turn.
+    for k in np.linspace(0, len(dataset) - 1, n).round().astype(int).tolist():
+        sample = to_device(dataset.sample(k), device)
         loss, _, (a, b) = total_loss(model, sample, cfg)
         losses.append(float(loss))
         corr = model.match(a, b)
@@ -124,7 +125,7 @@ def main():
     if device.type == "cuda" and not torch.cuda.is_available():
         raise SystemExit("--device cuda: CUDA is not available here")
 
-    pairs = read_pairs(cfg["data"]["train_pairs"], cfg["data"]["min_overlap"], cfg["data"]["max_frame"])
+    pairs = training_pairs(cfg)
     train_pairs, held_pairs = split_held_in(pairs, cfg["data"]["held_in_every"])
     train_set = PairDataset(train_pairs, cfg, augment=True, seed=t["seed"])
     held_set = PairDataset(held_pairs, cfg, augment=False)
@@ -176,7 +177,7 @@ def main():
             if step % 10 == 0:
                 log.write(json.dumps({"kind": "train", "step": step, **running}) + "\n")
             if step % t["validate_every"] == 0 or step == total_steps:
-                val_loss, rr = validate(model, held_set, cfg, args.val_pairs)
+                val_loss, rr = validate(model, held_set, cfg, args.val_pairs, device)
                 log.write(json.dumps({"kind": "val", "step": step, "loss": val_loss, "rr": rr,
                                       "wall_s": time.time() - started}) + "\n")
                 tqdm.write(f"step {step}: held-in loss {val_loss:.3f}, RR {100 * rr:.0f} % ({args.val_pairs} pairs)")

@@ -14,7 +14,7 @@ from conftest import ROOT
 
 sys.path.insert(0, str(ROOT))
 from training.data import PairDataset, frame_inputs, FrameLoader  # noqa: E402
-from training.export import export  # noqa: E402
+from training.export import export, load_checkpoint  # noqa: E402
 from training.losses import total_loss  # noqa: E402
 from training.model import CMHANet  # noqa: E402
 from training.registration import errors, local_to_global  # noqa: E402
@@ -26,13 +26,13 @@ torch.set_num_threads(2)
 @pytest.fixture(scope="module")
 def cfg(data):
     c = yaml.safe_load(open(ROOT / "training" / "config.yaml"))
-    c["data"]["frames"] = str(data)
+    c["data"]["sources"] = [{"frames": str(data), "pairs": str(data / "pairs.txt"), "max_frame": 699}]
     return c
 
 
 def shipped_pair(data, i, j):
     pi, pj = (np.loadtxt(data / f"frame-{n:06d}.pose.txt") for n in (i, j))
-    return (i, j, 0.9, np.linalg.inv(pj) @ pi)
+    return (FrameLoader(str(data)), i, j, 0.9, np.linalg.inv(pj) @ pi)
 
 
 def encode(model, inputs):
@@ -127,7 +127,7 @@ def test_warm_start_from_a_model_with_a_finer_stage(cfg):
     assert torch.equal(model.backbone.same[0].conv.weights, source.backbone.same[1].conv.weights)
     assert torch.equal(model.backbone.down[1].conv.weights, source.backbone.down[2].conv.weights)
     assert torch.equal(model.attention.cross_layers[0].q.weight, source.attention.cross_layers[0].q.weight)
-    assert "backbone.stem.linear.weight" in fresh and "backbone.stem.linear.weight" not in copied
+    assert "backbone.stem.conv.weights" in fresh and "backbone.stem.conv.weights" not in copied
     assert torch.equal(model.backbone.down[0].conv.kernel, kernel)  # not the strided source block's radius
     with pytest.raises(ValueError):
         warm_start(source, model.state_dict(), cfg["pyramid"]["num_stages"], p["num_stages"])
@@ -155,8 +155,19 @@ def test_export_round_trip(cfg, data, exported):
         torch.testing.assert_close(a[key], b[key], atol=1e-5, rtol=1e-5)
 
 
-def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
-    model, path = exported
+@pytest.fixture(scope="module")
+def shipped():
+    """The shipped, trained model, eager in Python from the weights and config in its file."""
+    path = ROOT / "models" / "cmhanet.pt"
+    state, meta, _ = load_checkpoint(str(path), None)
+    model = CMHANet(meta).eval()
+    model.load_state_dict(state)
+    return model, meta, path
+
+
+def python_and_cpp(model, cfg, path, data, tool, tmp_path):
+    """Runs the pair 100 -> 110 through the C++ tool (dumping its encoding and
+    matches) and through the Python model; returns both sides."""
     proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
                            "--method", "cmhanet", "--model", str(path), "--no-icp", "--no-fallback", "--json", "--dump",
                            str(tmp_path)], capture_output=True, text=True, timeout=300)
@@ -168,17 +179,41 @@ def test_cpp_and_python_agree(cfg, data, exported, tool, tmp_path):
         a = encode(model, frame_inputs(*loader.load(100), loader.K, np.eye(4), cfg))
         b = encode(model, frame_inputs(*loader.load(110), loader.K, np.eye(4), cfg))
         match = model.match(a, b)
-    cpp_a = torch.load(tmp_path / "source.pt")
-    cached = ("superpoints", "superpoint_feats", "dense_feats", "tokens", "geometry", "image_keys", "image_values")
-    for key in cached:
+    return cpp, torch.load(tmp_path / "source.pt"), torch.load(tmp_path / "match.pt"), a, match
+
+
+CACHED = ("superpoints", "superpoint_feats", "dense_feats", "tokens", "geometry", "image_keys", "image_values")
+
+
+def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path):
+    """The two sides build their inputs separately (pyramid, image, K) and run in
+    different processes, whose OpenMP / BLAS split sums in other orders: float32
+    rounding of about 1e-6 relative per operation, grown through ~30 layers.
+    1e-4 is a hundred times that and still far below any change that could move a
+    match (features are unit vectors compared by differences of ~1e-2)."""
+    model, cfg, path = shipped
+    cpp, cpp_a, cpp_match, a, match = python_and_cpp(model, cfg, path, data, tool, tmp_path)
+    for key in CACHED:
         torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
-    cpp_match = torch.load(tmp_path / "match.pt")
     python_pairs = set(zip(match["superpoint_rows"].tolist(), match["superpoint_cols"].tolist()))
     cpp_pairs = set(zip(cpp_match["superpoint_rows"].tolist(), cpp_match["superpoint_cols"].tolist()))
     assert python_pairs == cpp_pairs
     T_python = local_to_global(match, cfg["matching"]["acceptance_radius"])
     rre, rte = errors(torch.tensor(cpp["T_target_source"], dtype=torch.float32), T_python)
     assert rre < 0.01 and rte < 1e-3
+    truth = shipped_pair(data, 100, 110)[4]
+    assert errors(T_python, torch.tensor(truth, dtype=torch.float32))[0] < 5  # a trained model: a right answer
+
+
+def test_cpp_and_python_agree_on_a_fresh_model(cfg, data, exported, tool, tmp_path):
+    """At random initialisation the features are meaningful too, now that the stem
+    is a KPConv (a linear stem on the constant input fed rounding noise into a
+    zero-variance GroupNorm). Untrained superpoint scores are nearly tied, so the
+    top-k pairs are not compared here; the cached features are."""
+    model, path = exported
+    _, cpp_a, _, a, _ = python_and_cpp(model, cfg, path, data, tool, tmp_path)
+    for key in CACHED:
+        torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
 
 
 def test_rejected_network_result_falls_back_to_classical(data, exported, tool):
