@@ -218,6 +218,8 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
       const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, result.T_target_source, pass);
       result.T_target_source = icp.T_target_source;
       result.covariance = icp.covariance;
+      result.fitness = icp.fitness;
+      result.rmse = icp.rmse;
     }
     result.timings.push_back({"icp", secondsSince(start)});
     result.inlier_indices =

@@ -20,13 +20,19 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
   BandSummary band;
   band.name = name;
   std::vector<double> rre, rte, time;
-  int hits = 0, tight = 0, agree = 0;
+  int hits = 0, tight = 0, agree = 0, claimed_right = 0, matched = 0;
+  double ir_sum = 0.0;
   for (const auto& r : records) {
     if (!in_band(r.overlap)) continue;
     ++band.n;
     hits += r.success;
     tight += r.tight;
     agree += r.claimed_success == r.success;
+    band.claimed += r.claimed_success;
+    claimed_right += r.claimed_success && r.success;
+    ir_sum += r.true_inlier_ratio;
+    matched += r.true_inlier_ratio > 0.05;
+    band.fallbacks += r.front_end == "classical (fallback)";
     rre.push_back(r.rre_deg);
     rte.push_back(r.rte_m);
     time.push_back(r.time_s);
@@ -35,6 +41,9 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
   band.rr = static_cast<double>(hits) / band.n;
   band.tight_rr = static_cast<double>(tight) / band.n;
   band.claim_agreement = static_cast<double>(agree) / band.n;
+  band.claim_precision = band.claimed ? static_cast<double>(claimed_right) / band.claimed : 1.0;
+  band.inlier_ratio = ir_sum / band.n;
+  band.fmr = static_cast<double>(matched) / band.n;
   band.median_rre_deg = median(rre);
   band.median_rte_m = median(rte);
   band.median_time_s = median(time);
@@ -54,14 +63,17 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
   out << "method: " << method << "\n";
   out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
       << std::setw(10) << "tight RR" << std::setw(14) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
-      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok"
+      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << std::setw(12) << "claim prec"
+      << std::setw(7) << "IR" << std::setw(8) << "FMR" << std::setw(10) << "fallback"
       << "\n";
   for (const auto& b : bands) {
     out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed
         << std::setprecision(1) << std::setw(7) << 100.0 * b.rr << "%" << std::setw(9) << 100.0 * b.tight_rr << "%"
         << std::setprecision(2) << std::setw(14) << b.median_rre_deg << std::setprecision(3) << std::setw(12)
         << b.median_rte_m << std::setprecision(0) << std::setw(12) << 1000.0 * b.median_time_s << std::setprecision(1)
-        << std::setw(11) << 100.0 * b.claim_agreement << "%\n";
+        << std::setw(11) << 100.0 * b.claim_agreement << "%" << std::setw(11) << 100.0 * b.claim_precision << "%"
+        << std::setw(6) << 100.0 * b.inlier_ratio << "%" << std::setw(7) << 100.0 * b.fmr << "%" << std::setw(10)
+        << b.fallbacks << "\n";
   }
 }
 
@@ -82,7 +94,12 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"claimed_success", r.claimed_success},
                           {"inliers", r.inliers},
                           {"inlier_ratio", r.inlier_ratio},
-                          {"estimated_overlap", r.estimated_overlap}});
+                          {"estimated_overlap", r.estimated_overlap},
+                          {"fitness", r.fitness},
+                          {"rmse", r.rmse},
+                          {"front_end", r.front_end},
+                          {"true_inlier_ratio", r.true_inlier_ratio},
+                          {"correspondences", r.correspondences}});
   j["bands"] = nlohmann::json::object();
   for (const auto& b : bands)
     j["bands"][b.name] = {{"n", b.n},
@@ -91,7 +108,12 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"median_rre_deg", b.median_rre_deg},
                           {"median_rte_m", b.median_rte_m},
                           {"median_time_s", b.median_time_s},
-                          {"claim_agreement", b.claim_agreement}};
+                          {"claim_agreement", b.claim_agreement},
+                          {"claimed", b.claimed},
+                          {"claim_precision", b.claim_precision},
+                          {"inlier_ratio", b.inlier_ratio},
+                          {"fmr", b.fmr},
+                          {"fallbacks", b.fallbacks}};
   return j;
 }
 

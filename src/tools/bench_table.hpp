@@ -20,6 +20,11 @@ struct PairRecord {
   int inliers = 0;               ///< the registrar's own quality figures
   double inlier_ratio = 0.0;
   double estimated_overlap = 0.0;
+  double fitness = 0.0;  ///< ICP fitness and residual of the final pass
+  double rmse = 0.0;
+  std::string front_end;          ///< "classical", "cmhanet" or "classical (fallback)"
+  double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
+  int correspondences = 0;
 };
 
 struct BandSummary {
@@ -28,6 +33,11 @@ struct BandSummary {
   double rr = 0.0, tight_rr = 0.0;
   double median_rre_deg = 0.0, median_rte_m = 0.0, median_time_s = 0.0;
   double claim_agreement = 0.0;  ///< fraction of pairs where claimed_success == success
+  int claimed = 0;               ///< pairs the registrar called a success ...
+  double claim_precision = 1.0;  ///< ... and the share of those that were (1 when none was claimed)
+  double inlier_ratio = 0.0;     ///< IR: mean over pairs of the true inlier ratio
+  double fmr = 0.0;              ///< FMR: share of pairs with IR > 0.05
+  int fallbacks = 0;             ///< answers that came from the classical fallback
 };
 
 /// "all", ">=0.6", "0.3-0.6", "<0.3".

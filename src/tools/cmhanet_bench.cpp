@@ -87,6 +87,11 @@ int main(int argc, char** argv) {
       record.inliers = result.inliers;
       record.inlier_ratio = result.inlier_ratio;
       record.estimated_overlap = result.overlap;
+      record.fitness = result.fitness;
+      record.rmse = result.rmse;
+      record.front_end = result.front_end;
+      record.correspondences = static_cast<int>(result.correspondences.size());
+      record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);
       records.push_back(record);
       if (args.has("verbose")) printRecord(std::cout, record, result.message);
       progress(records.size(), pairs.size(), record);

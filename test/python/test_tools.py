@@ -12,7 +12,8 @@ from conftest import ROOT
 sys.path.insert(0, str(ROOT / "bench"))
 from bench_table import summarise  # noqa: E402
 
-RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success"}
+RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "true_inlier_ratio",
+               "fitness", "rmse", "correspondences"}
 
 
 def run(args, expect=0):
