@@ -63,8 +63,8 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
   out << "method: " << method << "\n";
   out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
       << std::setw(10) << "tight RR" << std::setw(14) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
-      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << std::setw(12) << "claim prec"
-      << std::setw(7) << "IR" << std::setw(8) << "FMR" << std::setw(10) << "fallback"
+      << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << std::setw(12) << "claim prec" << std::setw(7)
+      << "IR" << std::setw(8) << "FMR" << std::setw(10) << "fallback"
       << "\n";
   for (const auto& b : bands) {
     out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed
