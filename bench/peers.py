@@ -71,7 +71,7 @@ def register(source_depth, target_depth, K, args):
         c.estimate_normals(o3d.geometry.KDTreeSearchParamHybrid(radius=voxel, max_nn=30))
     fine = reg.registration_icp(s_fine, t_fine, 0.4 * voxel, coarse.transformation,
                                 reg.TransformationEstimationPointToPlane())
-    return fine.transformation, fine.fitness
+    return fine.transformation, fine.fitness, fine.inlier_rmse
 
 
 def errors(T, truth):
@@ -100,12 +100,13 @@ def main():
     for k, (i, j, overlap, truth) in enumerate(pairs):
         source_depth, target_depth = load_depth(args.frames, i), load_depth(args.frames, j)
         start = time.perf_counter()
-        T, fitness = register(source_depth, target_depth, K, args)
+        T, fitness, rmse = register(source_depth, target_depth, K, args)
         elapsed = time.perf_counter() - start
         rre, rte = errors(T, truth)
         records.append({"i": i, "j": j, "overlap": overlap, "rre_deg": rre, "rte_m": rte, "time_s": elapsed,
                         "success": rre < 15 and rte < 0.3, "tight": rre < 2 and rte < 0.05,
-                        "claimed_success": fitness >= 0.1})
+                        "claimed_success": fitness >= 0.1, "front_end": "open3d", "fitness": fitness,
+                        "rmse": rmse})
         done = 30 * (k + 1) // len(pairs)
         print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{len(pairs)}  {i}->{j}", end="", file=sys.stderr)
     print(file=sys.stderr)

@@ -24,10 +24,11 @@ refine_icp: true           # point-to-plane ICP after the estimator (gives the c
 depth_min: 0.1             # m, nearer depth is invalid
 depth_max: 4.0             # m, farther depth is invalid
 threads: 2                 # OpenMP threads of the worker
-min_inliers: 5             # success needs this many matches within the inlier threshold ...
-min_overlap: 0.2           # ... and this estimated overlap (fraction of source points)
-min_inlier_ratio: 0.0      # ... and this fraction of matches as inliers. With a model, the model file's own
-                           # thresholds replace min_overlap and min_inlier_ratio (training/config.yaml 'success')
+# The success test, the same for both front ends (chosen on the training scenes by bench/fit_success.py):
+min_inliers: 12            # success needs this many matches within the inlier threshold ...
+min_inlier_ratio: 0.12     # ... this fraction of the matches as inliers ...
+min_overlap: 0.05          # ... this estimated overlap (fraction of source points) ...
+max_rmse: 0.009            # ... and at most this ICP point-to-plane residual (m)
 classical_fallback: true   # with a model: a rejected network result is retried with the classical front end
 
 # --- tracking ---

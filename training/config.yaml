@@ -59,9 +59,6 @@ matching:
   fine_topk: 3
   fine_confidence: 0.05
   acceptance_radius: 0.1
-success:                     # read by the C++ Registrar only: when the network path calls a result
-  min_inlier_ratio: 0.08     # successful. Chosen on bench/pairs/redkitchen-train-tune.txt (training
-  min_overlap: 0.05          # frames): 107 of 108 claims right there, 94 with the classical 5 inliers / 0.2
 loss:
   positive_margin: 0.1
   negative_margin: 1.4

@@ -17,7 +17,6 @@ from .model import CMHANet
 
 FORMAT = "cmhanet-torchscript-1"
 DEFAULT_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "config.yaml")
-RUNTIME_SECTIONS = ("success",)
 
 
 def load_checkpoint(path, config_path):
@@ -60,11 +59,7 @@ def main():
                         help="config overrides, e.g. model.image_branch=false (inference-time ablation)")
     args = parser.parse_args()
     state, cfg, step = load_checkpoint(args.checkpoint, args.config)
-    # Sections the network never reads (the registrar's success thresholds) come
-    # from the current config when the checkpoint was saved before they existed.
-    current = yaml.safe_load(open(args.config or DEFAULT_CONFIG))
-    for section in RUNTIME_SECTIONS:
-        cfg.setdefault(section, current[section])
+    cfg.pop("success", None)  # the registrar's own test now, the same for every front end
     for item in args.set:
         key, value = item.split("=", 1)
         section, name = key.split(".")

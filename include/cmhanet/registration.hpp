@@ -45,16 +45,19 @@ struct RegistrationOptions {
   IcpOptions icp;            ///< per pass; max_correspondence_distance comes from the schedule
   /// Coarse-to-fine ICP: one pass per correspondence distance (metres).
   std::vector<double> icp_distances{0.05, 0.02};
-  /// Success needs at least this many correspondences within the inlier
-  /// threshold after refinement ...
-  int min_inliers = 5;
-  /// ... and this estimated overlap. Both chosen on bench/pairs/redkitchen-train-tune.txt
-  /// (training frames), where they separate right from wrong registrations best.
-  double min_overlap = 0.2;
-  /// ... and this fraction of the correspondences as inliers. The network path
-  /// takes min_overlap and this from the model file (its "success" section,
-  /// chosen for that model on the same training pairs) when it has them.
-  double min_inlier_ratio = 0.0;
+  /// The success test, one for every front end (the network's result and the
+  /// classical fallback's are judged alike). Chosen by bench/fit_success.py on
+  /// pairs of the two training scenes (redkitchen 0-699, TUM fr1/rpy) for both
+  /// front ends: the most right answers with the fallback while every claim of
+  /// either front end was right. Success needs at least this many
+  /// correspondences within the inlier threshold after refinement ...
+  int min_inliers = 12;
+  /// ... this fraction of the correspondences as inliers ...
+  double min_inlier_ratio = 0.12;
+  /// ... this estimated overlap ...
+  double min_overlap = 0.05;
+  /// ... and at most this point-to-plane residual (RMS, metres) in the last ICP pass.
+  double max_rmse = 0.009;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;

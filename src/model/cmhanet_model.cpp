@@ -80,10 +80,6 @@ ModelConfig parseConfig(const std::string& json, const std::string& path) {
     c.depth_min = j.at("data").at("depth_min").get<float>();
     c.depth_max = j.at("data").at("depth_max").get<float>();
     c.acceptance_radius = j.at("matching").at("acceptance_radius").get<double>();
-    if (j.contains("success")) {
-      c.min_inlier_ratio = j.at("success").at("min_inlier_ratio").get<double>();
-      c.min_overlap = j.at("success").at("min_overlap").get<double>();
-    }
     c.parameters = j.value("parameters", 0L);
     if (j.contains("training_step") && !j.at("training_step").is_null()) c.training_step = j.at("training_step");
   } catch (const nlohmann::json::exception& e) {

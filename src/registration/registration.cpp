@@ -71,6 +71,11 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("method", "expected classical or cmhanet, got '" + options_.method + "'");
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
+  // OpenMP takes the thread count as given: -5 asked libgomp for gigabytes.
+  if (options_.threads < 1 || options_.threads > 256)
+    throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
+  if (!(options_.depth.depth_min >= 0.f) || !(options_.depth.depth_max > options_.depth.depth_min))
+    throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
   if (options_.method == "cmhanet") {
     if (options_.model_path.empty()) throw InputError("model", "method cmhanet needs a model file");
     if (options_.classical_fallback) {
@@ -83,8 +88,6 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     model_ = std::make_shared<const model::CmhanetModel>(
         model::ModelOptions{options_.model_path, options_.device, options_.threads});
     options_.lgr.acceptance_radius = model_->config().acceptance_radius;
-    if (model_->config().min_inlier_ratio) options_.min_inlier_ratio = *model_->config().min_inlier_ratio;
-    if (model_->config().min_overlap) options_.min_overlap = *model_->config().min_overlap;
   }
 }
 
@@ -234,14 +237,16 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const bool enough_inliers = result.inliers >= options_.min_inliers;
   const bool enough_overlap = result.overlap >= options_.min_overlap;
   const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
-  result.success = enough_inliers && enough_overlap && enough_ratio;
+  const bool tight_enough = !options_.refine_icp || result.rmse <= options_.max_rmse;
+  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough;
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
   } else {
     result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
                      std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
                      std::to_string(options_.min_overlap) + "), inlier ratio " + std::to_string(result.inlier_ratio) +
-                     " (need " + std::to_string(options_.min_inlier_ratio) + ")";
+                     " (need " + std::to_string(options_.min_inlier_ratio) + "), ICP residual " +
+                     std::to_string(result.rmse) + " m (at most " + std::to_string(options_.max_rmse) + ")";
     if (learned && fallback_) return alignWithFallback(source, target, initial_guess, std::move(result));
   }
   return result;
@@ -264,9 +269,19 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   append(t.timings);
   append(classical.timings);
   if (!classical.success) {
-    rejected.message += "; classical fallback also failed (" + classical.message + ")";
-    rejected.timings = timings;
-    return rejected;
+    // Both rejected: keep the transform that explains the larger share of its own
+    // front end's matches, so a caller that looks past `success` gets the likelier
+    // answer, and say which one it is. On the training scenes' pairs both front
+    // ends rejected, this kept more right answers than the larger overlap, ICP
+    // fitness or residual, or always the network's (bench/fit_success.py).
+    const bool classical_better = classical.inlier_ratio > rejected.inlier_ratio;
+    const std::string why = "network " + rejected.message + "; classical " + classical.message;
+    RegistrationResult kept = classical_better ? std::move(classical) : std::move(rejected);
+    kept.front_end = classical_better ? "classical (fallback)" : "cmhanet";
+    kept.message = "rejected by both front ends; kept the " + std::string(classical_better ? "classical" : "network") +
+                   " result (the better supported): " + why;
+    kept.timings = timings;
+    return kept;
   }
   classical.front_end = "classical (fallback)";
   classical.message = "ok (classical fallback; the network's result was " + rejected.message + ")";

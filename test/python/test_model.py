@@ -241,3 +241,18 @@ def test_runtime_refuses_bad_model_files(tool, data, tmp_path):
                                "--method", "cmhanet", "--model", str(model)], capture_output=True, text=True)
         assert proc.returncode == 2
         assert str(model) in proc.stderr and words in proc.stderr
+
+
+def test_when_both_front_ends_reject_the_better_supported_result_is_returned(data, exported, tool):
+    """A success test nothing can pass: both reject, and the answer is the one whose
+    transform explains more of its own matches (here the classical one, against an
+    untrained network), named as such, not the network's rejected transform."""
+    _, path = exported
+    proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
+                           "--method", "cmhanet", "--model", str(path), "--min-inliers", "1000000", "--json"],
+                          capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 1, proc.stderr
+    out = json.loads(proc.stdout)
+    assert not out["success"] and out["message"].startswith("rejected by both front ends; kept the classical result")
+    assert out["front_end"] == "classical (fallback)"
+    assert out["ground_truth"]["rre_deg"] < 5 and out["ground_truth"]["rte_m"] < 0.1

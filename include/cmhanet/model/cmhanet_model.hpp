@@ -28,9 +28,6 @@ struct ModelConfig {
   PyramidOptions pyramid;
   float depth_min = 0.1f, depth_max = 4.0f;
   double acceptance_radius = 0.1;
-  /// When the network path calls a registration successful (config section
-  /// "success"; models exported before it have none and keep the registrar's).
-  std::optional<double> min_inlier_ratio, min_overlap;
   long parameters = 0;
   long training_step = -1;
   std::string raw_json;
