@@ -1,7 +1,11 @@
 #include "arguments.hpp"
 
+#include <cerrno>
+#include <cmath>
 #include <cstdlib>
+#include <iomanip>
 #include <iostream>
+#include <sstream>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
@@ -19,12 +23,15 @@ const char* const kRegistrationUsage =
     "  --depth-min Z     nearest valid depth in metres (default 0.1)\n"
     "  --depth-max Z     farthest valid depth in metres (default 4.0)\n"
     "  --threads N       worker threads (default 2)\n"
+    "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --max-rmse M\n"
+    "                    the success test, the same for both front ends (default 12, 0.12, 0.05, 0.009)\n"
     "  --no-icp          skip point-to-plane ICP refinement\n"
     "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
     "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
 
-const std::set<std::string> kRegistrationOptions{"method",    "estimator", "voxel", "icp-voxel", "depth-min",
-                                                 "depth-max", "threads",   "model", "device"};
+const std::set<std::string> kRegistrationOptions{
+    "method", "estimator", "voxel",       "icp-voxel",   "depth-min",        "depth-max", "threads",
+    "model",  "device",    "min-inliers", "min-overlap", "min-inlier-ratio", "max-rmse"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
@@ -80,16 +87,41 @@ std::string Arguments::required(const std::string& name) const {
   return values_.at(name);
 }
 
-double Arguments::number(const std::string& name, double fallback) const {
-  if (!has(name)) return fallback;
-  try {
-    return std::stod(values_.at(name));
-  } catch (const std::exception&) {
-    fail("--" + name + " expects a number, got '" + values_.at(name) + "'");
-  }
+namespace {
+
+std::string range(double min, double max) {
+  std::ostringstream out;
+  out << std::setprecision(12) << "[" << min << ", " << max << "]";
+  return out.str();
 }
 
-int Arguments::integer(const std::string& name, int fallback) const { return static_cast<int>(number(name, fallback)); }
+}  // namespace
+
+double Arguments::number(const std::string& name, double fallback, double min, double max) const {
+  if (!has(name)) return fallback;
+  const std::string& word = values_.at(name);
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(word.c_str(), &end);
+  if (word.empty() || end != word.c_str() + word.size() || errno == ERANGE || !std::isfinite(value))
+    fail("--" + name + " expects a number, got '" + word + "'");
+  if (value < min || value > max) fail("--" + name + " must be in " + range(min, max) + ", got " + word);
+  return value;
+}
+
+int Arguments::integerFrom(const std::string& what, const std::string& word, int min, int max) const {
+  char* end = nullptr;
+  errno = 0;
+  const long long value = std::strtoll(word.c_str(), &end, 10);
+  if (word.empty() || end != word.c_str() + word.size() || errno == ERANGE)
+    fail(what + " expects a whole number, got '" + word + "'");
+  if (value < min || value > max) fail(what + " must be in " + range(min, max) + ", got " + word);
+  return static_cast<int>(value);
+}
+
+int Arguments::integer(const std::string& name, int fallback, int min, int max) const {
+  return has(name) ? integerFrom("--" + name, values_.at(name), min, max) : fallback;
+}
 
 RegistrationOptions registrationOptions(const Arguments& args) {
   RegistrationOptions o;
@@ -98,11 +130,15 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.device = args.text("device", o.device);
   const Estimator fallback = o.method == "cmhanet" ? Estimator::Lgr : o.estimator;
   o.estimator = estimatorFromString(args.text("estimator", toString(fallback)));
-  setVoxelSizes(o, static_cast<float>(args.number("voxel", o.voxel)),
-                static_cast<float>(args.number("icp-voxel", o.icp_voxel)));
-  o.depth.depth_min = static_cast<float>(args.number("depth-min", o.depth.depth_min));
-  o.depth.depth_max = static_cast<float>(args.number("depth-max", o.depth.depth_max));
-  o.threads = args.integer("threads", o.threads);
+  setVoxelSizes(o, static_cast<float>(args.number("voxel", o.voxel, 0.001, 1.0)),
+                static_cast<float>(args.number("icp-voxel", o.icp_voxel, 0.001, 1.0)));
+  o.depth.depth_min = static_cast<float>(args.number("depth-min", o.depth.depth_min, 0.0, 100.0));
+  o.depth.depth_max = static_cast<float>(args.number("depth-max", o.depth.depth_max, o.depth.depth_min, 100.0));
+  o.threads = args.integer("threads", o.threads, 1, 256);
+  o.min_inliers = args.integer("min-inliers", o.min_inliers, 0);
+  o.min_inlier_ratio = args.number("min-inlier-ratio", o.min_inlier_ratio, 0.0, 1.0);
+  o.min_overlap = args.number("min-overlap", o.min_overlap, 0.0, 1.0);
+  o.max_rmse = args.number("max-rmse", o.max_rmse, 0.0, 1.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

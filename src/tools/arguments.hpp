@@ -19,8 +19,13 @@ class Arguments {
   bool has(const std::string& name) const { return values_.count(name) > 0; }
   std::string text(const std::string& name, const std::string& fallback) const;
   std::string required(const std::string& name) const;
-  double number(const std::string& name, double fallback) const;
-  int integer(const std::string& name, int fallback) const;
+  /// A finite number in [min, max]; anything else ends the tool (exit 2) with a
+  /// message naming the option and the accepted range.
+  double number(const std::string& name, double fallback, double min = -1e300, double max = 1e300) const;
+  /// A whole decimal integer in [min, max], same rules.
+  int integer(const std::string& name, int fallback, int min = 0, int max = 1 << 30) const;
+  /// The same rules for a word that is not an option's value (e.g. one item of a list).
+  int integerFrom(const std::string& what, const std::string& word, int min, int max) const;
 
  private:
   [[noreturn]] void fail(const std::string& message) const;

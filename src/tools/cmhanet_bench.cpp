@@ -55,7 +55,7 @@ int main(int argc, char** argv) {
     const Registrar registrar(tools::registrationOptions(args));
     const std::string pairs_path = args.required("pairs");
     auto pairs = endsWith(pairs_path, ".log") ? readGtLog(pairs_path) : readPairsFile(pairs_path);
-    if (args.has("limit")) pairs.resize(std::min<size_t>(pairs.size(), args.integer("limit", 0)));
+    if (args.has("limit")) pairs.resize(std::min<size_t>(pairs.size(), args.integer("limit", 0, 1)));
     if (pairs.empty()) throw InputError("pairs", "no pairs in '" + pairs_path + "'");
     auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
 

@@ -21,10 +21,10 @@ int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, usage, {"frames", "gaps", "stride", "out"}, {});
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
-    const int stride = args.integer("stride", 10);
+    const int stride = args.integer("stride", 10, 1);
     std::vector<int> gaps;
     std::stringstream list(args.required("gaps"));
-    for (std::string g; std::getline(list, g, ',');) gaps.push_back(std::stoi(g));
+    for (std::string g; std::getline(list, g, ',');) gaps.push_back(args.integerFrom("--gaps", g, 1, 1 << 30));
     std::ofstream out(args.required("out"));
     if (!out) throw InputError("out", "cannot write '" + args.text("out", "") + "'");
     const DepthOptions depth;

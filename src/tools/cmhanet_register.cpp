@@ -49,7 +49,8 @@ int main(int argc, char** argv) {
   return tools::runGuarded([&] {
     const Registrar registrar(tools::registrationOptions(args));
     auto source = tools::FrameSource::open(args.required("frames"), registrar.options().depth);
-    const int i = std::stoi(args.required("source")), j = std::stoi(args.required("target"));
+    const int i = args.integerFrom("--source", args.required("source"), 0, 1 << 30);
+    const int j = args.integerFrom("--target", args.required("target"), 0, 1 << 30);
     source->load(i);
     source->load(j);
     const PreparedFrame s = source->prepare(i, registrar), t = source->prepare(j, registrar);

@@ -12,8 +12,8 @@ from conftest import ROOT
 sys.path.insert(0, str(ROOT / "bench"))
 from bench_table import summarise  # noqa: E402
 
-RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "true_inlier_ratio",
-               "fitness", "rmse", "correspondences"}
+RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "fitness", "rmse"}
+OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio"}
 
 
 def run(args, expect=0):
@@ -53,7 +53,7 @@ def test_bench_json_records_and_bands(tool, data, tmp_path):
     assert result["method"] == "classical/ransac+icp"
     assert len(result["pairs"]) == 6
     for record in result["pairs"]:
-        assert RECORD_KEYS <= set(record)
+        assert OUR_RECORD_KEYS <= set(record)
         assert record["success"] == (record["rre_deg"] < 15 and record["rte_m"] < 0.3)
     # The Python summary (used for the peers) agrees with the C++ one.
     python_bands = summarise(result["pairs"])
@@ -86,3 +86,19 @@ def test_open3d_peer_writes_the_same_format(data, tmp_path):
     assert len(result["pairs"]) == 2
     assert all(RECORD_KEYS <= set(r) for r in result["pairs"])
     assert all(r["success"] for r in result["pairs"])  # gap-1 pairs: trivially registrable
+
+
+@pytest.mark.parametrize("option, value, words", [
+    ("--source", "abc", "--source expects a whole number"),
+    ("--source", "99999999999999", "--source must be in [0, 1073741824]"),
+    ("--source", "-3", "--source must be in"),
+    ("--threads", "-5", "--threads must be in [1, 256]"),
+    ("--threads", "1.5", "--threads expects a whole number"),
+    ("--voxel", "nan", "--voxel expects a number"),
+    ("--voxel", "0", "--voxel must be in"),
+    ("--depth-max", "0.05", "--depth-max must be in"),
+])
+def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, value, words):
+    args = {"--source": "110", "--target": "130", option: value}
+    proc = run([tool("cmhanet_register"), "--frames", str(data)] + [w for kv in args.items() for w in kv], expect=2)
+    assert words in proc.stderr
