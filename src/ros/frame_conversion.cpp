@@ -2,9 +2,9 @@
 
 #include <cv_bridge/cv_bridge.h>
 #include <sensor_msgs/image_encodings.h>
-#include <sensor_msgs/point_cloud2_iterator.h>
 
 #include <cmath>
+#include <cstring>
 
 #include "cmhanet/errors.hpp"
 
@@ -17,6 +17,27 @@ namespace {
 
 std::string size(uint32_t width, uint32_t height) { return std::to_string(width) + "x" + std::to_string(height); }
 
+// Larger than any camera; keeps every product below in 64 bits far from overflow.
+constexpr uint64_t kMaxSide = 1 << 15;
+
+/// Sizes, step and data length of an image message, in 64-bit arithmetic: a
+/// step x height that wraps in 32 bits once let a short buffer through to
+/// cv_bridge, which read past it.
+void checkImageLayout(const sensor_msgs::Image& image, const std::string& topic) {
+  if (image.width == 0 || image.height == 0 || image.data.empty()) throw InputError(topic, "image is empty");
+  if (image.width > kMaxSide || image.height > kMaxSide)
+    throw InputError(topic, "is " + size(image.width, image.height) + ", larger than any camera");
+  const uint64_t pixel_bytes = static_cast<uint64_t>(enc::bitDepth(image.encoding) / 8) *
+                               static_cast<uint64_t>(enc::numChannels(image.encoding));
+  if (static_cast<uint64_t>(image.step) < image.width * pixel_bytes)
+    throw InputError(topic + ".step", std::to_string(image.step) + " bytes is less than width x " +
+                                          std::to_string(pixel_bytes) + " bytes per pixel");
+  if (static_cast<uint64_t>(image.step) * image.height > image.data.size())
+    throw InputError(topic + ".data", "holds " + std::to_string(image.data.size()) +
+                                          " bytes, fewer than step x height = " +
+                                          std::to_string(static_cast<uint64_t>(image.step) * image.height));
+}
+
 cv::Mat toRgb(const sensor_msgs::Image& rgb) {
   if (rgb.width == 0 || rgb.height == 0 || rgb.data.empty()) throw InputError("rgb/image", "image is empty");
   const std::string& e = rgb.encoding;
@@ -24,8 +45,7 @@ cv::Mat toRgb(const sensor_msgs::Image& rgb) {
     throw InputError("rgb/image.encoding", "got '" + e +
                                                "'; expected rgb8, bgr8, rgba8, bgra8 or mono8 (a colour "
                                                "image topic such as <camera>/rgb/image_raw or color/image_raw)");
-  if (rgb.step * rgb.height > rgb.data.size())
-    throw InputError("rgb/image.data", "holds fewer bytes than step x height");
+  checkImageLayout(rgb, "rgb/image");
   try {
     return cv_bridge::toCvCopy(rgb, enc::RGB8)->image;
   } catch (const cv_bridge::Exception& e) {
@@ -36,10 +56,14 @@ cv::Mat toRgb(const sensor_msgs::Image& rgb) {
 }  // namespace
 
 cmhanet::CameraIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& info, int width, int height) {
+  for (size_t k = 0; k < info.K.size(); ++k)
+    if (!std::isfinite(info.K[k]))
+      throw InputError("rgb/camera_info.K", "K[" + std::to_string(k) + "] is " + std::to_string(info.K[k]) +
+                                                ": intrinsics must be finite numbers");
   if (!(info.K[0] > 0.0) || !(info.K[4] > 0.0))
-    throw InputError("rgb/camera_info.K",
-                     "fx or fy is 0: the camera is not calibrated (check the driver's "
-                     "camera_info_url)");
+    throw InputError("rgb/camera_info.K", "fx = " + std::to_string(info.K[0]) + ", fy = " + std::to_string(info.K[4]) +
+                                              ": both must be > 0; the camera is not calibrated (check the driver's "
+                                              "camera_info_url)");
   if (info.width != 0 && (static_cast<int>(info.width) != width || static_cast<int>(info.height) != height))
     throw InputError("rgb/camera_info", "is for " + size(info.width, info.height) + " but rgb/image is " +
                                             size(width, height) + " (camera_info of another stream or resolution?)");
@@ -66,8 +90,7 @@ cmhanet::RgbdFrame toRgbdFrame(const sensor_msgs::Image& rgb, const sensor_msgs:
                                         size(rgb.width, rgb.height) +
                                         ": depth must be registered to the colour camera (realsense: "
                                         "align_depth:=true; openni2: depth_registration:=true)");
-  if (depth.step * depth.height > depth.data.size())
-    throw InputError("depth/image.data", "holds fewer bytes than step x height");
+  checkImageLayout(depth, "depth/image");
 
   cmhanet::RgbdFrame frame;
   frame.color = toRgb(rgb);
@@ -95,16 +118,37 @@ cmhanet::RgbdFrame toRgbdFrame(const sensor_msgs::Image& rgb, const sensor_msgs:
     throw InputError("cloud", "is " + size(cloud.width, cloud.height) + " but rgb/image is " +
                                   size(rgb.width, rgb.height) +
                                   ": the cloud must come from depth registered to colour");
-  bool has_z = false;
-  for (const auto& f : cloud.fields) has_z |= f.name == "z" && f.datatype == sensor_msgs::PointField::FLOAT32;
-  if (!has_z) throw InputError("cloud.fields", "needs a float32 'z' field");
+  const sensor_msgs::PointField* z_field = nullptr;
+  for (const auto& f : cloud.fields)
+    if (f.name == "z") z_field = &f;
+  if (!z_field || z_field->datatype != sensor_msgs::PointField::FLOAT32)
+    throw InputError("cloud.fields", "needs a float32 'z' field");
+  if (cloud.is_bigendian) throw InputError("cloud.is_bigendian", "big-endian clouds are not supported");
+  // The layout in 64 bits before a single read: the z field inside each point,
+  // each point inside its row, every row inside the data.
+  const uint64_t point_step = cloud.point_step, row_step = cloud.row_step;
+  if (cloud.width > kMaxSide || cloud.height > kMaxSide || point_step > (1u << 16))
+    throw InputError("cloud", "is " + size(cloud.width, cloud.height) + " with point_step " +
+                                  std::to_string(point_step) + ": larger than any camera's");
+  if (static_cast<uint64_t>(z_field->offset) + sizeof(float) > point_step)
+    throw InputError("cloud.fields", "'z' at offset " + std::to_string(z_field->offset) +
+                                         " does not fit in point_step " + std::to_string(point_step));
+  if (row_step < point_step * cloud.width)
+    throw InputError("cloud.row_step", std::to_string(row_step) + " is less than width x point_step");
+  if (row_step * cloud.height > cloud.data.size())
+    throw InputError("cloud.data",
+                     "holds " + std::to_string(cloud.data.size()) +
+                         " bytes, fewer than row_step x height = " + std::to_string(row_step * cloud.height));
 
   cmhanet::RgbdFrame frame;
   frame.color = toRgb(rgb);
   frame.depth = cv::Mat(static_cast<int>(cloud.height), static_cast<int>(cloud.width), CV_32FC1);
-  sensor_msgs::PointCloud2ConstIterator<float> z(cloud, "z");
   for (uint32_t v = 0; v < cloud.height; ++v)
-    for (uint32_t u = 0; u < cloud.width; ++u, ++z) frame.depth.at<float>(v, u) = std::isfinite(*z) ? *z : 0.f;
+    for (uint32_t u = 0; u < cloud.width; ++u) {
+      float z;
+      std::memcpy(&z, &cloud.data[v * row_step + u * point_step + z_field->offset], sizeof z);
+      frame.depth.at<float>(v, u) = std::isfinite(z) ? z : 0.f;
+    }
   frame.depth_intrinsics = toIntrinsics(info, static_cast<int>(rgb.width), static_cast<int>(rgb.height));
   frame.color_intrinsics = frame.depth_intrinsics;
   frame.stamp = rgb.header.stamp.toSec();

@@ -2,6 +2,7 @@
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
+#include <limits>
 #include <opencv2/imgproc.hpp>
 
 #include "cmhanet/errors.hpp"
@@ -92,14 +93,73 @@ TEST(FrameConversion, OrganizedCloudGivesDepth) {
   modifier.resize(640 * 480);
   cloud.height = 480;
   cloud.width = 640;
+  cloud.row_step = 640 * cloud.point_step;
   sensor_msgs::PointCloud2Iterator<float> z(cloud, "z");
   for (int i = 0; i < 640 * 480; ++i, ++z) *z = i == 300 * 640 + 400 ? 2.187f : std::nanf("");
   const cmhanet::RgbdFrame f = toRgbdFrame(m.rgb, infoMsg(585), cloud);
   EXPECT_FLOAT_EQ(f.depth.at<float>(300, 400), 2.187f);
   EXPECT_EQ(f.depth.at<float>(0, 0), 0.f);  // NaN -> invalid
+  // Layouts that promise more bytes than the message holds are refused before any read.
+  sensor_msgs::PointCloud2 bad = cloud;
+  bad.data.resize(16);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), bad); }), "cloud.data");
+  bad = cloud;
+  bad.data.resize(cloud.data.size() / 2);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), bad); }), "cloud.data");
+  bad = cloud;
+  for (auto& field : bad.fields)
+    if (field.name == "z") field.offset = 1u << 30;
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), bad); }), "cloud.fields");
+  bad = cloud;
+  bad.row_step = 8;
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), bad); }), "cloud.row_step");
   cloud.height = 1;
   cloud.width = 640 * 480;
   EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), cloud); }), "cloud");
+}
+
+TEST(FrameConversion, StepThatWrapsIn32BitsIsRefused) {
+  // 64 x 64 with step 2^26 + 128: step x height wraps to 8192 in 32 bits, the data size.
+  const Msgs m = shippedMsgs();
+  for (const std::string encoding : {"rgb8", "16UC1"}) {
+    sensor_msgs::Image image;
+    image.width = image.height = 64;
+    image.encoding = encoding;
+    image.step = (1u << 26) + 128;
+    image.data.resize(8192);
+    const std::string topic = encoding == "rgb8" ? "rgb/image" : "depth/image";
+    const std::string field = errorField([&] {
+      if (encoding == "rgb8") {
+        sensor_msgs::Image depth = m.depth;
+        depth.width = depth.height = 64;
+        toRgbdFrame(image, infoMsg(585, 64, 64), depth);
+      } else {
+        sensor_msgs::Image rgb = m.rgb;
+        rgb.width = rgb.height = 64;
+        toRgbdFrame(rgb, infoMsg(585, 64, 64), image);
+      }
+    });
+    EXPECT_EQ(field, topic + ".data") << encoding;
+  }
+  sensor_msgs::Image narrow = m.depth;
+  narrow.step = 640;  // 16UC1 needs 1280 bytes a row
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), narrow); }), "depth/image.step");
+}
+
+TEST(FrameConversion, NonFiniteIntrinsicsAreNamed) {
+  const Msgs m = shippedMsgs();
+  sensor_msgs::CameraInfo info = infoMsg(585);
+  info.K[0] = std::nan("");
+  try {
+    toRgbdFrame(m.rgb, info, m.depth);
+    FAIL() << "NaN fx accepted";
+  } catch (const cmhanet::InputError& e) {
+    EXPECT_EQ(e.field(), "rgb/camera_info.K");
+    EXPECT_NE(std::string(e.what()).find("K[0] is nan"), std::string::npos) << e.what();
+  }
+  info = infoMsg(585);
+  info.K[2] = std::numeric_limits<double>::infinity();
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, info, m.depth); }), "rgb/camera_info.K");
 }
 
 TEST(InputMonitor, ExplainsWhySyncNeverFires) {
