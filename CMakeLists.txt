@@ -67,6 +67,7 @@ add_library(cmhanet_ros_layer
   src/ros/ros_output.cpp
   src/ros/input_monitor.cpp
   src/ros/node_options.cpp
+  src/ros/stamp_policy.cpp
 )
 target_include_directories(cmhanet_ros_layer PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_registration ${catkin_LIBRARIES})

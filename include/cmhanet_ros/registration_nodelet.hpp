@@ -29,6 +29,7 @@
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
 #include "cmhanet_ros/node_options.hpp"
+#include "cmhanet_ros/stamp_policy.hpp"
 #include "cmhanet_ros/tracker.hpp"
 
 namespace cmhanet_ros {
@@ -89,6 +90,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   message_filters::Subscriber<Cloud> cloud_sub_;
   std::shared_ptr<void> synchronizer_;  // one of the four policy instantiations
   InputMonitor monitor_;
+  StampPolicy stamps_;
   std::vector<std::string> input_topics_;
 
   // Worker: newest frame only.
@@ -113,6 +115,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   // Counters and last figures (status, diagnostics).
   std::mutex stats_mutex_;
   uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
+  uint32_t refused_stamps_ = 0, restarts_ = 0;  // of rejected_: stamp 0, repeated or older; clock jumps back
+  int last_keyframe_id_ = 0;                    // what the worker last reported (tracker_ is the worker's)
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
   std::map<std::string, double> input_rates_;
   std::string last_problem_;

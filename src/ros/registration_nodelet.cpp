@@ -5,6 +5,7 @@
 #include <visualization_msgs/MarkerArray.h>
 
 #include <boost/bind/bind.hpp>
+#include <cmath>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "cmhanet/errors.hpp"
@@ -170,6 +171,31 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   Pending pending;
   pending.stamp = rgb_header.stamp;
   pending.frame_id = options_.frame_id.empty() ? rgb_header.frame_id : options_.frame_id;
+  if (pending.frame_id.empty()) {
+    NODELET_WARN_ONCE("frames have an empty frame_id and the frame_id parameter is empty: they are refused");
+    publishFailure(rgb_header.stamp,
+                   "rgb/image.header.frame_id is empty: set the driver's frame id or the node's frame_id parameter",
+                   true);
+    return;
+  }
+  const double last_stamp = stamps_.lastStamp();
+  const StampPolicy::Verdict verdict = stamps_.check(rgb_header.stamp.toSec(), ros::Time::now().toSec());
+  if (verdict == StampPolicy::Verdict::Restart) {
+    NODELET_WARN("%s", StampPolicy::explain(verdict, rgb_header.stamp.toSec(), last_stamp).c_str());
+    std::lock_guard<std::mutex> lock(tracker_mutex_);
+    tracker_->reset();  // keyframes stay: ~register still reaches them
+    std::lock_guard<std::mutex> stats(stats_mutex_);
+    ++restarts_;
+  } else if (verdict != StampPolicy::Verdict::Accept) {
+    const std::string why = StampPolicy::explain(verdict, rgb_header.stamp.toSec(), last_stamp);
+    NODELET_WARN_THROTTLE(10.0, "%s", why.c_str());
+    {
+      std::lock_guard<std::mutex> lock(stats_mutex_);
+      ++refused_stamps_;
+    }
+    publishFailure(rgb_header.stamp, why, true);
+    return;
+  }
   try {
     pending.frame = std::make_shared<const cmhanet::RgbdFrame>(convert());
   } catch (const cmhanet::InputError& e) {
@@ -264,6 +290,7 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::P
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++processed_;
+    last_keyframe_id_ = std::max(update.keyframe_id, 0);
     last_state_ = update.state;
     last_latency_ = status.latency_seconds;
     last_problem_ = update.success ? "" : r.message;
@@ -306,8 +333,10 @@ void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::stri
     status.frames_processed = processed_;
     status.frames_dropped = dropped_;
     status.frames_rejected = rejected_;
+    // Not tracker_->currentKeyframeId(): the worker writes it while this runs on
+    // the manager's and the watchdog's threads.
+    status.keyframe_id = static_cast<uint32_t>(last_keyframe_id_);
   }
-  status.keyframe_id = static_cast<uint32_t>(std::max(tracker_->currentKeyframeId(), 0));
   status_pub_.publish(status);
 }
 
@@ -353,6 +382,19 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
         "method '" + req.method + "' is not available in this node (front end: " + options_.registration.method + ")";
     return true;
   }
+  if (req.use_initial_guess) {
+    const auto& t = req.initial_guess.translation;
+    const auto& q = req.initial_guess.rotation;
+    const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+    if (!std::isfinite(t.x) || !std::isfinite(t.y) || !std::isfinite(t.z) || !std::isfinite(norm)) {
+      res.message = "initial_guess holds a NaN or infinite value";
+      return true;
+    }
+    if (std::abs(norm - 1.0) > 1e-3) {
+      res.message = "initial_guess.rotation is not a unit quaternion (norm " + std::to_string(norm) + ")";
+      return true;
+    }
+  }
   const Eigen::Matrix4d guess = fromTransformMsg(req.initial_guess);
   const cmhanet::RegistrationResult r =
       registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr);
@@ -377,9 +419,11 @@ bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::
     tracker_->reset();
     store_->clear();
   }
+  stamps_.reset();
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     last_state_ = TrackingState::Initializing;
+    last_keyframe_id_ = 0;
   }
   res.success = true;
   res.message = "keyframes cleared; the next frame is the new odometry origin";
@@ -423,6 +467,8 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("frames processed", processed_);
   status.add("frames dropped (newest-frame policy)", dropped_);
   status.add("frames rejected (bad input)", rejected_);
+  status.add("of them for their stamp (0, repeated or older)", refused_stamps_);
+  status.add("restarts (clock jumped back)", restarts_);
   status.add("front end", options_.registration.method);
   status.add("model file", options_.model.empty() ? std::string("none") : options_.model);
   if (const auto* network = registrar_->network()) {

@@ -9,6 +9,7 @@
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/ros_output.hpp"
+#include "cmhanet_ros/stamp_policy.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet_ros;
@@ -191,4 +192,22 @@ TEST(RosOutput, TransformRoundTripAndMarkers) {
   const auto array = toCorrespondenceArray(r, std_msgs::Header{}, "cam");
   EXPECT_TRUE(array.correspondences[0].inlier);
   EXPECT_FALSE(array.correspondences[1].inlier);
+}
+
+TEST(StampPolicy, RefusesZeroRepeatedAndOlderStampsAndRestartsWhenTheClockJumpsBack) {
+  using V = StampPolicy::Verdict;
+  StampPolicy policy(1.0);
+  EXPECT_EQ(policy.check(0.0, 0.0), V::Zero);
+  EXPECT_EQ(policy.check(1000.0, 1000.1), V::Accept);
+  EXPECT_EQ(policy.check(1000.0, 1000.2), V::Duplicate);
+  EXPECT_EQ(policy.check(999.0, 1000.3), V::Older);  // a stamp 1 s back
+  EXPECT_EQ(policy.check(1000.1, 1000.4), V::Accept);
+  EXPECT_DOUBLE_EQ(policy.lastStamp(), 1000.1);
+  EXPECT_EQ(policy.check(1002.6, 1002.7), V::Accept);
+  // A looped bag: the clock itself goes back (by more than 1 s), so does the stamp; a new start.
+  EXPECT_EQ(policy.check(1000.0, 1000.05), V::Restart);
+  EXPECT_EQ(policy.check(1000.033, 1000.08), V::Accept);
+  EXPECT_NE(StampPolicy::explain(V::Older, 999.0, 1000.1).find("1.100 s older"), std::string::npos);
+  policy.reset();
+  EXPECT_EQ(policy.check(5.0, 1000.1), V::Accept);
 }

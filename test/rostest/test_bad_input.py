@@ -1,6 +1,7 @@
 #!/usr/bin/python3
-"""rostest (e): wrong encodings, missing camera_info, empty depth and unknown
-keyframe ids leave the node alive with a status that says why."""
+"""rostest (e): wrong encodings, missing camera_info, empty depth, a step that
+wraps in 32 bits, stamp 0, an empty frame_id, unknown keyframe ids and NaN or
+non-unit initial guesses leave the node alive with a status that says why."""
 import os
 import sys
 import time
@@ -12,6 +13,7 @@ import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
 from diagnostic_msgs.msg import DiagnosticArray
+from geometry_msgs.msg import Quaternion, Transform, Vector3
 from sensor_msgs.msg import CameraInfo, Image
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -121,6 +123,36 @@ class BadInput(unittest.TestCase):
         self.assertIn("does not exist", values["model problem"])
         self.assertEqual(values["front end"], "classical")
 
+    def test_5a_step_that_wraps_in_32_bits(self):
+        """64 x 64 with step 2^26 + 128: step x height wraps to the 8192 bytes sent."""
+        rgb, depth = self.good(100)
+        rgb.width = rgb.height = depth.width = depth.height = 64
+        rgb.step = (1 << 26) + 128
+        rgb.data = bytes(8192)
+        depth.step = 128
+        depth.data = bytes(128 * 64)
+        self.statuses.clear()
+        self.send(rgb, depth, K=np.array([[60.0, 0, 32], [0, 60.0, 32], [0, 0, 1]]))
+        s = self.wait_for(lambda s: "rgb/image.data" in s.message)
+        self.assertIn("fewer than step x height", s.message)
+
+    def test_5b_stamp_zero_is_refused(self):
+        rgb, depth = self.good(100)
+        self.statuses.clear()
+        stamp = rospy.Time(0)
+        self.info.publish(info_msg(self.frames[100][2], rgb.width, rgb.height, stamp))
+        rgb.header.stamp = depth.header.stamp = stamp
+        self.rgb.publish(rgb)
+        self.depth.publish(depth)
+        self.wait_for(lambda s: "stamp is 0" in s.message)
+
+    def test_5c_empty_frame_id_is_refused(self):
+        rgb, depth = self.good(100)
+        rgb.header.frame_id = depth.header.frame_id = ""
+        self.statuses.clear()
+        self.send(rgb, depth)
+        self.wait_for(lambda s: "frame_id is empty" in s.message)
+
     def test_6_still_registers_good_frames(self):
         self.statuses.clear()
         for number in (100, 110):
@@ -131,6 +163,22 @@ class BadInput(unittest.TestCase):
         self.assertEqual(s.state, RegistrationStatus.TRACKING)
         add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
         self.assertTrue(add().success)
+
+    def test_7_register_refuses_a_nan_or_non_unit_guess(self):
+        add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
+        first, second = add(), add()
+        self.assertTrue(first.success and second.success, first.message + second.message)
+        register = rospy.ServiceProxy("/cmhanet/register", Register)
+        guess = Transform(translation=Vector3(float("nan"), 0, 0), rotation=Quaternion(0, 0, 0, 1))
+        res = register(source_id=first.id, target_id=second.id, use_initial_guess=True, initial_guess=guess)
+        self.assertFalse(res.success)
+        self.assertIn("NaN", res.message)
+        guess = Transform(translation=Vector3(0, 0, 0), rotation=Quaternion(0, 0, 0, 0))
+        res = register(source_id=first.id, target_id=second.id, use_initial_guess=True, initial_guess=guess)
+        self.assertFalse(res.success)
+        self.assertIn("unit quaternion", res.message)
+        res = register(source_id=first.id, target_id=second.id)  # and the store still answers
+        self.assertTrue(res.success, res.message)
 
 
 if __name__ == "__main__":

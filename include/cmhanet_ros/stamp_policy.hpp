@@ -1,0 +1,35 @@
+#pragma once
+// What the node does with a frame's stamp, decided in one place (ROS-free so it
+// is tested without a roscore): a frame with stamp 0, the stamp of a frame
+// already taken, or an older stamp is refused (tf would otherwise get a pose for
+// the beginning of time, the same instant twice, or a past that is already
+// published); when the clock itself jumped back (a bag started again or looped)
+// the stream has restarted, and the node starts over from that frame.
+#include <mutex>
+#include <string>
+
+namespace cmhanet_ros {
+
+class StampPolicy {
+ public:
+  enum class Verdict { Accept, Restart, Zero, Duplicate, Older };
+
+  /// `clock_jump` (s): how far the clock must go back to count as a restart.
+  explicit StampPolicy(double clock_jump = 1.0) : clock_jump_(clock_jump) {}
+
+  /// stamp: the frame's stamp; now: the node's clock at arrival (sim time in a replay).
+  Verdict check(double stamp, double now);
+  /// Forget the last stamp (the ~reset service).
+  void reset();
+
+  static std::string explain(Verdict verdict, double stamp, double last);
+  double lastStamp() const;
+
+ private:
+  mutable std::mutex mutex_;
+  double clock_jump_;
+  double last_stamp_ = -1.0;
+  double last_now_ = -1.0;
+};
+
+}  // namespace cmhanet_ros

@@ -1,0 +1,55 @@
+#include "cmhanet_ros/stamp_policy.hpp"
+
+#include <cstdio>
+
+namespace cmhanet_ros {
+
+StampPolicy::Verdict StampPolicy::check(double stamp, double now) {
+  std::lock_guard<std::mutex> lock(mutex_);
+  const bool clock_went_back = last_now_ >= 0.0 && now < last_now_ - clock_jump_;
+  last_now_ = now;
+  if (stamp <= 0.0) return Verdict::Zero;
+  if (clock_went_back) {
+    last_stamp_ = stamp;
+    return Verdict::Restart;
+  }
+  if (last_stamp_ >= 0.0 && stamp == last_stamp_) return Verdict::Duplicate;
+  if (last_stamp_ >= 0.0 && stamp < last_stamp_) return Verdict::Older;
+  last_stamp_ = stamp;
+  return Verdict::Accept;
+}
+
+void StampPolicy::reset() {
+  std::lock_guard<std::mutex> lock(mutex_);
+  last_stamp_ = -1.0;
+}
+
+double StampPolicy::lastStamp() const {
+  std::lock_guard<std::mutex> lock(mutex_);
+  return last_stamp_;
+}
+
+std::string StampPolicy::explain(Verdict verdict, double stamp, double last) {
+  char text[200];
+  switch (verdict) {
+    case Verdict::Zero:
+      return "rgb/image.header.stamp is 0: the driver sets no time; such a frame is refused (no pose can be "
+             "published for it)";
+    case Verdict::Duplicate:
+      std::snprintf(text, sizeof text, "stamp %.6f was already processed; the repeated frame is refused", stamp);
+      return text;
+    case Verdict::Older:
+      std::snprintf(text, sizeof text,
+                    "stamp %.6f is %.3f s older than the last frame taken (%.6f); frames arriving out of order are "
+                    "refused",
+                    stamp, last - stamp, last);
+      return text;
+    case Verdict::Restart:
+      return "the clock jumped back (a replay restarted?): tracking starts over from this frame";
+    case Verdict::Accept:
+      break;
+  }
+  return "";
+}
+
+}  // namespace cmhanet_ros
