@@ -50,7 +50,7 @@ target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP
 # ---- model: the CMHANet runtime (libtorch) ----------------------------------
 find_package(Torch REQUIRED)
 find_package(nlohmann_json REQUIRED)
-add_library(cmhanet_model src/model/cmhanet_model.cpp)
+add_library(cmhanet_model src/model/cmhanet_model.cpp src/model/match_output.cpp)
 target_include_directories(cmhanet_model PUBLIC include)
 target_compile_options(cmhanet_model PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
@@ -130,6 +130,10 @@ if(CATKIN_ENABLE_TESTING)
   )
   target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_core cmhanet_registration gtest_main)
+
+  catkin_add_gtest(test_model_output test/gtest/test_match_output.cpp)
+  target_compile_options(test_model_output PRIVATE ${TORCH_CXX_FLAGS})
+  target_link_libraries(test_model_output cmhanet_model ${TORCH_LIBRARIES} gtest_main)
 
   catkin_add_gtest(test_ros_layer test/gtest/test_tracker.cpp test/gtest/test_ros_layer.cpp)
   target_compile_definitions(test_ros_layer PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")

@@ -19,6 +19,7 @@
 #include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/voxel_grid.hpp"
+#include "match_output.hpp"
 
 namespace cmhanet::model {
 
@@ -236,31 +237,31 @@ std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame
   torch::NoGradGuard no_grad;
   auto out = impl_->module.get_method("encode")(
       {tensorList(pts), tensorList(nbr), tensorList(sub), tensorList(up), image, Kt, T});
+  if (!out.isGenericDict()) throw ModelError(impl_->options.path + ": 'encode' does not return a dict");
   auto encoding = std::make_shared<FrameEncoding>();
-  for (const auto& item : out.toGenericDict())
+  for (const auto& item : out.toGenericDict()) {
+    if (!item.value().isTensor())
+      throw ModelError(impl_->options.path + ": 'encode' output '" + item.key().toStringRef() + "' is not a tensor");
     encoding->tensors.insert(item.key().toStringRef(), item.value().toTensor());
+  }
   return encoding;
 }
 
 Correspondences CmhanetModel::match(const FrameEncoding& source, const FrameEncoding& target) const {
   torch::NoGradGuard no_grad;
-  auto out = impl_->module.get_method("match")({source.tensors, target.tensors}).toGenericDict();
-  const at::Tensor s = out.at("source").toTensor().to(torch::kCPU).contiguous();
-  const at::Tensor t = out.at("target").toTensor().to(torch::kCPU).contiguous();
-  const at::Tensor w = out.at("weight").toTensor().to(torch::kCPU).contiguous();
-  const at::Tensor g = out.at("group").toTensor().to(torch::kCPU).to(torch::kInt64).contiguous();
-  Correspondences corr(static_cast<size_t>(s.size(0)));
-  const float* sp = s.data_ptr<float>();
-  const float* tp = t.data_ptr<float>();
-  const float* wp = w.data_ptr<float>();
-  const int64_t* gp = g.data_ptr<int64_t>();
-  for (size_t k = 0; k < corr.size(); ++k) {
-    corr[k].source = Eigen::Vector3f(sp[3 * k], sp[3 * k + 1], sp[3 * k + 2]);
-    corr[k].target = Eigen::Vector3f(tp[3 * k], tp[3 * k + 1], tp[3 * k + 2]);
-    corr[k].weight = wp[k];
-    corr[k].group = static_cast<int>(gp[k]);
+  const c10::IValue result = impl_->module.get_method("match")({source.tensors, target.tensors});
+  if (!result.isGenericDict()) throw ModelError(impl_->options.path + ": 'match' does not return a dict");
+  const auto out = result.toGenericDict();
+  const auto tensor = [&](const char* key) {
+    if (!out.contains(key) || !out.at(key).isTensor())
+      throw ModelError(impl_->options.path + ": 'match' output has no tensor '" + key + "'");
+    return out.at(key).toTensor();
+  };
+  try {
+    return correspondencesFromMatch(tensor("source"), tensor("target"), tensor("weight"), tensor("group"));
+  } catch (const ModelError& e) {
+    throw ModelError(impl_->options.path + ": " + e.what());
   }
-  return corr;
 }
 
 namespace {

@@ -4,6 +4,7 @@ superpoint pairs, transform)."""
 import json
 import subprocess
 import sys
+from typing import Dict
 
 import numpy as np
 import pytest
@@ -256,3 +257,24 @@ def test_when_both_front_ends_reject_the_better_supported_result_is_returned(dat
     assert not out["success"] and out["message"].startswith("rejected by both front ends; kept the classical result")
     assert out["front_end"] == "classical (fallback)"
     assert out["ground_truth"]["rre_deg"] < 5 and out["ground_truth"]["rte_m"] < 0.1
+
+
+class WrongMatch(CMHANet):
+    """A model whose match returns 1-D points of 3e6 values (read once as 3e6 x 3)."""
+
+    @torch.jit.export
+    def match(self, a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
+        flat = torch.zeros(3000000)
+        return {"source": flat, "target": flat, "weight": flat, "group": torch.zeros(3000000, dtype=torch.long)}
+
+
+def test_runtime_refuses_a_model_whose_outputs_have_the_wrong_shape(cfg, exported, tool, data, tmp_path):
+    _, good = exported
+    extra = {"config.json": ""}
+    torch.jit.load(str(good), _extra_files=extra)
+    bad = tmp_path / "wrong-match.pt"
+    torch.jit.save(torch.jit.script(WrongMatch(cfg).eval()), str(bad), _extra_files=extra)
+    proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
+                           "--method", "cmhanet", "--model", str(bad)], capture_output=True, text=True, timeout=300)
+    assert proc.returncode == 2, proc.stderr
+    assert str(bad) in proc.stderr and "match output 'source'" in proc.stderr and "expected (N, 3)" in proc.stderr
