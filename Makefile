@@ -4,7 +4,7 @@ export PATH := /usr/bin:$(PATH)
 BIN := build/ws/devel/lib/cmhanet_ros
 DATA ?= $(if $(wildcard ../shared/data/7scenes-redkitchen),../shared/data,)
 
-.PHONY: setup build test demo bench train export ablations clean format
+.PHONY: setup build test demo bench train export ablations fuzz clean format
 
 setup:
 	scripts/setup.sh
@@ -34,6 +34,10 @@ export: build
 # from the last checkpoint for STEPS steps (default 1000): models/ablations/.
 ablations: build
 	scripts/train_ablations.sh
+
+# libFuzzer targets (test/fuzz) for FUZZ_SECONDS each (default 120).
+fuzz: build
+	scripts/fuzz.sh
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

@@ -15,6 +15,8 @@ PACKAGES=(
   python3-torch libtorch-dev pybind11-dev python3-dev python3-yaml python3-tqdm
   libgtest-dev googletest python3-pytest python3-numpy python3-open3d
 )
+# `setup.sh fuzz`: what `make fuzz` needs beside (clang with libFuzzer and the sanitizer runtimes).
+[ "${1:-}" = "fuzz" ] && PACKAGES+=(clang libclang-rt-14-dev)
 missing=()
 for p in "${PACKAGES[@]}"; do
   dpkg-query -W -f='${Status}' "$p" 2>/dev/null | grep -q "install ok installed" || missing+=("$p")
