@@ -1,6 +1,7 @@
 """The command-line tools on the shipped frames: output formats other tools
 rely on, exit codes, and agreement between the C++ and Python band summaries."""
 import json
+import shutil
 import subprocess
 import sys
 
@@ -102,3 +103,15 @@ def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, valu
     args = {"--source": "110", "--target": "130", option: value}
     proc = run([tool("cmhanet_register"), "--frames", str(data)] + [w for kv in args.items() for w in kv], expect=2)
     assert words in proc.stderr
+
+
+@pytest.mark.parametrize("suffix, words", [("color.jpg", "JPEG is truncated"), ("depth.png", "PNG is truncated")])
+def test_register_refuses_a_truncated_image(tool, data, tmp_path, suffix, words):
+    """libjpeg / libpng only warn about a file cut short and fill in the rest."""
+    for name in ["camera-intrinsics.txt"] + [f"frame-{n:06d}.{k}" for n in (110, 130)
+                                               for k in ("color.jpg", "depth.png", "pose.txt")]:
+        shutil.copy(data / name, tmp_path / name)
+    cut = tmp_path / f"frame-000130.{suffix}"
+    cut.write_bytes(cut.read_bytes()[: cut.stat().st_size // 2])
+    proc = run([tool("cmhanet_register"), "--frames", str(tmp_path), "--source", "110", "--target", "130"], expect=2)
+    assert words in proc.stderr and str(cut) in proc.stderr
