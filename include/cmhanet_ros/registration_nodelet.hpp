@@ -77,6 +77,19 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void onWatchdog(const ros::WallTimerEvent& event);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
+  // Counters and last figures (status, diagnostics). Declared first so they are
+  // destroyed last.
+  std::mutex stats_mutex_;
+  uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
+  uint32_t refused_stamps_ = 0, restarts_ = 0;  // of rejected_: stamp 0, repeated or older; clock jumps back
+  int last_keyframe_id_ = 0;                    // what the worker last reported (tracker_ is the worker's)
+  double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
+  std::map<std::string, double> input_rates_;
+  std::string last_problem_;
+  std::string model_problem_;  // why the configured model is not in use
+  TrackingState last_state_ = TrackingState::Initializing;
+  bool warned_frame_ids_ = false;
+
   NodeOptions options_;
   std::unique_ptr<cmhanet::Registrar> registrar_;
   std::unique_ptr<KeyframeStore> store_;
@@ -105,24 +118,12 @@ class RegistrationNodelet : public nodelet::Nodelet {
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
 
-  // Services, timers and diagnostics on their own queue and thread.
-  ros::CallbackQueue service_queue_;
-  std::unique_ptr<ros::AsyncSpinner> service_spinner_;
+  // Services on one queue and thread; the watchdog and diagnostics on another.
+  ros::CallbackQueue request_queue_, service_queue_;
+  std::unique_ptr<ros::AsyncSpinner> request_spinner_, service_spinner_;
   ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_;
   ros::WallTimer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
-
-  // Counters and last figures (status, diagnostics).
-  std::mutex stats_mutex_;
-  uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
-  uint32_t refused_stamps_ = 0, restarts_ = 0;  // of rejected_: stamp 0, repeated or older; clock jumps back
-  int last_keyframe_id_ = 0;                    // what the worker last reported (tracker_ is the worker's)
-  double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
-  std::map<std::string, double> input_rates_;
-  std::string last_problem_;
-  std::string model_problem_;  // why the configured model is not in use
-  TrackingState last_state_ = TrackingState::Initializing;
-  bool warned_frame_ids_ = false;
 };
 
 }  // namespace cmhanet_ros

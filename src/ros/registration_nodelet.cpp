@@ -33,13 +33,27 @@ uint8_t toStatusState(TrackingState state) {
 }  // namespace
 
 RegistrationNodelet::~RegistrationNodelet() {
+  // Everything that calls into this object stops before any member goes: the
+  // manager's threads (inputs), the timer and service threads, then the worker.
+  // Members are destroyed in reverse order of declaration afterwards, and
+  // unsubscribing waits for a callback that is running.
+  synchronizer_.reset();
+  rgb_sub_.unsubscribe();
+  info_sub_.unsubscribe();
+  depth_sub_.unsubscribe();
+  cloud_sub_.unsubscribe();
+  watchdog_.stop();
+  if (service_spinner_) service_spinner_->stop();
+  if (request_spinner_) request_spinner_->stop();
+  add_keyframe_srv_.shutdown();
+  register_srv_.shutdown();
+  reset_srv_.shutdown();
   {
     std::lock_guard<std::mutex> lock(pending_mutex_);
     stopping_ = true;
   }
   pending_cv_.notify_all();
   if (worker_.joinable()) worker_.join();
-  if (service_spinner_) service_spinner_->stop();
 }
 
 void RegistrationNodelet::onInit() {
@@ -77,12 +91,18 @@ void RegistrationNodelet::onInit() {
   else
     subscribe(nh, depth_sub_);
 
-  // Services, watchdog and diagnostics on a private queue with its own thread.
+  // Services on a private queue with its own thread (a registration takes
+  // hundreds of ms); the watchdog and diagnostics on another, so that a service
+  // call never holds them up.
+  ros::NodeHandle request_nh(pnh);
+  request_nh.setCallbackQueue(&request_queue_);
+  add_keyframe_srv_ = request_nh.advertiseService("add_keyframe", &RegistrationNodelet::addKeyframe, this);
+  register_srv_ = request_nh.advertiseService("register", &RegistrationNodelet::registerKeyframes, this);
+  reset_srv_ = request_nh.advertiseService("reset", &RegistrationNodelet::reset, this);
+  request_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &request_queue_);
+  request_spinner_->start();
   ros::NodeHandle service_nh(pnh);
   service_nh.setCallbackQueue(&service_queue_);
-  add_keyframe_srv_ = service_nh.advertiseService("add_keyframe", &RegistrationNodelet::addKeyframe, this);
-  register_srv_ = service_nh.advertiseService("register", &RegistrationNodelet::registerKeyframes, this);
-  reset_srv_ = service_nh.advertiseService("reset", &RegistrationNodelet::reset, this);
   // Wall time: it must keep explaining even when a replay's /clock is missing or paused.
   watchdog_ = service_nh.createWallTimer(ros::WallDuration(1.0), &RegistrationNodelet::onWatchdog, this);
   updater_ = std::make_unique<diagnostic_updater::Updater>(nh, pnh, getName());
