@@ -4,7 +4,7 @@ export PATH := /usr/bin:$(PATH)
 BIN := build/ws/devel/lib/cmhanet_ros
 DATA ?= $(if $(wildcard ../shared/data/7scenes-redkitchen),../shared/data,)
 
-.PHONY: setup build test demo bench train export ablations fuzz clean format
+.PHONY: setup build test demo bench train export ablations fuzz sanitize clean format
 
 setup:
 	scripts/setup.sh
@@ -38,6 +38,10 @@ ablations: build
 # libFuzzer targets (test/fuzz) for FUZZ_SECONDS each (default 120).
 fuzz: build
 	scripts/fuzz.sh
+
+# The gtests under AddressSanitizer + UndefinedBehaviorSanitizer (own build in build/sanitize).
+sanitize: setup
+	scripts/sanitize.sh
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')
