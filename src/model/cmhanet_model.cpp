@@ -244,6 +244,9 @@ std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame
       throw ModelError(impl_->options.path + ": 'encode' output '" + item.key().toStringRef() + "' is not a tensor");
     encoding->tensors.insert(item.key().toStringRef(), item.value().toTensor());
   }
+  // The patch image tokens feed the training loss only (match reads the keys and
+  // values computed from them): a keyframe need not hold them.
+  encoding->tensors.erase("tokens");
   return encoding;
 }
 
@@ -276,6 +279,12 @@ void pickleToFile(const c10::Dict<std::string, at::Tensor>& tensors, const std::
 }
 
 }  // namespace
+
+size_t CmhanetModel::encodingBytes(const FrameEncoding& encoding) const {
+  size_t bytes = 0;
+  for (const auto& item : encoding.tensors) bytes += item.value().numel() * item.value().element_size();
+  return bytes;
+}
 
 void CmhanetModel::dump(const FrameEncoding& encoding, const std::string& path) const {
   pickleToFile(encoding.tensors, path);

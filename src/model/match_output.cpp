@@ -22,10 +22,9 @@ void expect(bool ok, const std::string& name, const std::string& what) {
 at::Tensor checkedFloats(const at::Tensor& t, const std::string& name, int64_t rows, int64_t cols) {
   expect(t.defined(), name, "missing");
   expect(t.is_floating_point(), name, "has dtype " + std::string(t.dtype().name()) + ", expected a float type");
-  const bool shape_ok = cols > 0 ? t.dim() == 2 && t.size(0) == rows && t.size(1) == cols
-                                 : t.dim() == 1 && t.size(0) == rows;
-  expect(shape_ok, name,
-         "has shape " + shapeOf(t) + ", expected (" + std::to_string(rows) + (cols > 0 ? ", 3)" : ")"));
+  const bool shape_ok =
+      cols > 0 ? t.dim() == 2 && t.size(0) == rows && t.size(1) == cols : t.dim() == 1 && t.size(0) == rows;
+  expect(shape_ok, name, "has shape " + shapeOf(t) + ", expected (" + std::to_string(rows) + (cols > 0 ? ", 3)" : ")"));
   const at::Tensor f = t.to(at::kCPU).to(at::kFloat).contiguous();
   expect(bool(at::isfinite(f).all().item<bool>()), name, "holds NaN or infinite values");
   return f;

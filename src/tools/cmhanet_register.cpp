@@ -69,6 +69,7 @@ int main(int argc, char** argv) {
     result.timings = std::move(timings);
 
     nlohmann::json out = resultJson(result);
+    if (const auto* network = registrar.network()) out["encoding_bytes"] = network->encodingBytes(*s.encoding);
     const auto pose_i = source->pose(i), pose_j = source->pose(j);
     if (pose_i && pose_j) {
       const Eigen::Matrix4d truth = pose_j->inverse() * *pose_i;

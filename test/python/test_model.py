@@ -183,7 +183,7 @@ def python_and_cpp(model, cfg, path, data, tool, tmp_path):
     return cpp, torch.load(tmp_path / "source.pt"), torch.load(tmp_path / "match.pt"), a, match
 
 
-CACHED = ("superpoints", "superpoint_feats", "dense_feats", "tokens", "geometry", "image_keys", "image_values")
+CACHED = ("superpoints", "superpoint_feats", "dense_feats", "geometry", "image_keys", "image_values")
 
 
 def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path):
@@ -194,6 +194,7 @@ def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path
     match (features are unit vectors compared by differences of ~1e-2)."""
     model, cfg, path = shipped
     cpp, cpp_a, cpp_match, a, match = python_and_cpp(model, cfg, path, data, tool, tmp_path)
+    assert "tokens" not in cpp_a  # the runtime keeps only what match reads; the matches below still agree
     for key in CACHED:
         torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
     python_pairs = set(zip(match["superpoint_rows"].tolist(), match["superpoint_cols"].tolist()))

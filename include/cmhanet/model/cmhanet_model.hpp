@@ -67,6 +67,9 @@ class CmhanetModel {
   /// Correspondences source -> target; `group` is the superpoint pair index.
   Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const;
 
+  /// Memory the cached encoding holds (its tensors' bytes).
+  size_t encodingBytes(const FrameEncoding& encoding) const;
+
   /// Writes the encoding's tensors (and, when given, the match) as a pickled dict
   /// readable by torch.load: the parity test compares them with the Python model.
   void dump(const FrameEncoding& encoding, const std::string& path) const;
