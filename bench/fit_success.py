@@ -64,7 +64,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--precision", type=float, default=0.99)
-    parser.add_argument("--current", default="5,0.2,0,0,1", help="the test in use, in the order of the grid")
+    parser.add_argument("--current", default="20,0.125,0.05,0.05,0.0085", help="the test in use, in the order of the grid")
     args = parser.parse_args()
     runs = {}
     for path in args.runs:

@@ -1,58 +1,65 @@
 #!/usr/bin/env bash
-# `make bench`: ours and the Open3D peer on the same pairs, in one go, then both
-# tables and the ratio of median times. Uses the 80 validation pairs when the
-# shared data is there (DATA=../shared/data), else the shipped frames.
+# `make bench`: ours and the Open3D peer on the same pairs, in one go, then the
+# tables and the ratio of median times, for each validation set when the shared
+# data is there (DATA=../shared/data), else on the shipped frames.
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin="$root/build/ws/devel/lib/cmhanet_ros"
 data=${1:-}
-if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
-  frames="$data/7scenes-redkitchen"
-  pairs="$data/pairs/redkitchen-val.txt"
-else
-  frames="$root/test/data"
-  pairs="$root/test/data/pairs.txt"
-fi
 threads=${THREADS:-2}
-out="$root/bench/results"
-mkdir -p "$out"
-echo "pairs: $pairs ($(wc -l <"$pairs") pairs), frames: $frames, threads: $threads"
-"$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --json "$out/classical.json" >/dev/null
-OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
-  --threads "$threads" --json "$out/open3d.json" >/dev/null
-runs=("$out/classical.json" "$out/open3d.json")
-model="$root/models/cmhanet.pt"
-if [ -f "$model" ]; then
-  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
-    --json "$out/cmhanet.json" >/dev/null
-  runs+=("$out/cmhanet.json")
-  # The network alone (no classical retry of rejected results): what the rows below ablate.
-  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
-    --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
-  runs+=("$out/cmhanet-network-only.json")
-  if [ "${ABLATIONS:-0}" = "1" ]; then
-    # Retrained ablations (make ablations) when they are there, and always the
-    # same weights as the default model with the branch switched off at inference.
-    ablation() {  # model file, label
-      local name
-      name=$(basename "$1" .pt)
-      "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
-        --model "$1" --no-fallback --json "$out/$name.json" >/dev/null
-      /usr/bin/python3 -c "
-import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ')'
-json.dump(d, open(p, 'w'))" "$out/$name.json" "$2"
-      runs+=("$out/$name.json")
-    }
-    for switch in image_branch hybrid_attention; do
-      retrained="$root/models/ablations/cmhanet-no-$switch.pt"
-      [ -f "$retrained" ] && ablation "$retrained" "$switch off, retrained"
-      "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
-        --out "$out/cmhanet-no-$switch-at-inference.pt" --set "model.$switch=false" >/dev/null
-      ablation "$out/cmhanet-no-$switch-at-inference.pt" "$switch off at inference"
-    done
-  fi
+# Each set: name, frames folder, pairs file. Validation sets only: redkitchen
+# 700-999 (the kitchen the network trained in, other frames) and TUM fr3
+# cabinet (another room and Kinect, never trained on).
+if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
+  sets=("redkitchen-val $data/7scenes-redkitchen $data/pairs/redkitchen-val.txt"
+        "tum-fr3-cabinet-val $data/tum-fr3-cabinet $data/pairs/tum-fr3-cabinet-val.txt")
+else
+  sets=("shipped $root/test/data $root/test/data/pairs.txt")
 fi
-/usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
+for set in "${sets[@]}"; do
+  read -r name frames pairs <<<"$set"
+  out="$root/bench/results/$name"
+  mkdir -p "$out"
+  echo "== $name"
+  echo "pairs: $pairs ($(wc -l <"$pairs") pairs), frames: $frames, threads: $threads"
+  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --json "$out/classical.json" >/dev/null
+  OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
+    --threads "$threads" --json "$out/open3d.json" >/dev/null
+  runs=("$out/classical.json" "$out/open3d.json")
+  model="$root/models/cmhanet.pt"
+  if [ -f "$model" ]; then
+    "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
+      --json "$out/cmhanet.json" >/dev/null
+    runs+=("$out/cmhanet.json")
+    # The network alone (no classical retry of rejected results): what the rows below ablate.
+    "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
+      --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
+    runs+=("$out/cmhanet-network-only.json")
+    if [ "${ABLATIONS:-0}" = "1" ]; then
+      # Retrained ablations (make ablations) when they are there, and always the
+      # same weights as the default model with the branch switched off at inference.
+      ablation() {  # model file, label
+        local name
+        name=$(basename "$1" .pt)
+        "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
+          --model "$1" --no-fallback --json "$out/$name.json" >/dev/null
+        /usr/bin/python3 -c "
+  import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ')'
+  json.dump(d, open(p, 'w'))" "$out/$name.json" "$2"
+        runs+=("$out/$name.json")
+      }
+      for switch in image_branch hybrid_attention; do
+        retrained="$root/models/ablations/cmhanet-no-$switch.pt"
+        [ -f "$retrained" ] && ablation "$retrained" "$switch off, retrained"
+        "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
+          --out "$out/cmhanet-no-$switch-at-inference.pt" --set "model.$switch=false" >/dev/null
+        ablation "$out/cmhanet-no-$switch-at-inference.pt" "$switch off at inference"
+      done
+    fi
+  fi
+  /usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
+  echo
+done
 echo
 "$root/bench/replay_bench.sh"

@@ -51,13 +51,15 @@ struct RegistrationOptions {
   /// front ends: the most right answers with the fallback while every claim of
   /// either front end was right. Success needs at least this many
   /// correspondences within the inlier threshold after refinement ...
-  int min_inliers = 12;
+  int min_inliers = 20;
   /// ... this fraction of the correspondences as inliers ...
-  double min_inlier_ratio = 0.12;
+  double min_inlier_ratio = 0.05;
   /// ... this estimated overlap ...
-  double min_overlap = 0.05;
+  double min_overlap = 0.125;
+  /// ... this ICP fitness (last pass) ...
+  double min_fitness = 0.05;
   /// ... and at most this point-to-plane residual (RMS, metres) in the last ICP pass.
-  double max_rmse = 0.009;
+  double max_rmse = 0.0085;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;

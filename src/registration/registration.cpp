@@ -237,7 +237,8 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const bool enough_inliers = result.inliers >= options_.min_inliers;
   const bool enough_overlap = result.overlap >= options_.min_overlap;
   const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
-  const bool tight_enough = !options_.refine_icp || result.rmse <= options_.max_rmse;
+  const bool tight_enough =
+      !options_.refine_icp || (result.rmse <= options_.max_rmse && result.fitness >= options_.min_fitness);
   result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough;
   if (result.success) {
     result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
@@ -245,8 +246,10 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
                      std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
                      std::to_string(options_.min_overlap) + "), inlier ratio " + std::to_string(result.inlier_ratio) +
-                     " (need " + std::to_string(options_.min_inlier_ratio) + "), ICP residual " +
-                     std::to_string(result.rmse) + " m (at most " + std::to_string(options_.max_rmse) + ")";
+                     " (need " + std::to_string(options_.min_inlier_ratio) + "), ICP fitness " +
+                     std::to_string(result.fitness) + " (need " + std::to_string(options_.min_fitness) +
+                     "), ICP residual " + std::to_string(result.rmse) + " m (at most " +
+                     std::to_string(options_.max_rmse) + ")";
     if (learned && fallback_) return alignWithFallback(source, target, initial_guess, std::move(result));
   }
   return result;

@@ -49,6 +49,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("min_inliers", r.min_inliers, r.min_inliers);
   pnh.param("min_overlap", r.min_overlap, r.min_overlap);
   pnh.param("min_inlier_ratio", r.min_inlier_ratio, r.min_inlier_ratio);
+  pnh.param("min_fitness", r.min_fitness, r.min_fitness);
   pnh.param("max_rmse", r.max_rmse, r.max_rmse);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 

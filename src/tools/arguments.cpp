@@ -23,15 +23,15 @@ const char* const kRegistrationUsage =
     "  --depth-min Z     nearest valid depth in metres (default 0.1)\n"
     "  --depth-max Z     farthest valid depth in metres (default 4.0)\n"
     "  --threads N       worker threads (default 2)\n"
-    "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --max-rmse M\n"
-    "                    the success test, the same for both front ends (default 12, 0.12, 0.05, 0.009)\n"
+    "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M\n"
+    "                    the success test, the same for both front ends (default 20, 0.05, 0.125, 0.05, 0.0085)\n"
     "  --no-icp          skip point-to-plane ICP refinement\n"
     "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
     "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
 
 const std::set<std::string> kRegistrationOptions{
-    "method", "estimator", "voxel",       "icp-voxel",   "depth-min",        "depth-max", "threads",
-    "model",  "device",    "min-inliers", "min-overlap", "min-inlier-ratio", "max-rmse"};
+    "method", "estimator", "voxel",       "icp-voxel",   "depth-min",        "depth-max",   "threads",
+    "model",  "device",    "min-inliers", "min-overlap", "min-inlier-ratio", "min-fitness", "max-rmse"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
@@ -138,6 +138,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.min_inliers = args.integer("min-inliers", o.min_inliers, 0);
   o.min_inlier_ratio = args.number("min-inlier-ratio", o.min_inlier_ratio, 0.0, 1.0);
   o.min_overlap = args.number("min-overlap", o.min_overlap, 0.0, 1.0);
+  o.min_fitness = args.number("min-fitness", o.min_fitness, 0.0, 1.0);
   o.max_rmse = args.number("max-rmse", o.max_rmse, 0.0, 1.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
