@@ -22,8 +22,8 @@ std::vector<uint8_t> someData(FuzzedDataProvider& in) {
 }
 
 sensor_msgs::Image someImage(FuzzedDataProvider& in, uint32_t width, uint32_t height) {
-  static const char* const kEncodings[] = {"rgb8", "bgr8", "rgba8", "bgra8", "mono8", "16UC1", "mono16",
-                                           "32FC1", "rgb16", "8UC3", "bayer_rggb8", "nonsense", ""};
+  static const char* const kEncodings[] = {"rgb8",  "bgr8",  "rgba8", "bgra8",       "mono8",    "16UC1", "mono16",
+                                           "32FC1", "rgb16", "8UC3",  "bayer_rggb8", "nonsense", ""};
   sensor_msgs::Image m;
   m.width = in.ConsumeBool() ? width : someSize(in, 64);
   m.height = in.ConsumeBool() ? height : someSize(in, 64);
@@ -40,8 +40,8 @@ sensor_msgs::CameraInfo someInfo(FuzzedDataProvider& in, uint32_t width, uint32_
   sensor_msgs::CameraInfo info;
   info.width = in.ConsumeBool() ? width : someSize(in, 64);
   info.height = in.ConsumeBool() ? height : someSize(in, 64);
-  for (double& k : info.K) k = in.ConsumeBool() ? in.ConsumeFloatingPointInRange<double>(-100.0, 100.0)
-                                                : in.ConsumeFloatingPoint<double>();
+  for (double& k : info.K)
+    k = in.ConsumeBool() ? in.ConsumeFloatingPointInRange<double>(-100.0, 100.0) : in.ConsumeFloatingPoint<double>();
   return info;
 }
 

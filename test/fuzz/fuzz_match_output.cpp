@@ -10,8 +10,8 @@ namespace {
 
 at::Tensor someTensor(FuzzedDataProvider& in, int64_t n) {
   if (in.ConsumeIntegralInRange<int>(0, 15) == 0) return at::Tensor();  // missing
-  static const at::ScalarType kTypes[] = {at::kFloat, at::kDouble, at::kHalf, at::kInt, at::kLong, at::kBool,
-                                          at::kByte};
+  static const at::ScalarType kTypes[] = {at::kFloat, at::kDouble, at::kHalf, at::kInt,
+                                          at::kLong,  at::kBool,   at::kByte};
   std::vector<int64_t> shape;
   const int rank = in.ConsumeIntegralInRange<int>(0, 3);
   for (int d = 0; d < rank; ++d) shape.push_back(in.ConsumeBool() ? (d == 0 ? n : 3) : in.ConsumeIntegralInRange(0, 9));
