@@ -18,7 +18,8 @@ class StampPolicy {
   explicit StampPolicy(double clock_jump = 1.0) : clock_jump_(clock_jump) {}
 
   /// stamp: the frame's stamp; now: the node's clock at arrival (sim time in a replay).
-  Verdict check(double stamp, double now);
+  /// `previous`, when given, receives the last stamp taken before this call (for explain).
+  Verdict check(double stamp, double now, double* previous = nullptr);
   /// Forget the last stamp (the ~reset service).
   void reset();
 

@@ -198,8 +198,10 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
                    true);
     return;
   }
-  const double last_stamp = stamps_.lastStamp();
-  const StampPolicy::Verdict verdict = stamps_.check(rgb_header.stamp.toSec(), ros::Time::now().toSec());
+  // The previous stamp comes from the same locked check: two manager threads may
+  // hand over frames at once.
+  double last_stamp = -1.0;
+  const StampPolicy::Verdict verdict = stamps_.check(rgb_header.stamp.toSec(), ros::Time::now().toSec(), &last_stamp);
   if (verdict == StampPolicy::Verdict::Restart) {
     NODELET_WARN("%s", StampPolicy::explain(verdict, rgb_header.stamp.toSec(), last_stamp).c_str());
     std::lock_guard<std::mutex> lock(tracker_mutex_);

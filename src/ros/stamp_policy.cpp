@@ -4,8 +4,9 @@
 
 namespace cmhanet_ros {
 
-StampPolicy::Verdict StampPolicy::check(double stamp, double now) {
+StampPolicy::Verdict StampPolicy::check(double stamp, double now, double* previous) {
   std::lock_guard<std::mutex> lock(mutex_);
+  if (previous) *previous = last_stamp_;
   const bool clock_went_back = last_now_ >= 0.0 && now < last_now_ - clock_jump_;
   last_now_ = now;
   if (stamp <= 0.0) return Verdict::Zero;
