@@ -89,7 +89,7 @@ def cross_modal_loss(model, enc: Dict[str, torch.Tensor], temperature: float) ->
     visible = mask.sum(1) > 0
     if int(visible.sum()) < 2:
         return enc["superpoint_feats"].sum() * 0.0
-    image = (enc["tokens"] * mask.unsqueeze(2)).sum(1) / mask.sum(1, keepdim=True).clamp(min=1)
+    image = (model.tokens(enc) * mask.unsqueeze(2)).sum(1) / mask.sum(1, keepdim=True).clamp(min=1)
     g = nn.functional.normalize(model.geometry_head(enc["superpoint_feats"][visible]), dim=1)
     im = nn.functional.normalize(model.image_head(image[visible]), dim=1)
     logits = g @ im.t() / temperature

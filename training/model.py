@@ -53,12 +53,12 @@ class CMHANet(nn.Module):
         mask = d < 1e5
         return idx.masked_fill(~mask, dense_points.shape[0]), mask
 
-    def image_tokens(self, image: torch.Tensor, K: torch.Tensor, T_cam_points: torch.Tensor,
-                     patch_points: torch.Tensor,
-                     patch_mask: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """Image features at the pixels of each superpoint's patch points (M, T, D), their
-        2-D embeddings and a validity mask: points behind the camera or outside the image
-        are masked out."""
+    def image_samples(self, image: torch.Tensor, K: torch.Tensor, T_cam_points: torch.Tensor,
+                      patch_points: torch.Tensor,
+                      patch_mask: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
+        """Image features sampled at the pixels of each superpoint's patch points
+        (M, T, image_dim), those pixels (M, T, 2, normalised to [0, 1]) and a validity
+        mask: points behind the camera or outside the image are masked out."""
         h0, w0 = image.shape[1], image.shape[2]
         small = nn.functional.interpolate(image.unsqueeze(0), size=(self.image_height, self.image_width),
                                           mode="area")
@@ -73,9 +73,11 @@ class CMHANet(nn.Module):
         mask = patch_mask & in_front & inside
         grid = torch.stack([u * 2 - 1, v * 2 - 1], dim=-1).unsqueeze(0)  # (1, M, T, 2)
         sampled = nn.functional.grid_sample(fmap, grid, mode="bilinear", align_corners=False)  # (1, C, M, T)
-        tokens = self.token_proj(sampled[0].permute(1, 2, 0))
-        token_pos = position_embedding(torch.stack([u, v], dim=-1), self.hidden, 100.0)
-        return tokens, token_pos, mask
+        return sampled[0].permute(1, 2, 0).contiguous(), torch.stack([u, v], dim=-1), mask
+
+    def tokens(self, enc: Dict[str, torch.Tensor]) -> torch.Tensor:
+        """The patch image tokens (M, T, hidden) of an encoding with the image branch."""
+        return self.token_proj(enc["image_samples"])
 
     @torch.jit.export
     def encode(self, points: List[torch.Tensor], neighbors: List[torch.Tensor], subsampling: List[torch.Tensor],
@@ -85,26 +87,37 @@ class CMHANet(nn.Module):
         superpoints = points[len(points) - 1]
         dense_points = points[self.dense_stage]
         patch_idx, patch_mask = self.patches(dense_points, superpoints)
-        if self.image_branch:
-            patch_points = gather(dense_points, patch_idx)
-            tokens, token_pos, token_mask = self.image_tokens(image, K, T_cam_points, patch_points, patch_mask)
-        else:
-            tokens = torch.zeros(superpoints.shape[0], 1, self.hidden, device=superpoints.device)
-            token_pos = tokens  # defined for TorchScript; read only with the image branch
-            token_mask = torch.zeros(superpoints.shape[0], 1, dtype=torch.bool, device=superpoints.device)
         out = {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse),
                "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,
-               "patch_mask": patch_mask, "tokens": tokens, "token_mask": token_mask}
-        if self.hybrid_attention:
-            out["geometry"] = self.attention.embedding(superpoints)
-            if self.image_branch:
-                out.update(self.attention.image_memory(superpoints, tokens, token_pos))
+               "patch_mask": patch_mask}
+        # A keyframe's cached encoding keeps no tensor that match can derive: with the
+        # (M, M, 32) geometric embedding and the per-round image keys and values it
+        # was 12.7 MB; frame_memory() rebuilds those in match, by the same operations
+        # on the same inputs, from the superpoints and the image samples (~1 MB kept).
+        if self.image_branch:
+            samples, pixels, token_mask = self.image_samples(image, K, T_cam_points, gather(dense_points, patch_idx),
+                                                             patch_mask)
+            out.update({"image_samples": samples, "image_pixels": pixels, "token_mask": token_mask})
         return out
+
+    def frame_memory(self, enc: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
+        """The attention's per-frame inputs that encode does not keep: the geometric
+        embedding and, with the image branch, the aggregation layers' keys and values.
+        What the encoding already holds is used as it is (a test swaps one in)."""
+        if not self.hybrid_attention:
+            return enc
+        memory = enc.copy()
+        if "geometry" not in enc:
+            memory["geometry"] = self.attention.embedding(enc["superpoints"])
+        if self.image_branch and "image_keys" not in enc:
+            token_pos = position_embedding(enc["image_pixels"], self.hidden, 100.0)
+            memory.update(self.attention.image_memory(enc["superpoints"], self.tokens(enc), token_pos))
+        return memory
 
     def attend(self, a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
         fa, fb = a["superpoint_feats"], b["superpoint_feats"]
         if self.hybrid_attention:
-            fa, fb = self.attention(fa, a, fb, b)
+            fa, fb = self.attention(fa, self.frame_memory(a), fb, self.frame_memory(b))
         return nn.functional.normalize(fa, dim=1), nn.functional.normalize(fb, dim=1)
 
     def patch_features(self, enc: Dict[str, torch.Tensor],

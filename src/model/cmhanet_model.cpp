@@ -244,8 +244,8 @@ std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame
       throw ModelError(impl_->options.path + ": 'encode' output '" + item.key().toStringRef() + "' is not a tensor");
     encoding->tensors.insert(item.key().toStringRef(), item.value().toTensor());
   }
-  // The patch image tokens feed the training loss only (match reads the keys and
-  // values computed from them): a keyframe need not hold them.
+  // Model files exported before issue 10 also returned the image tokens, which
+  // feed the training loss only; today's encode returns only what match reads.
   encoding->tensors.erase("tokens");
   return encoding;
 }

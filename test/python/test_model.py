@@ -79,8 +79,8 @@ def test_folded_geometry_matches_the_projected_one(cfg, data):
     loader = FrameLoader(str(data))
     frames = [frame_inputs(*loader.load(n), loader.K, np.eye(4), one) for n in (100, 120)]
     with torch.no_grad():
-        a = [encode(folded, f) for f in frames]
-        b = [encode(projected, f) for f in frames]
+        a = [folded.frame_memory(encode(folded, f)) for f in frames]
+        b = [projected.frame_memory(encode(projected, f)) for f in frames]
         assert a[0]["geometry"].shape[-1] == 2 * folded.attention.embedding.raw_dim
         assert b[0]["geometry"].shape[-1] == one["model"]["hidden_dim"]
         fa, fb = folded.attend(a[0], a[1]), projected.attend(b[0], b[1])
@@ -104,9 +104,26 @@ def test_three_angle_neighbours_script_and_match(cfg, data):
     with torch.no_grad():
         a, b = (encode(model, f) for f in frames)
         m = a["superpoints"].shape[0]
-        assert a["geometry"].shape == (m, m, three["model"]["hidden_dim"])
+        assert model.frame_memory(a)["geometry"].shape == (m, m, three["model"]["hidden_dim"])
         match = model.match(a, b)
     assert match["source"].shape[0] > 0 and torch.isfinite(match["weight"]).all()
+
+
+def test_match_rebuilds_the_frame_memory_it_no_longer_caches(shipped, data):
+    """encode keeps no derived tensor; match rebuilds the geometric embedding and the
+    image keys / values by the same operations: bit for bit the matches of an
+    encoding that holds them precomputed, at a twelfth of the memory."""
+    model, cfg, _ = shipped
+    loader = FrameLoader(str(data))
+    with torch.no_grad():
+        a, b = (encode(model, frame_inputs(*loader.load(n), loader.K, np.eye(4), cfg)) for n in (100, 130))
+        full_a, full_b = model.frame_memory(a), model.frame_memory(b)
+        compact, full = model.match(a, b), model.match(full_a, full_b)
+    nbytes = lambda enc: sum(t.numel() * t.element_size() for t in enc.values())  # noqa: E731
+    assert nbytes(a) * 10 < nbytes(full_a)
+    assert compact["source"].shape[0] > 100
+    for key in compact:
+        assert torch.equal(compact[key], full[key]), key
 
 
 def test_warm_start_from_a_model_with_a_finer_stage(cfg):
@@ -152,7 +169,7 @@ def test_export_round_trip(cfg, data, exported):
         a, b = encode(model, inputs), scripted.encode(inputs["points"], inputs["neighbors"], inputs["subsampling"],
                                                      inputs["upsampling"], inputs["image"], inputs["K"],
                                                      inputs["T_cam_points"])
-    for key in ("superpoint_feats", "dense_feats", "tokens"):
+    for key in ("superpoint_feats", "dense_feats", "image_samples"):
         torch.testing.assert_close(a[key], b[key], atol=1e-5, rtol=1e-5)
 
 
@@ -183,7 +200,7 @@ def python_and_cpp(model, cfg, path, data, tool, tmp_path):
     return cpp, torch.load(tmp_path / "source.pt"), torch.load(tmp_path / "match.pt"), a, match
 
 
-CACHED = ("superpoints", "superpoint_feats", "dense_feats", "geometry", "image_keys", "image_values")
+CACHED = ("superpoints", "superpoint_feats", "dense_feats", "image_samples", "image_pixels")
 
 
 def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path):
@@ -194,7 +211,9 @@ def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path
     match (features are unit vectors compared by differences of ~1e-2)."""
     model, cfg, path = shipped
     cpp, cpp_a, cpp_match, a, match = python_and_cpp(model, cfg, path, data, tool, tmp_path)
-    assert "tokens" not in cpp_a  # the runtime keeps only what match reads; the matches below still agree
+    # A keyframe keeps only what match reads (issue 10: at most 3 MB); the matches below still agree.
+    assert not {"tokens", "geometry", "image_keys", "image_values"} & set(cpp_a)
+    assert cpp["encoding_bytes"] <= 3_000_000
     for key in CACHED:
         torch.testing.assert_close(cpp_a[key], a[key], atol=1e-4, rtol=1e-4)
     python_pairs = set(zip(match["superpoint_rows"].tolist(), match["superpoint_cols"].tolist()))
