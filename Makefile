@@ -4,7 +4,7 @@ export PATH := /usr/bin:$(PATH)
 BIN := build/ws/devel/lib/cmhanet_ros
 DATA ?= $(if $(wildcard ../shared/data/7scenes-redkitchen),../shared/data,)
 
-.PHONY: setup build test demo bench train export ablations fuzz sanitize clean format
+.PHONY: setup build test demo bench train export ablations fuzz sanitize tsan clean format
 
 setup:
 	scripts/setup.sh
@@ -41,7 +41,12 @@ fuzz: build
 
 # The gtests under AddressSanitizer + UndefinedBehaviorSanitizer (own build in build/sanitize).
 sanitize: setup
-	scripts/sanitize.sh
+	scripts/sanitize.sh address
+
+# The node and the ROS-layer gtests under ThreadSanitizer (own build in build/tsan),
+# with the concurrency rostest.
+tsan: setup build
+	scripts/sanitize.sh thread
 
 format:
 	clang-format -i $$(git ls-files '*.cpp' '*.hpp')

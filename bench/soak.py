@@ -7,6 +7,7 @@ counts the tf published in every minute; prints start (minute 2) / end / growth.
 import argparse
 import json
 import os
+import socket
 import subprocess
 import sys
 import time
@@ -17,10 +18,18 @@ from tf2_msgs.msg import TFMessage
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 
 
-def manager_pid(timeout=60):
+def free_port():
+    with socket.socket() as s:
+        s.bind(("localhost", 0))
+        return s.getsockname()[1]
+
+
+def manager_pid(launch_pid, timeout=60):
+    """The manager this soak's roslaunch started (another soak may run beside it)."""
     deadline = time.time() + timeout
     while time.time() < deadline:
-        out = subprocess.run(["pgrep", "-f", "__name:=soak_manager"], capture_output=True, text=True).stdout.split()
+        out = subprocess.run(["pgrep", "-P", str(launch_pid), "-f", "__name:=soak_manager"], capture_output=True,
+                             text=True).stdout.split()
         if out:
             return int(out[0])
         time.sleep(0.5)
@@ -44,10 +53,13 @@ def main():
     args = parser.parse_args()
     bag = os.path.join(ROOT, "build", "test_frames.bag")
     model = os.path.join(ROOT, "models", "cmhanet.pt") if args.model else ""
-    launch = subprocess.Popen(["roslaunch", os.path.join(ROOT, "bench", "soak.launch"), f"bag:={bag}",
-                               f"model:={model}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    # Its own roscore on a free port: a soak runs beside a user's core or another soak.
+    port = free_port()
+    os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"
+    launch = subprocess.Popen(["roslaunch", "-p", str(port), os.path.join(ROOT, "bench", "soak.launch"),
+                               f"bag:={bag}", f"model:={model}"], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
-        pid = manager_pid()
+        pid = manager_pid(launch.pid)
         rospy.init_node("soak_monitor", anonymous=True)
         counts = {}
         started = time.time()
