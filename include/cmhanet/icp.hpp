@@ -21,6 +21,12 @@ struct IcpResult {
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
   double fitness = 0.0;  ///< fraction of source points with a target within the distance
   double rmse = 0.0;     ///< of point-to-plane residuals over those pairs
+  /// How well the matched geometry pins down all six degrees of freedom: the
+  /// smallest over the largest eigenvalue of J^T J at the solution, with rotations
+  /// taken about the matched points' centroid and scaled by their RMS radius (so
+  /// the number is unitless). About 0.1-0.3 for a room corner; near 0 when a
+  /// plane or a corridor lets the pose slide in some direction.
+  double conditioning = 0.0;
   int correspondences = 0;
   int iterations = 0;
   bool converged = false;

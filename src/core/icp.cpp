@@ -1,6 +1,7 @@
 #include "cmhanet/icp.hpp"
 
 #include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
 #include <Eigen/LU>
 
 #include "cmhanet/errors.hpp"
@@ -23,6 +24,8 @@ struct NormalEquations {
   Eigen::Matrix<double, 6, 6> JtJ = Eigen::Matrix<double, 6, 6>::Zero();
   Eigen::Matrix<double, 6, 1> Jtr = Eigen::Matrix<double, 6, 1>::Zero();
   double sum_sq = 0.0;
+  Eigen::Vector3d sum_p = Eigen::Vector3d::Zero();  // of matched source points (conditioning)
+  double sum_p_sq = 0.0;
   int count = 0;
 };
 
@@ -50,9 +53,35 @@ NormalEquations linearise(const Points& source, const PointCloud& target, const 
     eq.JtJ += J * J.transpose();
     eq.Jtr += J * r;
     eq.sum_sq += r * r;
+    eq.sum_p += p;
+    eq.sum_p_sq += p.squaredNorm();
     ++eq.count;
   }
   return eq;
+}
+
+// IcpResult::conditioning from the normal equations alone. With J = [p x n; n]
+// about the origin, moving the rotation centre to the centroid c replaces p x n
+// by p x n - S n (S = [c]x): the blocks A = sum (p x n)(p x n)^T, B = sum (p x n) n^T
+// and C = sum n n^T of J^T J become A - S B^T - B S^T + S C S^T and B - S C.
+double conditioning(const NormalEquations& eq) {
+  if (eq.count < 6) return 0.0;
+  const double count = static_cast<double>(eq.count);
+  const Eigen::Vector3d c = eq.sum_p / count;
+  const double radius_sq = eq.sum_p_sq / count - c.squaredNorm();
+  if (!(radius_sq > 0.0)) return 0.0;
+  Eigen::Matrix3d S;
+  S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+  const Eigen::Matrix3d A = eq.JtJ.topLeftCorner<3, 3>(), B = eq.JtJ.topRightCorner<3, 3>(),
+                        C = eq.JtJ.bottomRightCorner<3, 3>();
+  Eigen::Matrix<double, 6, 6> H;
+  H.topLeftCorner<3, 3>() = (A - S * B.transpose() - B * S.transpose() + S * C * S.transpose()) / radius_sq;
+  H.topRightCorner<3, 3>() = (B - S * C) / std::sqrt(radius_sq);
+  H.bottomLeftCorner<3, 3>() = H.topRightCorner<3, 3>().transpose();
+  H.bottomRightCorner<3, 3>() = C;
+  const Eigen::SelfAdjointEigenSolver<Eigen::Matrix<double, 6, 6>> eigen(H, Eigen::EigenvaluesOnly);
+  const auto& values = eigen.eigenvalues();  // ascending
+  return values(5) > 0.0 ? std::max(0.0, values(0)) / values(5) : 0.0;
 }
 
 }  // namespace
@@ -86,6 +115,7 @@ IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const 
   result.fitness = static_cast<double>(eq.count) / static_cast<double>(source.rows());
   if (eq.count > 6) {
     result.rmse = std::sqrt(eq.sum_sq / eq.count);
+    result.conditioning = conditioning(eq);
     const double sigma_sq = eq.sum_sq / (eq.count - 6);
     const Eigen::FullPivLU<Eigen::Matrix<double, 6, 6>> lu(eq.JtJ);
     if (lu.isInvertible()) {

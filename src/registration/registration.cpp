@@ -223,6 +223,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
       result.covariance = icp.covariance;
       result.fitness = icp.fitness;
       result.rmse = icp.rmse;
+      result.conditioning = icp.conditioning;
     }
     result.timings.push_back({"icp", secondsSince(start)});
     result.inlier_indices =

@@ -97,6 +97,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"estimated_overlap", r.estimated_overlap},
                           {"fitness", r.fitness},
                           {"rmse", r.rmse},
+                          {"conditioning", r.conditioning},
                           {"front_end", r.front_end},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences}});

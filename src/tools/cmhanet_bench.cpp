@@ -89,6 +89,7 @@ int main(int argc, char** argv) {
       record.estimated_overlap = result.overlap;
       record.fitness = result.fitness;
       record.rmse = result.rmse;
+      record.conditioning = result.conditioning;
       record.front_end = result.front_end;
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);

@@ -44,3 +44,44 @@ TEST(Icp, NeedsTargetNormals) {
   target.points = test::shippedPoints(130, 0.1f);
   EXPECT_THROW(pointToPlaneIcp(target.points, target, Eigen::Matrix4d::Identity()), InputError);
 }
+
+namespace {
+
+// A 2 m x 2 m plane (z = 2) sampled every 2 cm, optionally with a wall (x = 1) and
+// a floor (y = 1) beside it; normals are exact.
+PointCloud planes(bool corner) {
+  std::vector<Eigen::Vector3f> p, n;
+  for (float a = -1.f; a <= 1.f; a += 0.02f) {
+    for (float b = -1.f; b <= 1.f; b += 0.02f) {
+      p.emplace_back(a, b, 2.f), n.emplace_back(0.f, 0.f, -1.f);
+      if (!corner) continue;
+      p.emplace_back(1.f, a, 2.f + b), n.emplace_back(-1.f, 0.f, 0.f);
+      p.emplace_back(a, 1.f, 2.f + b), n.emplace_back(0.f, -1.f, 0.f);
+    }
+  }
+  PointCloud cloud;
+  cloud.points.resize(static_cast<Eigen::Index>(p.size()), 3);
+  cloud.normals.resize(static_cast<Eigen::Index>(p.size()), 3);
+  for (size_t k = 0; k < p.size(); ++k) {
+    cloud.points.row(static_cast<Eigen::Index>(k)) = p[k].transpose();
+    cloud.normals.row(static_cast<Eigen::Index>(k)) = n[k].transpose();
+  }
+  return cloud;
+}
+
+}  // namespace
+
+TEST(Icp, ConditioningSeesAPlaneSlideAndACornerHold) {
+  const PointCloud plane = planes(false), corner = planes(true);
+  const IcpResult on_plane = pointToPlaneIcp(plane.points, plane, Eigen::Matrix4d::Identity());
+  const IcpResult in_corner = pointToPlaneIcp(corner.points, corner, Eigen::Matrix4d::Identity());
+  EXPECT_LT(on_plane.conditioning, 1e-6);  // sliding in x, y and turning about z cost nothing
+  EXPECT_GT(in_corner.conditioning, 0.05);
+  // Real frames of a kitchen sit in between, well away from the plane.
+  PointCloud kitchen;
+  kitchen.points = test::shippedPoints(130, 0.025f);
+  kitchen.normals = estimateNormals(kitchen.points, 0.05f);
+  const IcpResult real = pointToPlaneIcp(kitchen.points, kitchen, Eigen::Matrix4d::Identity());
+  EXPECT_GT(real.conditioning, 1e-3);
+  EXPECT_LE(real.conditioning, 1.0);
+}
