@@ -40,6 +40,7 @@ add_library(cmhanet_core
   src/core/local_to_global.cpp
   src/core/icp.cpp
   src/core/metrics.cpp
+  src/core/visibility.cpp
   src/core/datasets.cpp
   src/core/fragments.cpp
 )

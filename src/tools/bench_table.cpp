@@ -98,6 +98,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"fitness", r.fitness},
                           {"rmse", r.rmse},
                           {"conditioning", r.conditioning},
+                          {"free_space", r.free_space},
                           {"front_end", r.front_end},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences}});

@@ -23,6 +23,7 @@ struct PairRecord {
   double fitness = 0.0;  ///< ICP fitness and residual of the final pass
   double rmse = 0.0;
   double conditioning = 0.0;
+  double free_space = 0.0;
   std::string front_end;           ///< "classical", "cmhanet" or "classical (fallback)"
   double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;

@@ -90,6 +90,7 @@ int main(int argc, char** argv) {
       record.fitness = result.fitness;
       record.rmse = result.rmse;
       record.conditioning = result.conditioning;
+      record.free_space = result.free_space;
       record.front_end = result.front_end;
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/visibility.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;
@@ -53,4 +54,18 @@ TEST(Metrics, OverlapOfRealFrames) {
     if (a(i, 0) < 0) left.row(n++) = a.row(i);
   left.conservativeResize(n, 3);
   EXPECT_NEAR(overlapRatio(a, left, I), static_cast<double>(n) / a.rows(), 0.03);
+}
+
+TEST(FreeSpace, RightTransformSitsOnTheSurfaceAndAShiftedOneInFrontOfIt) {
+  // Real frames 100 -> 110 with their ground-truth pose: the source lies on what
+  // the target saw. Pushed 0.4 m towards the target camera, much of it floats in
+  // the target's free space.
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(110);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const Points source = test::shippedPoints(100, 0.025f), target = test::shippedPoints(110, 0.025f);
+  EXPECT_LT(freeSpaceViolation(source, target, truth), 0.01);
+  Eigen::Matrix4d nearer = truth;
+  nearer(2, 3) -= 0.4;
+  EXPECT_GT(freeSpaceViolation(source, target, nearer), 0.3);
+  EXPECT_EQ(freeSpaceViolation(Points(0, 3), target, truth), 0.0);  // nothing to judge
 }
