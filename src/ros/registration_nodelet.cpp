@@ -473,7 +473,10 @@ void RegistrationNodelet::onWatchdog(const ros::WallTimerEvent& event) {
     NODELET_WARN("%s", explanation.c_str());
     publishFailure(ros::Time::now(), explanation, false);
   }
-  updater_->update();
+  // force_update: update() paces itself by ros::Time, which stands still on sim
+  // time when a replay's /clock stops or never starts, exactly when the node has
+  // something to say. The watchdog's wall-clock second paces it instead.
+  updater_->force_update();
 }
 
 void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
