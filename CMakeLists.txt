@@ -87,6 +87,9 @@ install(TARGETS cmhanet_ros_layer cmhanet_nodelets
 install(TARGETS registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
+# The shipped network (the tools' default, and what the launch files' model:= points at).
+install(FILES models/cmhanet.pt models/README.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
+catkin_install_python(PROGRAMS scripts/replay_report.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/cmhanet_ros/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- python binding of the core, for training ------------------------------
@@ -100,11 +103,11 @@ set_target_properties(cmhanet_py PROPERTIES
 
 # ---- tools ------------------------------------------------------------------
 add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp
-            src/tools/stage_medians.cpp)
+            src/tools/stage_medians.cpp src/tools/shipped_model.cpp)
 target_include_directories(cmhanet_tools_common PUBLIC src/tools)
 target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_registration nlohmann_json::nlohmann_json)
 target_compile_definitions(cmhanet_tools_common PRIVATE
-  CMHANET_DEFAULT_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")
+  CMHANET_SOURCE_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")
 
 foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
   add_executable(${tool} src/tools/${tool}.cpp)
@@ -112,7 +115,7 @@ foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
-install(TARGETS cmhanet_core cmhanet_model cmhanet_registration
+install(TARGETS cmhanet_core cmhanet_model cmhanet_registration cmhanet_tools_common
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/cmhanet/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/cmhanet)

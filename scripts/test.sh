@@ -5,6 +5,8 @@ export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 ws="$root/build/ws"
 "$root/scripts/build.sh" all tests
+# The install space as a user's `catkin_make install` makes it (test/python/test_install.py).
+"$root/scripts/build.sh" install >/dev/null
 [ -f "$root/build/test_frames.bag" ] || /usr/bin/python3 "$root/scripts/make_bag.py" --out "$root/build/test_frames.bag"
 cd "$ws"
 set +u  # setup.bash reads unset variables

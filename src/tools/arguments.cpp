@@ -9,6 +9,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
+#include "shipped_model.hpp"
 
 namespace cmhanet::tools {
 
@@ -126,7 +127,7 @@ int Arguments::integer(const std::string& name, int fallback, int min, int max) 
 RegistrationOptions registrationOptions(const Arguments& args) {
   RegistrationOptions o;
   o.method = args.text("method", o.method);
-  o.model_path = args.text("model", CMHANET_DEFAULT_MODEL);
+  o.model_path = args.text("model", shippedModelPath());
   o.device = args.text("device", o.device);
   const Estimator fallback = o.method == "cmhanet" ? Estimator::Lgr : o.estimator;
   o.estimator = estimatorFromString(args.text("estimator", toString(fallback)));

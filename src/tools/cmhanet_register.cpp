@@ -69,7 +69,10 @@ int main(int argc, char** argv) {
     result.timings = std::move(timings);
 
     nlohmann::json out = resultJson(result);
-    if (const auto* network = registrar.network()) out["encoding_bytes"] = network->encodingBytes(*s.encoding);
+    if (const auto* network = registrar.network()) {
+      out["encoding_bytes"] = network->encodingBytes(*s.encoding);
+      out["model"] = network->path();
+    }
     const auto pose_i = source->pose(i), pose_j = source->pose(j);
     if (pose_i && pose_j) {
       const Eigen::Matrix4d truth = pose_j->inverse() * *pose_i;
