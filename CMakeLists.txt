@@ -89,7 +89,8 @@ install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The shipped network (the tools' default, and what the launch files' model:= points at).
 install(FILES models/cmhanet.pt models/README.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
-catkin_install_python(PROGRAMS scripts/replay_report.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+catkin_install_python(PROGRAMS scripts/replay_report.py scripts/play_when_subscribed.py
+                      DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/cmhanet_ros/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- python binding of the core, for training ------------------------------

@@ -3,7 +3,7 @@
 <launch>
   <arg name="bag" doc="absolute path of the bag"/>
   <arg name="rate" default="1.0"/>
-  <arg name="delay" default="2.0" doc="seconds before playback starts, so the node is up"/>
+  <arg name="delay" default="0.5" doc="seconds after the node has subscribed to the camera topics before playback starts"/>
   <arg name="camera" default="camera"/>
   <arg name="model" default=""/>
   <arg name="rviz" default="false"/>
@@ -14,9 +14,12 @@
   <arg name="output" default="screen" doc="node output: screen or log"/>
 
   <param name="use_sim_time" value="true"/>
-  <!-- Without a report the replay ends with the bag; with one, when the report is written. -->
-  <node pkg="rosbag" type="play" name="player" required="$(eval not arg('report'))"
-        args="--clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
+  <!-- Playback starts once the node subscribes to the camera topics (it loads in
+       seconds, libtorch and the model included). Without a report the replay ends
+       with the bag; with one, when the report is written. -->
+  <node pkg="cmhanet_ros" type="play_when_subscribed.py" name="player" required="$(eval not arg('report'))"
+        args="--topics /$(arg camera)/rgb/image_raw /$(arg camera)/rgb/camera_info
+              /$(arg camera)/depth_registered/image_raw -- --clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
         output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)'"/>
 

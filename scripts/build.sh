@@ -17,7 +17,10 @@ touch "$root/build/CATKIN_IGNORE"
 [ -L "$ws/.src/cmhanet_ros" ] || ln -sfn "$root" "$ws/.src/cmhanet_ros"
 cd "$ws"
 echo "build: catkin_make $* (log: build/build.log)"
-if ! catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 -j"$(nproc)" "$@" \
+# The install space (`build.sh install`) is hidden too (.install), for the same reason:
+# roslaunch would find every launch file twice.
+if ! catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+  -DCMAKE_INSTALL_PREFIX="$ws/.install" -j"$(nproc)" "$@" \
   >"$root/build/build.log" 2>&1; then
   grep -E "error|Error" -A3 "$root/build/build.log" | head -60 || tail -60 "$root/build/build.log"
   echo "build failed: see build/build.log" >&2

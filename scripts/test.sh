@@ -13,7 +13,8 @@ set +u  # setup.bash reads unset variables
 source devel/setup.bash
 set -u
 rm -rf build/test_results
-catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
+catkin_make --source .src -DCMAKE_BUILD_TYPE=Release -DPYTHON_EXECUTABLE=/usr/bin/python3 \
+  -DCMAKE_INSTALL_PREFIX="$ws/.install" run_tests -j1 >"$root/build/run_tests.log" 2>&1 || true
 grep -E "^\[( +OK|  FAILED|  PASSED|==========) " "$root/build/run_tests.log" | grep -vE "OK \]" || true
 catkin_test_results build/test_results
 cd "$root"

@@ -1,5 +1,5 @@
 """The install space (`catkin_make install`, run by scripts/test.sh into
-build/ws/install): the tools start from there, find their shared libraries and the
+build/ws/.install): the tools start from there, find their shared libraries and the
 installed model by default, and the launch files, config and replay report are there."""
 import json
 import os
@@ -9,7 +9,7 @@ import pytest
 
 from conftest import ROOT
 
-INSTALL = ROOT / "build" / "ws" / "install"
+INSTALL = ROOT / "build" / "ws" / ".install"
 pytestmark = pytest.mark.skipif(not (INSTALL / "lib" / "cmhanet_ros").is_dir(),
                                 reason="no install space (scripts/test.sh makes one)")
 
@@ -31,5 +31,6 @@ def test_install_space_holds_what_the_launch_files_need():
                  "nodelet_plugins.xml", "package.xml"):
         assert (share / path).is_file(), path
     lib = INSTALL / "lib" / "cmhanet_ros"
-    for program in ("registration_node", "cmhanet_register", "cmhanet_bench", "replay_report.py"):
+    for program in ("registration_node", "cmhanet_register", "cmhanet_bench", "replay_report.py",
+                    "play_when_subscribed.py"):
         assert os.access(lib / program, os.X_OK), program

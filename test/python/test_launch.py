@@ -57,6 +57,9 @@ def test_replay_launch_needs_a_bag_and_then_resolves():
     with pytest.raises(roslaunch.core.RLException, match="bag"):
         load("replay.launch")
     config = load("replay.launch", "bag:=/tmp/x.bag", "report:=true")
-    assert "/tmp/x.bag" in node(config, "player").args
+    player = node(config, "player")
+    assert "/tmp/x.bag" in player.args
+    # playback waits for the node to subscribe, not for a guessed delay
+    assert player.type == "play_when_subscribed.py" and "--topics /camera/rgb/image_raw" in " ".join(player.args.split())
     assert node(config, "replay_report").required
     assert config.params["/use_sim_time"].value is True
