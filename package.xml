@@ -31,23 +31,24 @@
   <depend>diagnostic_updater</depend>
   <depend>pcl_conversions</depend>
   <exec_depend>rosbag</exec_depend>
-  <exec_depend>python3-matplotlib</exec_depend>
-  <exec_depend>rviz</exec_depend>
+  <exec_depend>rospy</exec_depend>  <!-- replay_report.py, play_when_subscribed.py -->
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>libpcl-all-dev</depend>
   <depend>libnanoflann-dev</depend>
   <build_depend>nlohmann-json-dev</build_depend>
   <build_depend>pybind11-dev</build_depend>
-  <exec_depend>python3-torch</exec_depend>
-  <exec_depend>python3-yaml</exec_depend>
-  <exec_depend>python3-tqdm</exec_depend>
-  <exec_depend>libopenblas0-pthread</exec_depend>
+  <!-- libtorch (Debian libtorch-dev) has no rosdep key; `make setup` (scripts/setup.sh)
+       installs it, and libopenblas0-pthread, without which libtorch's matrix work is
+       about 7x slower. Training (python3-torch, python3-tqdm) and plotting
+       (python3-matplotlib, for replay_report.py png:=) and RViz are tools of the
+       developer or optional: not run dependencies of the robot package. -->
 
   <test_depend>rostest</test_depend>
-  <test_depend>python3-rospy</test_depend>
-  <test_depend>python3-tf2-ros</test_depend>
-  <test_depend>python3-rosbag</test_depend>
+  <test_depend>python3-torch</test_depend>
+  <test_depend>python3-yaml</test_depend>
+  <test_depend>python3-tqdm</test_depend>
+  <test_depend>python3-matplotlib</test_depend>
   <test_depend>python3-pil</test_depend>
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
