@@ -43,8 +43,7 @@ fuzz: build
 sanitize: setup
 	scripts/sanitize.sh address
 
-# The node and the ROS-layer gtests under ThreadSanitizer (own build in build/tsan),
-# with the concurrency rostest.
+# The node under ThreadSanitizer (own build in build/tsan) in the concurrency rostest.
 tsan: setup build
 	scripts/sanitize.sh thread
 

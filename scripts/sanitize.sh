@@ -1,10 +1,11 @@
 #!/usr/bin/env bash
 # `make sanitize`: the gtests built with AddressSanitizer + UndefinedBehaviorSanitizer
 # in their own workspace (build/sanitize), then run; any report fails.
-# `make tsan` (scripts/sanitize.sh thread): the node, the nodelets and the ROS-layer
-# gtests built with ThreadSanitizer (build/tsan); the gtests and the concurrency
-# rostest (services from three threads while the worker tracks a looping bag) run
-# against that build; any ThreadSanitizer report fails.
+# `make tsan` (scripts/sanitize.sh thread): the node and the nodelets built with
+# ThreadSanitizer (build/tsan); the concurrency rostest (services from three
+# threads while the worker tracks a looping bag) runs against that build; any
+# ThreadSanitizer report about this package's code fails (scripts/tsan_reports.py;
+# those wholly inside roscpp, nodelet or log4cxx are counted, not failed).
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
@@ -26,9 +27,11 @@ case "$mode" in
     ws="$root/build/tsan"
     sanitizers="thread"
     flags="-fsanitize=thread $common"
-    tests=(test_ros_layer)
-    targets=(test_ros_layer cmhanet_nodelets registration_node cmhanet_ros_generate_messages_py)
-    export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1"
+    # No gtests here: they run the registrar on 2 OpenMP threads, and libgomp's
+    # uninstrumented barriers read as races; the node below runs on one.
+    tests=()
+    targets=(cmhanet_nodelets registration_node cmhanet_ros_generate_messages_py)
+    export TSAN_OPTIONS="halt_on_error=1 second_deadlock_stack=1 suppressions=$root/test/tsan.supp"
     ;;
   *)
     echo "usage: scripts/sanitize.sh [address|thread]" >&2
@@ -51,19 +54,19 @@ for t in "${tests[@]}"; do
 done
 [ "$mode" = thread ] || exit 0
 
-# The node under TSan, in a real roscore with a bag. threads:=1: an OpenMP pool
-# (libgomp is not instrumented) would hide its synchronisation and report false races.
+# The node under TSan, in a real roscore with a bag, on one thread: an OpenMP pool
+# (libgomp is not instrumented) hides its barriers from TSan and reads as races.
 echo "sanitize ($mode): rostest concurrency.test against the ThreadSanitizer node"
 rm -f "$ws"/tsan-report.*
-export TSAN_OPTIONS="log_path=$ws/tsan-report second_deadlock_stack=1"
+export OMP_NUM_THREADS=1 TSAN_OPTIONS="log_path=$ws/tsan-report second_deadlock_stack=1 suppressions=$root/test/tsan.supp"
 set +u
 source "$ws/devel/setup.bash"
 set -u
-rostest cmhanet_ros concurrency.test threads:=1 >"$ws/rostest.log" 2>&1 || { tail -40 "$ws/rostest.log"; exit 1; }
+# TSan slows the node about tenfold: a longer time limit than the plain test's.
+rostest cmhanet_ros concurrency.test threads:=1 time_limit:=1500 timeout_scale:=5 >"$ws/rostest.log" 2>&1 ||
+  { tail -40 "$ws/rostest.log"; exit 1; }
 grep -E "RESULT|TESTS" "$ws/rostest.log"
-if grep -l "ThreadSanitizer" "$ws"/tsan-report.* >/dev/null 2>&1; then
-  grep -h -A30 "WARNING: ThreadSanitizer" "$ws"/tsan-report.* | head -80
-  echo "sanitize ($mode): ThreadSanitizer reports in ${ws#"$root/"}/tsan-report.*" >&2
-  exit 1
-fi
-echo "sanitize ($mode): no ThreadSanitizer report"
+shopt -s nullglob
+reports=("$ws"/tsan-report.*)
+[ ${#reports[@]} -eq 0 ] && { echo "sanitize ($mode): no ThreadSanitizer report"; exit 0; }
+/usr/bin/python3 "$root/scripts/tsan_reports.py" "${reports[@]}"

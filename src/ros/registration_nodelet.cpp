@@ -292,8 +292,13 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::P
     odom.twist.covariance[0] = -1.0;  // twist is not estimated
     odom_pub_.publish(odom);
   }
-  if (!update.success && last_state_ != TrackingState::Lost) NODELET_WARN("tracking LOST: %s", r.message.c_str());
-  if (update.success && last_state_ == TrackingState::Lost)
+  TrackingState previous;
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);  // ~reset writes it from the service thread
+    previous = last_state_;
+  }
+  if (!update.success && previous != TrackingState::Lost) NODELET_WARN("tracking LOST: %s", r.message.c_str());
+  if (update.success && previous == TrackingState::Lost)
     NODELET_INFO("tracking recovered against keyframe %d", update.matched_keyframe_id);
 
   RegistrationStatus status;

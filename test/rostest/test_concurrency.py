@@ -22,12 +22,13 @@ ROUNDS = 12
 class Concurrency(unittest.TestCase):
     def test_services_from_three_threads_while_tracking(self):
         rospy.init_node("test_concurrency")
+        scale = float(rospy.get_param("/concurrency_timeout_scale", 1.0))
         statuses, diagnostics = [], []
         rospy.Subscriber("/cmhanet/status", RegistrationStatus, statuses.append, queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics.append, queue_size=100)
         for name in ("add_keyframe", "register", "reset"):
-            rospy.wait_for_service(f"/cmhanet/{name}", timeout=120)
-        deadline = time.time() + 120
+            rospy.wait_for_service(f"/cmhanet/{name}", timeout=120 * scale)
+        deadline = time.time() + 120 * scale
         while time.time() < deadline and not any(s.success for s in statuses):
             time.sleep(0.1)
         self.assertTrue(any(s.success for s in statuses), "no frame registered before the storm")
@@ -55,7 +56,7 @@ class Concurrency(unittest.TestCase):
         def registrar():
             register = rospy.ServiceProxy("/cmhanet/register", Register)
             for _ in range(ROUNDS):
-                deadline = time.time() + 60
+                deadline = time.time() + 60 * scale
                 while time.time() < deadline:
                     with lock:
                         known = list(ids[-2:])
@@ -76,7 +77,7 @@ class Concurrency(unittest.TestCase):
         for t in threads:
             t.start()
         for t in threads:
-            t.join(timeout=240)
+            t.join(timeout=240 * scale)
         self.assertFalse(any(t.is_alive() for t in threads), "a service call never returned")
         self.assertEqual(errors, [])
         self.assertGreaterEqual(len(ids), ROUNDS // 2, "add_keyframe mostly failed")
@@ -91,7 +92,7 @@ class Concurrency(unittest.TestCase):
         res = rospy.ServiceProxy("/cmhanet/register", Register)(source_id=first.id, target_id=second.id)
         self.assertNotIn("unknown", res.message)
         statuses.clear()
-        deadline = time.time() + 60
+        deadline = time.time() + 60 * scale
         while time.time() < deadline and not any(s.success for s in statuses):
             time.sleep(0.1)
         self.assertTrue(any(s.success for s in statuses), "no frame registered after the storm")
