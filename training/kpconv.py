@@ -29,6 +29,15 @@ def gather(features: torch.Tensor, indices: torch.Tensor) -> torch.Tensor:
     return padded[indices]
 
 
+class PointGroupNorm(nn.GroupNorm):
+    """GroupNorm over all points of a cloud: x (N, C) is one sample of C channels
+    and N positions. Same parameters (and state_dict keys) as nn.GroupNorm."""
+
+    def forward(self, x: torch.Tensor) -> torch.Tensor:
+        y = nn.functional.group_norm(x.transpose(0, 1).unsqueeze(0), self.num_groups, self.weight, self.bias, self.eps)
+        return y.squeeze(0).transpose(0, 1)  # nn.GroupNorm.forward's call; TorchScript has no super()
+
+
 class KPConv(nn.Module):
     def __init__(self, in_dim: int, out_dim: int, num_kernel_points: int, radius: float, sigma: float):
         super().__init__()
@@ -57,11 +66,11 @@ class UnaryBlock(nn.Module):
     def __init__(self, in_dim: int, out_dim: int, activation: bool = True):
         super().__init__()
         self.linear = nn.Linear(in_dim, out_dim)
-        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+        self.norm = PointGroupNorm(min(8, out_dim), out_dim)
         self.activation = activation
 
     def forward(self, x: torch.Tensor) -> torch.Tensor:
-        x = self.norm(self.linear(x).transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1)
+        x = self.norm(self.linear(x))
         return nn.functional.leaky_relu(x, 0.1) if self.activation else x
 
 
@@ -75,11 +84,11 @@ class ConvBlock(nn.Module):
     def __init__(self, in_dim: int, out_dim: int, num_kernel_points: int, radius: float, sigma: float):
         super().__init__()
         self.conv = KPConv(in_dim, out_dim, num_kernel_points, radius, sigma)
-        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+        self.norm = PointGroupNorm(min(8, out_dim), out_dim)
 
     def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
         x = self.conv(points, points, feats, neighbors)
-        return nn.functional.leaky_relu(self.norm(x.transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1), 0.1)
+        return nn.functional.leaky_relu(self.norm(x), 0.1)
 
 
 class LinearStem(nn.Module):
@@ -88,10 +97,10 @@ class LinearStem(nn.Module):
     def __init__(self, out_dim: int):
         super().__init__()
         self.linear = nn.Linear(1, out_dim)
-        self.norm = nn.GroupNorm(min(8, out_dim), out_dim)
+        self.norm = PointGroupNorm(min(8, out_dim), out_dim)
 
     def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
-        x = self.norm(self.linear(feats).transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1)
+        x = self.norm(self.linear(feats))
         return nn.functional.leaky_relu(x, 0.1)
 
 
@@ -104,7 +113,7 @@ class ResidualBlock(nn.Module):
         mid = max(out_dim // 4, 8)
         self.reduce = UnaryBlock(in_dim, mid)
         self.conv = KPConv(mid, mid, num_kernel_points, radius, sigma)
-        self.conv_norm = nn.GroupNorm(min(8, mid), mid)
+        self.conv_norm = PointGroupNorm(min(8, mid), mid)
         self.expand = UnaryBlock(mid, out_dim, activation=False)
         self.shortcut = UnaryBlock(in_dim, out_dim, activation=False) if in_dim != out_dim else nn.Identity()
         self.strided = strided
@@ -113,7 +122,7 @@ class ResidualBlock(nn.Module):
                 neighbors: torch.Tensor) -> torch.Tensor:
         x = self.reduce(s_feats)
         x = self.conv(q_points, s_points, x, neighbors)
-        x = nn.functional.leaky_relu(self.conv_norm(x.transpose(0, 1).unsqueeze(0)).squeeze(0).transpose(0, 1), 0.1)
+        x = nn.functional.leaky_relu(self.conv_norm(x), 0.1)
         x = self.expand(x)
         shortcut = s_feats
         if self.strided:  # max-pool the input over the neighbourhood

@@ -13,22 +13,28 @@
 
 namespace cmhanet::tools {
 
-const char* const kRegistrationUsage =
-    "Registration options:\n"
-    "  --method M        classical (FPFH + RANSAC + ICP; default) or cmhanet (network + LGR + ICP)\n"
-    "  --model FILE      CMHANet TorchScript model (default: the shipped models/cmhanet.pt)\n"
-    "  --device D        cpu (default) or cuda, for the model\n"
-    "  --estimator E     ransac (classical default), lgr (cmhanet default), svd\n"
-    "  --voxel V         feature voxel in metres (default 0.05)\n"
-    "  --icp-voxel V     ICP voxel in metres (default 0.025)\n"
-    "  --depth-min Z     nearest valid depth in metres (default 0.1)\n"
-    "  --depth-max Z     farthest valid depth in metres (default 4.0)\n"
-    "  --threads N       worker threads (default 2)\n"
-    "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M\n"
-    "                    the success test, the same for both front ends (default 20, 0.05, 0.125, 0.05, 0.0085)\n"
-    "  --no-icp          skip point-to-plane ICP refinement\n"
-    "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
-    "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
+std::string registrationUsage() {
+  // Defaults come from RegistrationOptions itself, so the help cannot drift from the code.
+  const RegistrationOptions d;
+  std::ostringstream out;
+  out << "Registration options:\n"
+      << "  --method M        classical (FPFH + RANSAC + ICP; default) or cmhanet (network + LGR + ICP)\n"
+      << "  --model FILE      CMHANet TorchScript model (default: the shipped models/cmhanet.pt)\n"
+      << "  --device D        cpu (default) or cuda, for the model\n"
+      << "  --estimator E     ransac (classical default), lgr (cmhanet default), svd\n"
+      << "  --voxel V         feature voxel in metres (default " << d.voxel << ")\n"
+      << "  --icp-voxel V     ICP voxel in metres (default " << d.icp_voxel << ")\n"
+      << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
+      << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
+      << "  --threads N       worker threads (default " << d.threads << ")\n"
+      << "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M\n"
+      << "                    the success test, the same for both front ends (default " << d.min_inliers << ", "
+      << d.min_inlier_ratio << ", " << d.min_overlap << ", " << d.min_fitness << ", " << d.max_rmse << ")\n"
+      << "  --no-icp          skip point-to-plane ICP refinement\n"
+      << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
+      << "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
+  return out.str();
+}
 
 const std::set<std::string> kRegistrationOptions{
     "method", "estimator", "voxel",       "icp-voxel",   "depth-min",        "depth-max",   "threads",

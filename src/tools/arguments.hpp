@@ -33,8 +33,9 @@ class Arguments {
   std::map<std::string, std::string> values_;
 };
 
-/// Options every registering tool accepts; appended to each tool's usage.
-extern const char* const kRegistrationUsage;
+/// Options every registering tool accepts, with RegistrationOptions' defaults;
+/// appended to each tool's usage.
+std::string registrationUsage();
 extern const std::set<std::string> kRegistrationOptions;
 extern const std::set<std::string> kRegistrationSwitches;
 

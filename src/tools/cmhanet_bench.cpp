@@ -24,7 +24,7 @@ const std::string kUsage =
         "FILE: pairs file ('i j overlap T00..T33', T = T_j_i) or a 3DMatch gt.log (fragments).\n"
         "--verbose prints one line per pair (errors against ground truth) before the table.\n"
         "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +
-    tools::kRegistrationUsage;
+    tools::registrationUsage();
 
 bool endsWith(const std::string& s, const std::string& suffix) {
   return s.size() >= suffix.size() && s.compare(s.size() - suffix.size(), suffix.size(), suffix) == 0;

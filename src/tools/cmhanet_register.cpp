@@ -20,7 +20,7 @@ const std::string kUsage =
         "Registers frame I (source) onto frame J (target) and prints T_target_source.\n"
         "DIR holds 7-Scenes/3DMatch frames, a TUM sequence or 3DMatch fragments.\n"
         "--dump DIR (cmhanet): writes source.pt, target.pt, match.pt (torch.load-able).\n\n") +
-    tools::kRegistrationUsage;
+    tools::registrationUsage();
 
 nlohmann::json resultJson(const RegistrationResult& r) {
   nlohmann::json j;
