@@ -41,6 +41,8 @@ add_library(cmhanet_core
   src/core/icp.cpp
   src/core/metrics.cpp
   src/core/visibility.cpp
+  src/core/point_to_plane.cpp
+  src/core/dense_tracker.cpp
   src/core/datasets.cpp
   src/core/fragments.cpp
 )
@@ -130,6 +132,7 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_estimators.cpp
     test/gtest/test_icp.cpp
     test/gtest/test_metrics.cpp
+    test/gtest/test_dense_tracker.cpp
     test/gtest/test_datasets.cpp
     test/gtest/test_registrar.cpp
   )

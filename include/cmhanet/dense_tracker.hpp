@@ -1,0 +1,61 @@
+#pragma once
+// Frame-rate tracking on the organized depth image: projective data association
+// (a point's partner is whatever the other camera sees at its pixel: no k-d tree),
+// point-to-plane Gauss-Newton on a 3-level image pyramid (320x240, 160x120, 80x60
+// for a 640x480 camera), normals from the depth image, and a quality test of its
+// own (inlier fraction, residual, conditioning). KinectFusion's ICP, as in
+// Open3D's RGB-D odometry with the point-to-plane term; the caller brings the
+// initial guess (e.g. constant velocity). ROS-free.
+#include <Eigen/Core>
+#include <string>
+#include <vector>
+
+#include "cmhanet/rgbd_frame.hpp"
+
+namespace cmhanet {
+
+struct DenseTrackerOptions {
+  int levels = 3;            ///< pyramid levels after the first halving
+  float depth_min = 0.1f;    ///< metres
+  float depth_max = 4.0f;    ///< metres
+  double depth_jump = 0.05;  ///< metres per metre of depth: neighbours farther apart give no normal
+  /// Gauss-Newton iterations and association distance (metres) per level, finest first.
+  std::vector<int> iterations{4, 6, 10};
+  std::vector<double> max_distance{0.04, 0.08, 0.15};
+  double max_normal_angle_deg = 30.0;  ///< between a pair's normals
+  /// The quality test, at the finest level: share of valid source pixels with a
+  /// partner, point-to-plane RMS (metres) and IcpResult-style conditioning.
+  double min_inlier_fraction = 0.35;
+  double max_rmse = 0.012;
+  double min_conditioning = 1e-4;
+};
+
+/// One level: vertices and normals (CV_32FC3, camera frame; NaN where invalid) and
+/// the intrinsics of that resolution.
+struct DepthLevel {
+  CameraIntrinsics K;
+  cv::Mat vertices, normals;
+};
+
+/// Finest level first. Throws InputError on an empty or wrongly typed depth image
+/// or bad intrinsics.
+std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTrackerOptions& options = {});
+
+struct DenseTrackResult {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  bool success = false;
+  std::string message;           ///< why the quality test failed, or "ok"
+  double inlier_fraction = 0.0;  ///< finest level
+  double rmse = 0.0;             ///< finest level, metres
+  double conditioning = 0.0;     ///< finest level
+  int iterations = 0;            ///< over all levels
+  /// ROS order (x, y, z, roll, pitch, yaw), sigma^2 (J^T J)^-1 at the finest level.
+  Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
+};
+
+/// Aligns `source` onto `target` (T maps source-camera points into the target
+/// camera) from `initial`, coarse to fine. Both pyramids must have the same levels.
+DenseTrackResult denseTrack(const std::vector<DepthLevel>& source, const std::vector<DepthLevel>& target,
+                            const Eigen::Matrix4d& initial, const DenseTrackerOptions& options = {});
+
+}  // namespace cmhanet

@@ -1,0 +1,84 @@
+#include "point_to_plane.hpp"
+
+#include <Eigen/Cholesky>
+#include <Eigen/Eigenvalues>
+#include <Eigen/Geometry>
+#include <Eigen/LU>
+#include <limits>
+
+namespace cmhanet::detail {
+
+void NormalEquations::add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& n) {
+  Vector6d J;
+  J << p.cross(n), n;
+  const double r = n.dot(p - q);
+  JtJ += J * J.transpose();
+  Jtr += J * r;
+  sum_sq += r * r;
+  sum_p += p;
+  sum_p_sq += p.squaredNorm();
+  ++count;
+}
+
+void NormalEquations::merge(const NormalEquations& other) {
+  JtJ += other.JtJ;
+  Jtr += other.Jtr;
+  sum_sq += other.sum_sq;
+  sum_p += other.sum_p;
+  sum_p_sq += other.sum_p_sq;
+  count += other.count;
+}
+
+Eigen::Matrix4d exponential(const Vector6d& xi) {
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  const Eigen::Vector3d omega = xi.head<3>();
+  const double angle = omega.norm();
+  if (angle > 1e-12) T.topLeftCorner<3, 3>() = Eigen::AngleAxisd(angle, omega / angle).toRotationMatrix();
+  T.topRightCorner<3, 1>() = xi.tail<3>();
+  return T;
+}
+
+Vector6d solveStep(const NormalEquations& eq) {
+  if (eq.count < 6) return Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  return eq.JtJ.ldlt().solve(-eq.Jtr);
+}
+
+// With J = [p x n; n] about the origin, moving the rotation centre to the
+// centroid c replaces p x n by p x n - S n (S = [c]x): the blocks
+// A = sum (p x n)(p x n)^T, B = sum (p x n) n^T and C = sum n n^T of J^T J become
+// A - S B^T - B S^T + S C S^T and B - S C.
+double conditioning(const NormalEquations& eq) {
+  if (eq.count < 6) return 0.0;
+  const double count = static_cast<double>(eq.count);
+  const Eigen::Vector3d c = eq.sum_p / count;
+  const double radius_sq = eq.sum_p_sq / count - c.squaredNorm();
+  if (!(radius_sq > 0.0)) return 0.0;
+  Eigen::Matrix3d S;
+  S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
+  const Eigen::Matrix3d A = eq.JtJ.topLeftCorner<3, 3>(), B = eq.JtJ.topRightCorner<3, 3>(),
+                        C = eq.JtJ.bottomRightCorner<3, 3>();
+  Matrix6d H;
+  H.topLeftCorner<3, 3>() = (A - S * B.transpose() - B * S.transpose() + S * C * S.transpose()) / radius_sq;
+  H.topRightCorner<3, 3>() = (B - S * C) / std::sqrt(radius_sq);
+  H.bottomLeftCorner<3, 3>() = H.topRightCorner<3, 3>().transpose();
+  H.bottomRightCorner<3, 3>() = C;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(H, Eigen::EigenvaluesOnly);
+  const auto& values = eigen.eigenvalues();  // ascending
+  return values(5) > 0.0 ? std::max(0.0, values(0)) / values(5) : 0.0;
+}
+
+Matrix6d covariance(const NormalEquations& eq) {
+  Matrix6d out = Matrix6d::Identity();
+  if (eq.count <= 6) return out;
+  const Eigen::FullPivLU<Matrix6d> lu(eq.JtJ);
+  if (!lu.isInvertible()) return out;
+  const Matrix6d cov = eq.sum_sq / (eq.count - 6) * lu.inverse();  // order (omega, tau)
+  // ROS order: translation first, then rotation.
+  out.topLeftCorner<3, 3>() = cov.bottomRightCorner<3, 3>();
+  out.bottomRightCorner<3, 3>() = cov.topLeftCorner<3, 3>();
+  out.topRightCorner<3, 3>() = cov.bottomLeftCorner<3, 3>();
+  out.bottomLeftCorner<3, 3>() = cov.topRightCorner<3, 3>();
+  return out;
+}
+
+}  // namespace cmhanet::detail
