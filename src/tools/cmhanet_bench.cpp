@@ -7,6 +7,7 @@
 
 #include "arguments.hpp"
 #include "bench_table.hpp"
+#include "cmhanet/dense_tracker.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
@@ -23,6 +24,7 @@ const std::string kUsage =
         "usage: cmhanet_bench --frames DIR --pairs FILE [--method M] [--json OUT] [--limit N] [--verbose] [options]\n"
         "FILE: pairs file ('i j overlap T00..T33', T = T_j_i) or a 3DMatch gt.log (fragments).\n"
         "--verbose prints one line per pair (errors against ground truth) before the table.\n"
+        "--dense registers with the frame-rate depth-image tracker from identity instead (small motions only).\n"
         "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +
     tools::registrationUsage();
 
@@ -45,14 +47,45 @@ void printRecord(std::ostream& out, const tools::PairRecord& r, const std::strin
       << std::setprecision(0) << 1000.0 * r.time_s << " ms)\n";
 }
 
+// --dense: the frame-rate tracker from identity (no global front end): what a
+// pair costs and how far it reaches without a motion prior.
+RegistrationResult denseRegistration(const RgbdFrame* source, const RgbdFrame* target,
+                                     std::vector<StageTiming>& source_timings,
+                                     std::vector<StageTiming>& target_timings) {
+  if (!source || !target) throw InputError("dense", "needs RGB-D frames, not fragments");
+  const auto seconds = [](auto since) {
+    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
+  };
+  auto start = std::chrono::steady_clock::now();
+  const auto s = buildDepthPyramid(*source);
+  source_timings.push_back({"pyramid", seconds(start)});
+  start = std::chrono::steady_clock::now();
+  const auto t = buildDepthPyramid(*target);
+  target_timings.push_back({"pyramid", seconds(start)});
+  start = std::chrono::steady_clock::now();
+  const DenseTrackResult d = denseTrack(s, t, Eigen::Matrix4d::Identity());
+  RegistrationResult r;
+  r.timings.push_back({"track", seconds(start)});
+  r.T_target_source = d.T_target_source;
+  r.success = d.success;
+  r.message = d.message;
+  r.front_end = "dense";
+  r.fitness = d.inlier_fraction;
+  r.rmse = d.rmse;
+  r.conditioning = d.conditioning;
+  r.covariance = d.covariance;
+  return r;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
                               tools::merged({"frames", "pairs", "json", "limit"}, tools::kRegistrationOptions),
-                              tools::merged({"verbose"}, tools::kRegistrationSwitches));
+                              tools::merged({"verbose", "dense"}, tools::kRegistrationSwitches));
   return tools::runGuarded([&] {
     const Registrar registrar(tools::registrationOptions(args));
+    const bool dense = args.has("dense");
     const std::string pairs_path = args.required("pairs");
     auto pairs = endsWith(pairs_path, ".log") ? readGtLog(pairs_path) : readPairsFile(pairs_path);
     if (args.has("limit")) pairs.resize(std::min<size_t>(pairs.size(), args.integer("limit", 0, 1)));
@@ -72,9 +105,15 @@ int main(int argc, char** argv) {
                                            : overlapRatio(gridSubsample(source->points(pair.i), 0.05f),
                                                           gridSubsample(source->points(pair.j), 0.05f), pair.T_j_i);
       const auto start = std::chrono::steady_clock::now();
-      const PreparedFrame s = source->prepare(pair.i, registrar);
-      const PreparedFrame t = source->prepare(pair.j, registrar);
-      const RegistrationResult result = registrar.align(s, t);
+      PreparedFrame s, t;
+      RegistrationResult result;
+      if (dense) {
+        result = denseRegistration(source->rgbd(pair.i), source->rgbd(pair.j), s.timings, t.timings);
+      } else {
+        s = source->prepare(pair.i, registrar);
+        t = source->prepare(pair.j, registrar);
+        result = registrar.align(s, t);
+      }
       record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       stages.addFrame(s.timings);
       stages.addFrame(t.timings);
@@ -100,9 +139,10 @@ int main(int argc, char** argv) {
     }
     const auto bands = tools::summarise(records);
     const std::string method =
-        registrar.options().method + "/" + toString(registrar.options().estimator) +
-        (registrar.options().refine_icp ? "+icp" : "") +
-        (registrar.network() && registrar.options().classical_fallback ? "+classical fallback" : "");
+        dense ? "dense depth-image tracker (from identity)"
+              : registrar.options().method + "/" + toString(registrar.options().estimator) +
+                    (registrar.options().refine_icp ? "+icp" : "") +
+                    (registrar.network() && registrar.options().classical_fallback ? "+classical fallback" : "");
     tools::printTable(std::cout, method, bands);
     stages.print(std::cout);
     if (args.has("json")) {

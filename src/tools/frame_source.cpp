@@ -39,6 +39,7 @@ class RgbdSource : public FrameSource {
   }
   Points points(int number) const override { return depthToPoints(loadedItem(frames_, number), depth_).points; }
   std::optional<Eigen::Matrix4d> pose(int number) const override { return loadedItem(frames_, number).pose; }
+  const RgbdFrame* rgbd(int number) const override { return &loadedItem(frames_, number); }
   void keepOnly(std::initializer_list<int> numbers) override { keepOnlyIn(frames_, numbers); }
 
  private:
@@ -59,6 +60,7 @@ class FragmentSource : public FrameSource {
   }
   Points points(int number) const override { return loadedItem(clouds_, number).points; }
   std::optional<Eigen::Matrix4d> pose(int) const override { return std::nullopt; }
+  const RgbdFrame* rgbd(int) const override { return nullptr; }
   void keepOnly(std::initializer_list<int> numbers) override { keepOnlyIn(clouds_, numbers); }
 
  private:

@@ -24,6 +24,8 @@ class FrameSource {
   virtual Points points(int number) const = 0;
   /// Ground-truth pose (camera to world), when the dataset has one.
   virtual std::optional<Eigen::Matrix4d> pose(int number) const = 0;
+  /// The loaded RGB-D frame `number`; nullptr for fragments (no image).
+  virtual const RgbdFrame* rgbd(int number) const = 0;
   /// Drops loaded frames other than those listed (bounds memory on long runs).
   virtual void keepOnly(std::initializer_list<int> numbers) = 0;
 };

@@ -115,3 +115,18 @@ def test_register_refuses_a_truncated_image(tool, data, tmp_path, suffix, words)
     cut.write_bytes(cut.read_bytes()[: cut.stat().st_size // 2])
     proc = run([tool("cmhanet_register"), "--frames", str(tmp_path), "--source", "110", "--target", "130"], expect=2)
     assert words in proc.stderr and str(cut) in proc.stderr
+
+
+def test_bench_dense_tracks_small_motions_from_identity(tool, data, tmp_path):
+    """--dense: the frame-rate depth-image tracker on the first pairs (1-frame gaps at
+    30 Hz) registers them, claims them, and says which front end answered."""
+    out = tmp_path / "dense.json"
+    proc = subprocess.run([tool("cmhanet_bench"), "--frames", str(data), "--pairs", str(data / "pairs.txt"),
+                           "--limit", "3", "--dense", "--json", str(out)], capture_output=True, text=True,
+                          timeout=300)
+    assert proc.returncode == 0, proc.stderr
+    assert "dense depth-image tracker" in proc.stdout
+    pairs = json.load(open(out))["pairs"]
+    assert len(pairs) == 3 and all(p["front_end"] == "dense" for p in pairs)
+    assert all(p["success"] and p["claimed_success"] for p in pairs)
+    assert all(p["rre_deg"] < 1.0 and p["rte_m"] < 0.02 for p in pairs)
