@@ -1,6 +1,7 @@
 #include "cmhanet/visibility.hpp"
 
 #include <cmath>
+#include <cstdint>
 #include <limits>
 #include <unordered_map>
 
@@ -10,14 +11,17 @@ namespace {
 
 constexpr double kMinDepth = 0.1;  // metres: nothing nearer is judged
 
-long long cellKey(long long u, long long v) { return (u << 32) ^ (v & 0xffffffffLL); }
+// Unsigned: shifting a negative cell index is undefined behaviour.
+uint64_t cellKey(long long u, long long v) {
+  return (static_cast<uint64_t>(u) << 32) ^ (static_cast<uint64_t>(v) & 0xffffffffULL);
+}
 
 }  // namespace
 
 double freeSpaceViolation(const Points& source, const Points& target, const Eigen::Matrix4d& T_target_source,
                           const FreeSpaceOptions& options) {
   // The nearest target surface seen along each ray cell.
-  std::unordered_map<long long, float> nearest;
+  std::unordered_map<uint64_t, float> nearest;
   nearest.reserve(static_cast<size_t>(target.rows()) * 4);
   for (Eigen::Index i = 0; i < target.rows(); ++i) {
     const float z = target(i, 2);
