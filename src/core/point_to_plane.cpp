@@ -20,15 +20,6 @@ void NormalEquations::add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, co
   ++count;
 }
 
-void NormalEquations::merge(const NormalEquations& other) {
-  JtJ += other.JtJ;
-  Jtr += other.Jtr;
-  sum_sq += other.sum_sq;
-  sum_p += other.sum_p;
-  sum_p_sq += other.sum_p_sq;
-  count += other.count;
-}
-
 Eigen::Matrix4d exponential(const Vector6d& xi) {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   const Eigen::Vector3d omega = xi.head<3>();

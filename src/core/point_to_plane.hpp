@@ -20,7 +20,6 @@ struct NormalEquations {
 
   /// One pair: p the moved source point, q its target, n the target normal.
   void add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& n);
-  void merge(const NormalEquations& other);
 };
 
 /// The rigid motion of a Gauss-Newton step xi = (omega, tau).
