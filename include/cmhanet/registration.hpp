@@ -97,10 +97,9 @@ struct RegistrationResult {
   std::string front_end;  ///< "classical" or "cmhanet"
   int inliers = 0;
   double inlier_ratio = 0.0;
-  double overlap = 0.0;     ///< fraction of source points (feature grid) with a target within 5 cm
-  double fitness = 0.0;     ///< last ICP pass: fraction of ICP-grid source points with a target within its distance
-  double rmse = 0.0;        ///< last ICP pass: point-to-plane residual RMS over those points (metres)
-  double free_space = 0.0;  ///< freeSpaceViolation of the ICP clouds: share of source points in the target's free space
+  double overlap = 0.0;       ///< fraction of source points (feature grid) with a target within 5 cm
+  double fitness = 0.0;       ///< last ICP pass: fraction of ICP-grid source points with a target within its distance
+  double rmse = 0.0;          ///< last ICP pass: point-to-plane residual RMS over those points (metres)
   double conditioning = 0.0;  ///< last ICP pass: IcpResult::conditioning (near 0: the pose can slide)
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences

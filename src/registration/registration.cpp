@@ -5,7 +5,6 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
-#include "cmhanet/visibility.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/voxel_grid.hpp"
@@ -232,7 +231,6 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   }
   // Same definition as the benchmark pairs files: 5 cm radius on the feature grid.
   result.overlap = overlapRatio(source.coarse.points, target.coarse.points, result.T_target_source, 0.05);
-  result.free_space = freeSpaceViolation(source.fine.points, target.fine.points, result.T_target_source);
   result.inliers = static_cast<int>(result.inlier_indices.size());
   result.inlier_ratio =
       result.correspondences.empty() ? 0.0 : static_cast<double>(result.inliers) / result.correspondences.size();

@@ -11,6 +11,7 @@
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
+#include "cmhanet/visibility.hpp"
 #include "cmhanet/voxel_grid.hpp"
 #include "frame_source.hpp"
 #include "stage_medians.hpp"
@@ -129,7 +130,10 @@ int main(int argc, char** argv) {
       record.fitness = result.fitness;
       record.rmse = result.rmse;
       record.conditioning = result.conditioning;
-      record.free_space = result.free_space;
+      // A measurement for fitting the success test (bench/fit_success.py), not part
+      // of it: the bench takes it, the registrar's hot path does not.
+      if (!s.fine.empty() && !t.fine.empty())
+        record.free_space = freeSpaceViolation(s.fine.points, t.fine.points, result.T_target_source);
       record.front_end = result.front_end;
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);
