@@ -10,14 +10,14 @@
 #include <string>
 #include <vector>
 
+#include "cmhanet/depth_projection.hpp"
 #include "cmhanet/rgbd_frame.hpp"
 
 namespace cmhanet {
 
 struct DenseTrackerOptions {
   int levels = 3;            ///< pyramid levels after the first halving
-  float depth_min = 0.1f;    ///< metres
-  float depth_max = 4.0f;    ///< metres
+  DepthOptions depth;        ///< valid depth range (stride is not used)
   double depth_jump = 0.05;  ///< metres per metre of depth: neighbours farther apart give no normal
   /// Gauss-Newton iterations and association distance (metres) per level, finest first.
   std::vector<int> iterations{4, 6, 10};
@@ -37,8 +37,8 @@ struct DepthLevel {
   cv::Mat vertices, normals;
 };
 
-/// Finest level first. Throws InputError on an empty or wrongly typed depth image
-/// or bad intrinsics.
+/// Finest level first. Throws InputError where depthInMetres does (an empty or
+/// wrongly typed depth image, bad or mismatched intrinsics).
 std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTrackerOptions& options = {});
 
 struct DenseTrackResult {

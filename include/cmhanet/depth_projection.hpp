@@ -18,4 +18,9 @@ struct DepthOptions {
 /// intrinsics, or when no pixel is valid.
 PointCloud depthToPoints(const RgbdFrame& frame, const DepthOptions& options = {});
 
+/// The depth image in metres (CV_32FC1; `stride` ignored), NaN where a pixel is
+/// invalid or outside [depth_min, depth_max]. The same checks as depthToPoints,
+/// except that an image with no valid pixel is returned, not refused.
+cv::Mat depthInMetres(const RgbdFrame& frame, const DepthOptions& options = {});
+
 }  // namespace cmhanet

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <limits>
 
+#include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
 #include "point_to_plane.hpp"
 
@@ -13,21 +14,6 @@ namespace cmhanet {
 namespace {
 
 constexpr float kNaN = std::numeric_limits<float>::quiet_NaN();
-
-cv::Mat depthInMetres(const RgbdFrame& frame, const DenseTrackerOptions& o) {
-  if (frame.depth.empty()) throw InputError("depth", "image is empty");
-  cv::Mat z;
-  if (frame.depth.type() == CV_16UC1)
-    frame.depth.convertTo(z, CV_32F, 1e-3);
-  else if (frame.depth.type() == CV_32FC1)
-    z = frame.depth.clone();
-  else
-    throw InputError("depth", "must be CV_16UC1 (mm) or CV_32FC1 (m)");
-  z.forEach<float>([&](float& d, const int*) {
-    if (!(d >= o.depth_min && d <= o.depth_max)) d = kNaN;
-  });
-  return z;
-}
 
 // 2x2 blocks -> one pixel: the mean of the valid depths within 3 cm of the
 // block's nearest (an edge pixel keeps the foreground, never a blend).
@@ -133,9 +119,8 @@ Association associate(const DepthLevel& source, const DepthLevel& target, const 
 }  // namespace
 
 std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTrackerOptions& options) {
-  frame.depth_intrinsics.validate("depth_intrinsics");
   if (options.levels < 1) throw InputError("levels", "need at least one pyramid level");
-  cv::Mat z = depthInMetres(frame, options);
+  cv::Mat z = depthInMetres(frame, options.depth);
   CameraIntrinsics K = frame.depth_intrinsics;
   std::vector<DepthLevel> pyramid;
   for (int level = 0; level < options.levels; ++level) {

@@ -1,6 +1,7 @@
 #include "cmhanet/depth_projection.hpp"
 
 #include <cmath>
+#include <limits>
 #include <opencv2/core.hpp>
 
 #include "cmhanet/errors.hpp"
@@ -66,6 +67,19 @@ void CameraIntrinsics::validate(const std::string& field) const {
   positive(fy, "fy");
   if (width <= 0 || height <= 0) throw InputError(field + ".size", "width and height must be > 0");
   if (!std::isfinite(cx) || !std::isfinite(cy)) throw InputError(field + ".cx", "principal point must be finite");
+}
+
+cv::Mat depthInMetres(const RgbdFrame& frame, const DepthOptions& options) {
+  checkFrame(frame, options);
+  cv::Mat z(frame.depth.size(), CV_32FC1);
+  for (int v = 0; v < z.rows; ++v)
+    for (int u = 0; u < z.cols; ++u) {
+      const float d = depthMetres(frame.depth, v, u);
+      z.at<float>(v, u) = d > 0.f && d >= options.depth_min && d <= options.depth_max
+                              ? d
+                              : std::numeric_limits<float>::quiet_NaN();  // drops 0 and NaN too
+    }
+  return z;
 }
 
 PointCloud depthToPoints(const RgbdFrame& frame, const DepthOptions& options) {
