@@ -65,7 +65,9 @@ target_link_libraries(cmhanet_registration PUBLIC cmhanet_core cmhanet_model)
 # ---- ros: thin wrapper over the core ----------------------------------------
 add_library(cmhanet_ros_layer
   src/ros/keyframe_store.cpp
-  src/ros/tracker.cpp
+  src/ros/frame_odometry.cpp
+  src/ros/keyframe_registration.cpp
+  src/ros/pose_uncertainty.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
   src/ros/input_monitor.cpp
@@ -143,7 +145,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(test_model_output PRIVATE ${TORCH_CXX_FLAGS})
   target_link_libraries(test_model_output cmhanet_model ${TORCH_LIBRARIES} gtest_main)
 
-  catkin_add_gtest(test_ros_layer test/gtest/test_tracker.cpp test/gtest/test_ros_layer.cpp)
+  catkin_add_gtest(test_ros_layer test/gtest/test_frame_odometry.cpp test/gtest/test_ros_layer.cpp)
   target_compile_definitions(test_ros_layer PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_ros_layer cmhanet_ros_layer gtest_main)
 

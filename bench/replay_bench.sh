@@ -15,7 +15,7 @@ set +u
 source "$root/build/ws/devel/setup.bash"
 set -u
 replays=(classical)
-roslaunch cmhanet_ros replay.launch bag:="$bag" output:=log report:=true report_json:="$out/replay-classical.json" \
+roslaunch cmhanet_ros replay.launch bag:="$bag" output:=log report:=true model:=none report_json:="$out/replay-classical.json" \
   >"$out/replay-classical.log" 2>&1 || true
 if [ -f "$root/models/cmhanet.pt" ]; then
   replays+=(cmhanet)

@@ -52,7 +52,7 @@ def main():
     parser.add_argument("--json")
     args = parser.parse_args()
     bag = os.path.join(ROOT, "build", "test_frames.bag")
-    model = os.path.join(ROOT, "models", "cmhanet.pt") if args.model else ""
+    model = os.path.join(ROOT, "models", "cmhanet.pt") if args.model else "none"
     # Its own roscore on a free port: a soak runs beside a user's core or another soak.
     port = free_port()
     os.environ["ROS_MASTER_URI"] = f"http://localhost:{port}"

@@ -15,7 +15,7 @@ warn_period: 5.0           # s without a synchronised frame before the node expl
 
 # --- registration ---
 method: auto               # auto: cmhanet when `model` is set, else classical (FPFH) | classical | cmhanet
-model: ""                  # CMHANet TorchScript file; one that cannot be loaded falls back to classical with an error
+model: ""                  # CMHANet TorchScript file (the launch files pass the shipped one); "" or none = classical; one that cannot be loaded falls back to classical with an error
 device: cpu                # cpu | cuda for the model (cuda without CUDA is refused, then classical)
 estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac for classical) | ransac | lgr | svd
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
@@ -32,12 +32,20 @@ min_fitness: 0.05          # ... this ICP fitness (share of ICP points with a ta
 max_rmse: 0.0085           # ... and at most this ICP point-to-plane residual (m)
 classical_fallback: true   # with a model: a rejected network result is retried with the classical front end
 
-# --- tracking ---
-keyframe_delta_trans: 0.10       # m from the keyframe before the frame becomes a keyframe
-keyframe_delta_angle: 10.0       # deg from the keyframe before the frame becomes a keyframe
-keyframe_min_inlier_ratio: 0.3   # a weaker match also makes a new keyframe
-recovery_keyframes: 5            # when LOST, also try this many recent keyframes
-max_keyframes: 100               # store size; the oldest keyframe goes first
+# --- tracking (every frame: dense point-to-plane on the depth pyramid, no network) ---
+tracker_min_inlier_fraction: 0.35  # lost when fewer of the frame's valid pixels find a partner ...
+tracker_max_rmse: 0.012            # ... or the point-to-plane residual exceeds this (m) ...
+tracker_min_conditioning: 1.0e-4   # ... or the geometry leaves a direction unconstrained
+keyframe_delta_trans: 0.10         # m from the keyframe before the frame becomes a keyframe
+keyframe_delta_angle: 10.0         # deg from the keyframe before the frame becomes a keyframe
+keyframe_min_inlier_fraction: 0.6  # fewer tracked pixels also make a new keyframe
+max_keyframes: 100                 # store size; the oldest keyframe goes first
+
+# --- the global front end on keyframes (its own thread, never blocks tracking) ---
+keyframe_check_max_translation: 0.05  # m; a keyframe registered farther from its tracked step disagrees
+keyframe_check_max_rotation: 5.0      # deg
+keyframe_check_correct: true          # on disagreement, move the keyframe to the global result
+relocalise_candidates: 10             # when LOST: keyframes tried, nearest to the last pose first; 0 = all
 
 # --- visualisation ---
 marker_target_offset: [0.0, 0.0, 0.0]  # m, shift of the target ends of correspondence lines

@@ -9,7 +9,7 @@
   <arg name="subscribe_cloud" default="false"/>
   <arg name="manager" default="cmhanet_manager" doc="nodelet manager to load into"/>
   <arg name="external_manager" default="false" doc="true: use a running manager (e.g. the driver's)"/>
-  <arg name="model" default="" doc="CMHANet TorchScript file, e.g. $(find cmhanet_ros)/models/cmhanet.pt; empty = classical"/>
+  <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="CMHANet TorchScript file (the shipped one); model:=none = classical FPFH"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
   <arg name="rviz" default="false"/>
   <arg name="node_name" default="cmhanet"/>

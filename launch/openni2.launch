@@ -3,7 +3,7 @@
 <launch>
   <arg name="camera" default="camera"/>
   <arg name="driver" default="true"/>
-  <arg name="model" default=""/>
+  <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="the shipped network; model:=none = classical"/>
   <arg name="rviz" default="false"/>
 
   <include if="$(arg driver)" file="$(find openni2_launch)/launch/openni2.launch">

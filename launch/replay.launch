@@ -5,7 +5,7 @@
   <arg name="rate" default="1.0"/>
   <arg name="delay" default="0.5" doc="seconds after the node has subscribed to the camera topics before playback starts"/>
   <arg name="camera" default="camera"/>
-  <arg name="model" default=""/>
+  <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="the shipped network; model:=none = classical"/>
   <arg name="rviz" default="false"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
   <arg name="report" default="false" doc="print errors against the bag's ground truth, then shut down"/>

@@ -1,4 +1,4 @@
-# What the last registration did, and why it failed when it did.
+# What the last frame's tracking did, and why it failed when it did.
 uint8 INITIALIZING = 0
 uint8 TRACKING = 1
 uint8 LOST = 2
@@ -7,7 +7,7 @@ Header header
 bool success
 uint8 state
 string message            # human-readable reason (bad input, too few inliers, ...)
-string front_end          # "cmhanet" or "classical"
+string front_end          # "dense_tracker" for tracked frames; "cmhanet" or "classical" for failures before it
 int32 inliers
 float32 inlier_ratio
 float32 overlap           # fraction of source points with a target neighbour after refinement
@@ -17,5 +17,9 @@ uint32 frames_received
 uint32 frames_processed
 uint32 frames_dropped     # replaced by a newer frame before the worker reached them
 uint32 frames_rejected    # bad input
+uint32 frames_lost        # processed, but the tracker failed (no tf for them)
+uint32 keyframe_checks         # keyframes registered globally against the previous one
+uint32 keyframe_disagreements  # of them, the global front end disagreed with the tracker
+uint32 relocalisations         # LOST frames relocalised against the keyframe store
 uint32 keyframe_id
 float32 latency_seconds   # ROS time at publication minus the frame stamp

@@ -11,6 +11,7 @@
 #include <vector>
 
 #include "cmhanet/depth_projection.hpp"
+#include "cmhanet/point_cloud.hpp"
 #include "cmhanet/rgbd_frame.hpp"
 
 namespace cmhanet {
@@ -41,11 +42,15 @@ struct DepthLevel {
 /// wrongly typed depth image, bad or mismatched intrinsics).
 std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTrackerOptions& options = {});
 
+/// The valid vertices of one level as a cloud (normals included), e.g. to show it.
+PointCloud vertexCloud(const DepthLevel& level);
+
 struct DenseTrackResult {
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
   bool success = false;
   std::string message;           ///< why the quality test failed, or "ok"
-  double inlier_fraction = 0.0;  ///< finest level
+  int inliers = 0;               ///< pixels with a partner, finest level
+  double inlier_fraction = 0.0;  ///< of the valid source pixels, finest level
   double rmse = 0.0;             ///< finest level, metres
   double conditioning = 0.0;     ///< finest level
   int iterations = 0;            ///< over all levels

@@ -27,11 +27,16 @@ class KeyframeStore {
   /// Keeps at most `capacity` keyframes; the oldest goes first.
   explicit KeyframeStore(size_t capacity = 100) : capacity_(capacity) {}
 
-  /// Stores a keyframe and returns its id (ids are never reused until clear()).
+  /// Stores a keyframe and returns its id (ids are never reused until clear()). A
+  /// keyframe whose id came from reserveId() keeps it.
   int add(Keyframe keyframe);
+  /// An id for a keyframe that is added later (the tracker names keyframes at
+  /// once; the global thread prepares and stores them).
+  int reserveId();
   std::optional<Keyframe> get(int id) const;
-  /// The `n` most recent keyframes that have a pose, newest first.
-  std::vector<Keyframe> recentWithPose(size_t n) const;
+  /// Up to `n` keyframes with a pose, nearest to `T_odom` first (distance, then
+  /// angle at 0.1 m per 10 degrees); n = 0: all of them.
+  std::vector<Keyframe> nearestWithPose(const Eigen::Matrix4d& T_odom, size_t n) const;
   size_t size() const;
   void clear();
 

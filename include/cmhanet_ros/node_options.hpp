@@ -5,7 +5,8 @@
 #include <string>
 
 #include "cmhanet/registration.hpp"
-#include "cmhanet_ros/tracker.hpp"
+#include "cmhanet_ros/frame_odometry.hpp"
+#include "cmhanet_ros/keyframe_registration.hpp"
 
 namespace cmhanet_ros {
 
@@ -23,7 +24,8 @@ struct NodeOptions {
   double warn_period = 5.0;  ///< seconds without a synchronised frame before explaining why
   std::vector<double> marker_target_offset{0.0, 0.0, 0.0};
   cmhanet::RegistrationOptions registration;
-  TrackerOptions tracker;
+  FrameOdometryOptions odometry;
+  KeyframeRegistrationOptions keyframes;
 };
 
 /// Reads the private parameters; throws cmhanet::InputError on values that cannot work.

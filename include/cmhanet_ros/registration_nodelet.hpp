@@ -1,10 +1,13 @@
 #pragma once
 // The ROS face of the package: synchronised RGB-D in; tf, odometry, status,
-// correspondences and clouds out; keyframe services. Heavy work runs in the
-// nodelet's own worker thread (newest frame only); services and timers run on
-// a private callback queue, so the manager's threads are never blocked.
+// correspondences and clouds out; keyframe services. Three threads of its own:
+// the worker tracks every frame it reaches with the frame-rate odometry (newest
+// frame only); the global thread runs the network or FPFH front end on
+// keyframes and relocalisations, never holding up the worker; services and
+// timers run on private callback queues, so the manager's threads are never blocked.
 #include <cmhanet_ros/AddKeyframe.h>
 #include <cmhanet_ros/Register.h>
+#include <cmhanet_ros/RegistrationStatus.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
@@ -20,17 +23,19 @@
 #include <tf2_ros/transform_broadcaster.h>
 
 #include <condition_variable>
+#include <deque>
 #include <memory>
 #include <mutex>
 #include <optional>
 #include <thread>
 
 #include "cmhanet/registration.hpp"
+#include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
+#include "cmhanet_ros/keyframe_registration.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
 #include "cmhanet_ros/node_options.hpp"
 #include "cmhanet_ros/stamp_policy.hpp"
-#include "cmhanet_ros/tracker.hpp"
 
 namespace cmhanet_ros {
 
@@ -68,8 +73,12 @@ class RegistrationNodelet : public nodelet::Nodelet {
 
   void workerLoop();
   void process(const Pending& pending);
-  void publishUpdate(const Pending& pending, const cmhanet::PreparedFrame& prepared, const TrackingUpdate& update);
+  void publishUpdate(const Pending& pending, const OdometryUpdate& update);
+  void globalLoop();
+  void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
+  void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
   void publishFailure(const ros::Time& stamp, const std::string& message, bool rejected);
+  void fillCounters(RegistrationStatus& status) const;  // under stats_mutex_
 
   bool addKeyframe(AddKeyframe::Request& req, AddKeyframe::Response& res);
   bool registerKeyframes(Register::Request& req, Register::Response& res);
@@ -82,7 +91,11 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::mutex stats_mutex_;
   uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
   uint32_t refused_stamps_ = 0, restarts_ = 0;  // of rejected_: stamp 0, repeated or older; clock jumps back
-  int last_keyframe_id_ = 0;                    // what the worker last reported (tracker_ is the worker's)
+  uint32_t lost_ = 0;                           // frames the tracker could not track
+  uint32_t checks_ = 0, disagreements_ = 0, unverified_ = 0;  // keyframe checks by the global front end
+  uint32_t relocalisations_ = 0, relocalisation_attempts_ = 0;
+  double last_tracker_seconds_ = 0.0;
+  int last_keyframe_id_ = 0;  // what the worker last reported (tracker_ is the worker's)
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
   std::map<std::string, double> input_rates_;
   std::string last_problem_;
@@ -93,8 +106,9 @@ class RegistrationNodelet : public nodelet::Nodelet {
   NodeOptions options_;
   std::unique_ptr<cmhanet::Registrar> registrar_;
   std::unique_ptr<KeyframeStore> store_;
-  std::unique_ptr<Tracker> tracker_;
+  std::unique_ptr<FrameOdometry> odometry_;
   std::mutex tracker_mutex_;  // worker vs reset service
+  std::unique_ptr<KeyframeRegistration> keyframe_registration_;
 
   // Inputs.
   message_filters::Subscriber<Image> rgb_sub_;
@@ -113,6 +127,13 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::optional<Pending> pending_;
   bool stopping_ = false;
   std::shared_ptr<const cmhanet::RgbdFrame> latest_frame_;  // for add_keyframe (guarded by pending_mutex_)
+
+  // Global thread: keyframe checks in order, relocalisations.
+  std::thread global_worker_;
+  std::mutex global_mutex_;
+  std::condition_variable global_cv_;
+  std::deque<GlobalRequest> global_queue_;
+  bool global_stopping_ = false;
 
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;

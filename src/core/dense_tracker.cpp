@@ -131,6 +131,23 @@ std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTra
   return pyramid;
 }
 
+PointCloud vertexCloud(const DepthLevel& level) {
+  std::vector<int> valid;
+  for (int i = 0; i < static_cast<int>(level.vertices.total()); ++i)
+    if (std::isfinite(level.vertices.at<cv::Vec3f>(i)[2]) && std::isfinite(level.normals.at<cv::Vec3f>(i)[2]))
+      valid.push_back(i);
+  PointCloud cloud;
+  cloud.points.resize(static_cast<Eigen::Index>(valid.size()), 3);
+  cloud.normals.resize(cloud.points.rows(), 3);
+  for (size_t k = 0; k < valid.size(); ++k) {
+    const cv::Vec3f& p = level.vertices.at<cv::Vec3f>(valid[k]);
+    const cv::Vec3f& n = level.normals.at<cv::Vec3f>(valid[k]);
+    cloud.points.row(static_cast<Eigen::Index>(k)) << p[0], p[1], p[2];
+    cloud.normals.row(static_cast<Eigen::Index>(k)) << n[0], n[1], n[2];
+  }
+  return cloud;
+}
+
 DenseTrackResult denseTrack(const std::vector<DepthLevel>& source, const std::vector<DepthLevel>& target,
                             const Eigen::Matrix4d& initial, const DenseTrackerOptions& options) {
   if (source.empty() || source.size() != target.size())
@@ -155,6 +172,7 @@ DenseTrackResult denseTrack(const std::vector<DepthLevel>& source, const std::ve
   const auto& eq = final_pass.eq;
   result.inlier_fraction = final_pass.valid_source ? static_cast<double>(eq.count) / final_pass.valid_source : 0.0;
   result.rmse = eq.count ? std::sqrt(eq.sum_sq / eq.count) : 0.0;
+  result.inliers = static_cast<int>(eq.count);
   result.conditioning = detail::conditioning(eq);
   result.covariance = detail::covariance(eq);
   if (result.inlier_fraction < options.min_inlier_fraction)

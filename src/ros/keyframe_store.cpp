@@ -1,10 +1,14 @@
 #include "cmhanet_ros/keyframe_store.hpp"
 
+#include <algorithm>
+
+#include "cmhanet/metrics.hpp"
+
 namespace cmhanet_ros {
 
 int KeyframeStore::add(Keyframe keyframe) {
   std::lock_guard<std::mutex> lock(mutex_);
-  keyframe.id = next_id_++;
+  if (keyframe.id < 0) keyframe.id = next_id_++;
   keyframes_.push_back(std::move(keyframe));
   while (keyframes_.size() > capacity_) keyframes_.pop_front();
   return keyframes_.back().id;
@@ -17,11 +21,24 @@ std::optional<Keyframe> KeyframeStore::get(int id) const {
   return std::nullopt;
 }
 
-std::vector<Keyframe> KeyframeStore::recentWithPose(size_t n) const {
+int KeyframeStore::reserveId() {
   std::lock_guard<std::mutex> lock(mutex_);
+  return next_id_++;
+}
+
+std::vector<Keyframe> KeyframeStore::nearestWithPose(const Eigen::Matrix4d& T_odom, size_t n) const {
+  std::vector<std::pair<double, const Keyframe*>> ranked;
+  std::lock_guard<std::mutex> lock(mutex_);
+  for (const auto& k : keyframes_) {
+    if (!k.T_odom_keyframe) continue;
+    ranked.emplace_back(cmhanet::translationErrorM(*k.T_odom_keyframe, T_odom) +
+                            0.01 * cmhanet::rotationErrorDeg(*k.T_odom_keyframe, T_odom),
+                        &k);
+  }
+  std::stable_sort(ranked.begin(), ranked.end(), [](const auto& a, const auto& b) { return a.first < b.first; });
+  if (n > 0 && ranked.size() > n) ranked.resize(n);
   std::vector<Keyframe> out;
-  for (auto it = keyframes_.rbegin(); it != keyframes_.rend() && out.size() < n; ++it)
-    if (it->T_odom_keyframe) out.push_back(*it);
+  for (const auto& [score, k] : ranked) out.push_back(*k);
   return out;
 }
 

@@ -15,6 +15,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("topic_queue_size", o.topic_queue_size, o.topic_queue_size);
   pnh.param("sync_queue_size", o.sync_queue_size, o.sync_queue_size);
   pnh.param("model", o.model, o.model);
+  if (o.model == "none") o.model.clear();  // roslaunch cannot pass an empty arg from the command line
   int max_keyframes = static_cast<int>(o.max_keyframes);
   pnh.param("max_keyframes", max_keyframes, max_keyframes);
   pnh.param("warn_period", o.warn_period, o.warn_period);
@@ -53,20 +54,31 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("max_rmse", r.max_rmse, r.max_rmse);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 
-  auto& t = o.tracker;
+  auto& t = o.odometry;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);
   pnh.param("keyframe_delta_angle", t.keyframe_delta_angle_deg, t.keyframe_delta_angle_deg);
-  pnh.param("keyframe_min_inlier_ratio", t.keyframe_min_inlier_ratio, t.keyframe_min_inlier_ratio);
-  int recovery = static_cast<int>(t.recovery_keyframes);
-  pnh.param("recovery_keyframes", recovery, recovery);
+  pnh.param("keyframe_min_inlier_fraction", t.keyframe_min_inlier_fraction, t.keyframe_min_inlier_fraction);
+  pnh.param("tracker_min_inlier_fraction", t.dense.min_inlier_fraction, t.dense.min_inlier_fraction);
+  pnh.param("tracker_max_rmse", t.dense.max_rmse, t.dense.max_rmse);
+  pnh.param("tracker_min_conditioning", t.dense.min_conditioning, t.dense.min_conditioning);
+  t.dense.depth = r.depth;
+  auto& k = o.keyframes;
+  pnh.param("keyframe_check_max_translation", k.max_disagreement_m, k.max_disagreement_m);
+  pnh.param("keyframe_check_max_rotation", k.max_disagreement_deg, k.max_disagreement_deg);
+  pnh.param("keyframe_check_correct", k.correct, k.correct);
+  int candidates = static_cast<int>(k.relocalise_candidates);
+  pnh.param("relocalise_candidates", candidates, candidates);
 
   if (max_keyframes < 1) throw cmhanet::InputError("max_keyframes", "must be >= 1");
-  if (recovery < 0) throw cmhanet::InputError("recovery_keyframes", "must be >= 0");
+  if (candidates < 0) throw cmhanet::InputError("relocalise_candidates", "must be >= 0 (0 = every keyframe)");
+  if (!(t.dense.min_inlier_fraction > 0.0 && t.dense.min_inlier_fraction < 1.0))
+    throw cmhanet::InputError("tracker_min_inlier_fraction", "must be in (0, 1)");
+  if (!(t.dense.max_rmse > 0.0)) throw cmhanet::InputError("tracker_max_rmse", "must be > 0");
   if (o.topic_queue_size < 1 || o.sync_queue_size < 1)
     throw cmhanet::InputError("topic_queue_size/sync_queue_size", "must be >= 1");
   if (o.marker_target_offset.size() != 3) throw cmhanet::InputError("marker_target_offset", "needs [x, y, z]");
   o.max_keyframes = static_cast<size_t>(max_keyframes);
-  t.recovery_keyframes = static_cast<size_t>(recovery);
+  k.relocalise_candidates = static_cast<size_t>(candidates);
   return o;
 }
 

@@ -54,6 +54,12 @@ RegistrationNodelet::~RegistrationNodelet() {
   }
   pending_cv_.notify_all();
   if (worker_.joinable()) worker_.join();
+  {
+    std::lock_guard<std::mutex> lock(global_mutex_);
+    global_stopping_ = true;
+  }
+  global_cv_.notify_all();
+  if (global_worker_.joinable()) global_worker_.join();
 }
 
 void RegistrationNodelet::onInit() {
@@ -75,7 +81,8 @@ void RegistrationNodelet::onInit() {
     registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
   }
   store_ = std::make_unique<KeyframeStore>(options_.max_keyframes);
-  tracker_ = std::make_unique<Tracker>(*registrar_, options_.tracker, *store_);
+  odometry_ = std::make_unique<FrameOdometry>(options_.odometry, *store_);
+  keyframe_registration_ = std::make_unique<KeyframeRegistration>(*registrar_, *store_, options_.keyframes);
 
   odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
   status_pub_ = pnh.advertise<RegistrationStatus>("status", 10);
@@ -85,6 +92,7 @@ void RegistrationNodelet::onInit() {
   tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
 
   worker_ = std::thread(&RegistrationNodelet::workerLoop, this);
+  global_worker_ = std::thread(&RegistrationNodelet::globalLoop, this);
 
   if (options_.subscribe_cloud)
     subscribe(nh, cloud_sub_);
@@ -111,11 +119,12 @@ void RegistrationNodelet::onInit() {
   service_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &service_queue_);
   service_spinner_->start();
 
-  NODELET_INFO("cmhanet registration: front end %s, estimator %s, %s sync on %s, %s, %s",
-               options_.registration.method.c_str(), cmhanet::toString(options_.registration.estimator).c_str(),
-               options_.approx_sync ? "approximate" : "exact", nh.resolveName("rgb/image").c_str(),
-               nh.resolveName("rgb/camera_info").c_str(),
-               nh.resolveName(options_.subscribe_cloud ? "cloud" : "depth/image").c_str());
+  NODELET_INFO(
+      "cmhanet registration: dense tracker on every frame, global front end %s, estimator %s, %s sync on %s, %s, %s",
+      options_.registration.method.c_str(), cmhanet::toString(options_.registration.estimator).c_str(),
+      options_.approx_sync ? "approximate" : "exact", nh.resolveName("rgb/image").c_str(),
+      nh.resolveName("rgb/camera_info").c_str(),
+      nh.resolveName(options_.subscribe_cloud ? "cloud" : "depth/image").c_str());
 }
 
 template <typename Depth>
@@ -205,7 +214,7 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   if (verdict == StampPolicy::Verdict::Restart) {
     NODELET_WARN("%s", StampPolicy::explain(verdict, rgb_header.stamp.toSec(), last_stamp).c_str());
     std::lock_guard<std::mutex> lock(tracker_mutex_);
-    tracker_->reset();  // keyframes stay: ~register still reaches them
+    odometry_->reset();  // keyframes stay: ~register still reaches them
     std::lock_guard<std::mutex> stats(stats_mutex_);
     ++restarts_;
   } else if (verdict != StampPolicy::Verdict::Accept) {
@@ -253,26 +262,30 @@ void RegistrationNodelet::workerLoop() {
 
 void RegistrationNodelet::process(const Pending& pending) {
   try {
-    auto prepared = std::make_shared<const cmhanet::PreparedFrame>(registrar_->prepare(*pending.frame));
-    TrackingUpdate update;
+    OdometryUpdate update;
     {
       std::lock_guard<std::mutex> lock(tracker_mutex_);
-      update = tracker_->track(prepared, pending.stamp.toSec(), pending.frame_id);
+      update = odometry_->track(pending.frame, pending.stamp.toSec(), pending.frame_id);
     }
-    cmhanet::accumulateTimings(update.registration.timings, prepared->timings);
-    publishUpdate(pending, *prepared, update);
+    if (update.request) {
+      {
+        std::lock_guard<std::mutex> lock(global_mutex_);
+        global_queue_.push_back(std::move(*update.request));
+      }
+      global_cv_.notify_one();
+    }
+    publishUpdate(pending, update);
   } catch (const cmhanet::InputError& e) {
     NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
     publishFailure(pending.stamp, e.what(), true);
   } catch (const std::exception& e) {
-    NODELET_ERROR_THROTTLE(5.0, "registration failed: %s", e.what());
+    NODELET_ERROR_THROTTLE(5.0, "tracking failed: %s", e.what());
     publishFailure(pending.stamp, std::string("internal error: ") + e.what(), false);
   }
 }
 
-void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::PreparedFrame& prepared,
-                                        const TrackingUpdate& update) {
-  const cmhanet::RegistrationResult& r = update.registration;
+void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUpdate& update) {
+  const cmhanet::DenseTrackResult& r = update.dense;
   if (update.success) {
     geometry_msgs::TransformStamped tf;
     tf.header.stamp = pending.stamp;
@@ -288,8 +301,15 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::P
     odom.pose.pose.position.y = tf.transform.translation.y;
     odom.pose.pose.position.z = tf.transform.translation.z;
     odom.pose.pose.orientation = tf.transform.rotation;
-    for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = r.covariance(k / 6, k % 6);
-    odom.twist.covariance[0] = -1.0;  // twist is not estimated
+    for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = update.covariance(k / 6, k % 6);
+    if (update.twist) {
+      const auto& v = *update.twist;
+      odom.twist.twist.linear.x = v(0), odom.twist.twist.linear.y = v(1), odom.twist.twist.linear.z = v(2);
+      odom.twist.twist.angular.x = v(3), odom.twist.twist.angular.y = v(4), odom.twist.twist.angular.z = v(5);
+      for (int k = 0; k < 36; ++k) odom.twist.covariance[k] = update.twist_covariance(k / 6, k % 6);
+    } else {
+      odom.twist.covariance[0] = -1.0;  // first frame after a start or a loss: no motion known yet
+    }
     odom_pub_.publish(odom);
   }
   TrackingState previous;
@@ -297,52 +317,128 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const cmhanet::P
     std::lock_guard<std::mutex> lock(stats_mutex_);  // ~reset writes it from the service thread
     previous = last_state_;
   }
-  if (!update.success && previous != TrackingState::Lost) NODELET_WARN("tracking LOST: %s", r.message.c_str());
-  if (update.success && previous == TrackingState::Lost)
-    NODELET_INFO("tracking recovered against keyframe %d", update.matched_keyframe_id);
+  if (!update.success && previous != TrackingState::Lost) NODELET_WARN("tracking LOST: %s", update.message.c_str());
+  if (update.recovered) NODELET_INFO("tracking recovered against keyframe %d", update.keyframe_id);
 
   RegistrationStatus status;
   status.header.stamp = pending.stamp;
   status.header.frame_id = pending.frame_id;
   status.success = update.success;
   status.state = toStatusState(update.state);
-  status.message = r.message;
-  status.front_end = r.front_end.empty() ? options_.registration.method : r.front_end;
+  status.message = update.message;
+  status.front_end = "dense_tracker";
   status.inliers = r.inliers;
-  status.inlier_ratio = static_cast<float>(r.inlier_ratio);
-  status.overlap = static_cast<float>(r.overlap);
-  fillTimings(r.timings, status.stage_names, status.stage_seconds);
+  status.inlier_ratio = static_cast<float>(r.inlier_fraction);
+  status.overlap = static_cast<float>(r.inlier_fraction);
+  status.stage_names = {"pyramid", "dense_track"};
+  status.stage_seconds = {static_cast<float>(update.pyramid_seconds), static_cast<float>(update.track_seconds)};
   status.keyframe_id = static_cast<uint32_t>(std::max(update.keyframe_id, 0));
   status.latency_seconds = static_cast<float>((ros::Time::now() - pending.stamp).toSec());
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++processed_;
+    if (!update.success) ++lost_;
     last_keyframe_id_ = std::max(update.keyframe_id, 0);
     last_state_ = update.state;
     last_latency_ = status.latency_seconds;
-    last_problem_ = update.success ? "" : r.message;
-    status.frames_received = received_;
-    status.frames_processed = processed_;
-    status.frames_dropped = dropped_;
-    status.frames_rejected = rejected_;
+    last_tracker_seconds_ = update.pyramid_seconds + update.track_seconds;
+    last_problem_ = update.success ? "" : update.message;
+    fillCounters(status);
   }
   status_pub_.publish(status);
+  if (update.success && cloud_pub_.getNumSubscribers() > 0 && update.pyramid && update.pyramid->size() > 1)
+    cloud_pub_.publish(toCloudMsg(cmhanet::vertexCloud((*update.pyramid)[1]), update.T_odom_frame,
+                                  options_.odom_frame_id, pending.stamp));
+}
 
-  const bool matched = update.matched_keyframe_id >= 0 && !r.correspondences.empty();
-  if (matched && correspondences_pub_.getNumSubscribers() > 0) {
-    std_msgs::Header header;
-    header.stamp = pending.stamp;
-    header.frame_id = "keyframe_" + std::to_string(update.matched_keyframe_id);
-    correspondences_pub_.publish(toCorrespondenceArray(r, header, pending.frame_id));
+void RegistrationNodelet::globalLoop() {
+  while (true) {
+    GlobalRequest request;
+    {
+      std::unique_lock<std::mutex> lock(global_mutex_);
+      global_cv_.wait(lock, [this] { return global_stopping_ || !global_queue_.empty(); });
+      if (global_stopping_) return;
+      request = std::move(global_queue_.front());
+      global_queue_.pop_front();
+    }
+    if (request.generation != odometry_->generation()) continue;  // asked before a reset
+    try {
+      if (request.kind == GlobalRequest::Kind::CheckKeyframe) {
+        const KeyframeCheck check = keyframe_registration_->check(request);
+        if (check.disagrees && options_.keyframes.correct)
+          odometry_->correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
+                                     check.T_previous_keyframe);
+        publishCheck(request, check);
+      } else {
+        const RelocalisationAttempt attempt = keyframe_registration_->relocalise(request);
+        std::optional<FrameOdometry::Relocalisation> found;
+        if (attempt.success)
+          found = FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame, attempt.result.covariance,
+                                                request.pyramid};
+        odometry_->relocalised(request.generation, found);
+        publishRelocalisation(request, attempt);
+      }
+    } catch (const std::exception& e) {
+      NODELET_ERROR_THROTTLE(5.0, "global registration failed: %s", e.what());
+      if (request.kind == GlobalRequest::Kind::Relocalise) odometry_->relocalised(request.generation, std::nullopt);
+    }
   }
-  if (matched && update.success && markers_pub_.getNumSubscribers() > 0) {
+}
+
+void RegistrationNodelet::publishCheck(const GlobalRequest& request, const KeyframeCheck& check) {
+  if (check.previous_id < 0) return;  // the first keyframe: nothing to check against
+  const ros::Time stamp(request.stamp);
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++checks_;
+    if (!check.registered) ++unverified_;
+    if (check.disagrees) ++disagreements_;
+  }
+  if (check.disagrees)
+    NODELET_WARN(
+        "keyframe %d: the global front end (%s) disagrees with the tracked step from keyframe %d by "
+        "%.3f m / %.1f deg; %s",
+        check.keyframe_id, check.result.front_end.c_str(), check.previous_id, check.disagreement_m,
+        check.disagreement_deg, options_.keyframes.correct ? "corrected" : "kept the tracked step");
+  else
+    NODELET_DEBUG("keyframe %d: %s", check.keyframe_id, check.message.c_str());
+  const cmhanet::RegistrationResult& r = check.result;
+  if (r.correspondences.empty()) return;
+  std_msgs::Header header;
+  header.stamp = stamp;
+  header.frame_id = "keyframe_" + std::to_string(check.previous_id);
+  if (correspondences_pub_.getNumSubscribers() > 0)
+    correspondences_pub_.publish(toCorrespondenceArray(r, header, "keyframe_" + std::to_string(check.keyframe_id)));
+  if (check.registered && markers_pub_.getNumSubscribers() > 0) {
     const Eigen::Vector3d offset(options_.marker_target_offset[0], options_.marker_target_offset[1],
                                  options_.marker_target_offset[2]);
-    markers_pub_.publish(toCorrespondenceMarkers(r, update.T_odom_frame, update.T_odom_matched, options_.odom_frame_id,
-                                                 pending.stamp, offset));
+    markers_pub_.publish(toCorrespondenceMarkers(r, check.T_odom_keyframe, check.T_odom_previous,
+                                                 options_.odom_frame_id, stamp, offset));
   }
-  if (update.success && cloud_pub_.getNumSubscribers() > 0)
-    cloud_pub_.publish(toCloudMsg(prepared.coarse, update.T_odom_frame, options_.odom_frame_id, pending.stamp));
+}
+
+void RegistrationNodelet::publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt) {
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    ++relocalisation_attempts_;
+    if (attempt.success) ++relocalisations_;
+  }
+  if (attempt.success)
+    NODELET_INFO("relocalised the frame at %.3f against keyframe %d (%s, %d tried)", request.stamp, attempt.matched_id,
+                 attempt.result.front_end.c_str(), attempt.tried);
+  else
+    NODELET_WARN_THROTTLE(2.0, "relocalisation failed: %s", attempt.message.c_str());
+}
+
+void RegistrationNodelet::fillCounters(RegistrationStatus& status) const {
+  status.frames_received = received_;
+  status.frames_processed = processed_;
+  status.frames_dropped = dropped_;
+  status.frames_rejected = rejected_;
+  status.frames_lost = lost_;
+  status.keyframe_checks = checks_;
+  status.keyframe_disagreements = disagreements_;
+  status.relocalisations = relocalisations_;
 }
 
 void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::string& message, bool rejected) {
@@ -356,10 +452,7 @@ void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::stri
     if (rejected) ++rejected_;
     last_problem_ = message;
     status.state = toStatusState(last_state_);
-    status.frames_received = received_;
-    status.frames_processed = processed_;
-    status.frames_dropped = dropped_;
-    status.frames_rejected = rejected_;
+    fillCounters(status);
     // Not tracker_->currentKeyframeId(): the worker writes it while this runs on
     // the manager's and the watchdog's threads.
     status.keyframe_id = static_cast<uint32_t>(last_keyframe_id_);
@@ -443,8 +536,12 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
 bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
   {
     std::lock_guard<std::mutex> lock(tracker_mutex_);
-    tracker_->reset();
+    odometry_->reset();
     store_->clear();
+  }
+  {
+    std::lock_guard<std::mutex> lock(global_mutex_);
+    global_queue_.clear();
   }
   stamps_.reset();
   {
@@ -496,6 +593,13 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("frames received", received_);
   status.add("frames processed", processed_);
   status.add("frames dropped (newest-frame policy)", dropped_);
+  status.add("frames lost (tracker failed)", lost_);
+  status.add("tracker time, last frame (s)", last_tracker_seconds_);
+  status.add("keyframe checks by the global front end", checks_);
+  status.add("of them disagreeing with the tracker", disagreements_);
+  status.add("of them not verified (global registration failed)", unverified_);
+  status.add("relocalisations (succeeded / tried)",
+             std::to_string(relocalisations_) + " / " + std::to_string(relocalisation_attempts_));
   status.add("frames rejected (bad input)", rejected_);
   status.add("of them for their stamp (0, repeated or older)", refused_stamps_);
   status.add("restarts (clock jumped back)", restarts_);

@@ -3,6 +3,7 @@ each driver's topics. The camera drivers (realsense2_camera, openni2_launch) are
 not installed here, so the wrappers are loaded with driver:=false: what is
 checked is our side of the wiring, not the drivers'."""
 import pytest
+from pathlib import Path
 import roslaunch.config
 import roslaunch.xmlloader
 
@@ -45,7 +46,11 @@ def test_driver_wrappers_remap_to_the_driver_topics(launch, rgb, depth, info):
 
 def test_main_launch_loads_the_shipped_parameters_and_rviz_config():
     config = load("cmhanet.launch", "rviz:=true", "camera:=cam")
-    assert config.params["/cmhanet/model"].value == ""  # classical unless a model is given
+    # The network by default: the shipped model, found from the package.
+    model = Path(config.params["/cmhanet/model"].value)
+    assert model.name == "cmhanet.pt" and model.exists()
+    # roslaunch drops an empty `model:=` from the command line, so the classical front end is model:=none.
+    assert load("cmhanet.launch", "model:=none").params["/cmhanet/model"].value == "none"
     assert "/cmhanet/classical_fallback" in config.params
     assert dict(node(config, "cmhanet").remap_args)["rgb/image"] == "/cam/rgb/image_raw"
     rviz = node(config, "cmhanet_rviz")

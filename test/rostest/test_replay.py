@@ -158,8 +158,22 @@ class Replay(unittest.TestCase):
         self.assertEqual(last.frames_rejected, 0)
         timed = [s for s in self.status if s.stage_names]
         self.assertTrue(timed)
-        self.assertIn("fpfh", timed[-1].stage_names)
+        self.assertIn("dense_track", timed[-1].stage_names)
         self.assertEqual(len(timed[-1].stage_names), len(timed[-1].stage_seconds))
+
+    def test_e2_every_processed_frame_is_tracked_and_keyframes_are_checked(self):
+        """Played slowly (rate 0.25): the frame-rate tracker tracks every frame it
+        takes, and the global front end (its own thread) checks the keyframes
+        against each other and agrees with the tracked steps on these easy frames."""
+        for statuses in (self.status, self.status_cloud):
+            last = statuses[-1]
+            self.assertEqual(last.frames_lost, 0, [s.message for s in statuses if not s.success][:3])
+            self.assertTrue(all(s.front_end == "dense_tracker" for s in statuses if s.success))
+            self.assertGreaterEqual(last.keyframe_checks, 1)
+            self.assertEqual(last.keyframe_disagreements, 0)
+        tracked = [s for s in self.status if s.success]
+        self.assertEqual(len(tracked), self.status[-1].frames_processed)
+        self.assertGreaterEqual(len(self.odom), len(tracked) - 1)  # one tf per tracked frame
 
     def test_f_every_rviz_display_gets_data(self):
         self.assertGreaterEqual(len(self.rviz_topics), 4, self.rviz_topics)

@@ -1,0 +1,63 @@
+#pragma once
+// The global front end's work for the odometry, run in its own thread by the
+// nodelet: (a) prepare a new keyframe (network encoding or FPFH), store it, and
+// register it globally against the keyframe it was tracked from, checking the
+// tracked step; (b) relocalise a frame the tracker lost against the keyframe
+// store, nearest keyframes first. ROS-free.
+#include <Eigen/Core>
+#include <string>
+
+#include "cmhanet/registration.hpp"
+#include "cmhanet_ros/frame_odometry.hpp"
+#include "cmhanet_ros/keyframe_store.hpp"
+
+namespace cmhanet_ros {
+
+struct KeyframeRegistrationOptions {
+  /// A global registration farther than this from the tracked step disagrees with it.
+  double max_disagreement_m = 0.05;
+  double max_disagreement_deg = 5.0;
+  /// On disagreement, trust the global registration (its success test passed) over the tracked step.
+  bool correct = true;
+  /// Keyframes tried per relocalisation, nearest to the last tracked pose first; 0 = all.
+  size_t relocalise_candidates = 10;
+};
+
+struct KeyframeCheck {
+  int keyframe_id = -1, previous_id = -1;
+  bool stored = false;      ///< prepared and in the store (false: the frame could not be prepared)
+  bool registered = false;  ///< global registration passed its success test
+  bool disagrees = false;   ///< registered, and farther from the tracked step than the limits
+  double disagreement_m = 0.0, disagreement_deg = 0.0;
+  Eigen::Matrix4d T_previous_tracked = Eigen::Matrix4d::Identity();   ///< previous keyframe <- keyframe, tracked
+  Eigen::Matrix4d T_previous_keyframe = Eigen::Matrix4d::Identity();  ///< the step kept in the store
+  Eigen::Matrix4d T_odom_previous = Eigen::Matrix4d::Identity(), T_odom_keyframe = Eigen::Matrix4d::Identity();
+  cmhanet::RegistrationResult result;  ///< T_target_source = previous keyframe <- keyframe
+  std::string message;
+};
+
+struct RelocalisationAttempt {
+  bool success = false;
+  int keyframe_id = -1;  ///< the relocalised frame, stored as a keyframe
+  int matched_id = -1;   ///< the keyframe it was registered to
+  int tried = 0;         ///< keyframes tried
+  Eigen::Matrix4d T_odom_frame = Eigen::Matrix4d::Identity(), T_odom_matched = Eigen::Matrix4d::Identity();
+  cmhanet::RegistrationResult result;  ///< the successful one, or the last tried
+  std::string message;
+};
+
+class KeyframeRegistration {
+ public:
+  KeyframeRegistration(const cmhanet::Registrar& registrar, KeyframeStore& store,
+                       KeyframeRegistrationOptions options = {});
+
+  KeyframeCheck check(const GlobalRequest& request) const;
+  RelocalisationAttempt relocalise(const GlobalRequest& request) const;
+
+ private:
+  const cmhanet::Registrar& registrar_;
+  KeyframeStore& store_;
+  KeyframeRegistrationOptions options_;
+};
+
+}  // namespace cmhanet_ros

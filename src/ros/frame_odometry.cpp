@@ -1,0 +1,227 @@
+#include "cmhanet_ros/frame_odometry.hpp"
+
+#include <chrono>
+#include <opencv2/core.hpp>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+
+namespace cmhanet_ros {
+
+namespace {
+
+double secondsSince(std::chrono::steady_clock::time_point start) {
+  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+}
+
+constexpr size_t kRecentKeyframes = 64;  // corrections further back than this are not applied
+
+}  // namespace
+
+std::string toString(TrackingState state) {
+  switch (state) {
+    case TrackingState::Initializing:
+      return "INITIALIZING";
+    case TrackingState::Tracking:
+      return "TRACKING";
+    case TrackingState::Lost:
+      return "LOST";
+  }
+  return "UNKNOWN";
+}
+
+FrameOdometry::FrameOdometry(FrameOdometryOptions options, KeyframeStore& store)
+    : options_(std::move(options)), store_(store) {}
+
+uint64_t FrameOdometry::generation() const {
+  std::lock_guard<std::mutex> lock(inbox_mutex_);
+  return generation_;
+}
+
+void FrameOdometry::reset() {
+  {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    ++generation_;
+    inbox_ = Inbox{};
+  }
+  state_ = TrackingState::Initializing;
+  keyframe_ = TrackedKeyframe{};
+  recent_poses_.clear();
+  last_relative_.setIdentity();
+  velocity_.setIdentity();
+  last_tracked_.reset();
+  relocalising_ = false;
+}
+
+void FrameOdometry::correctKeyframe(uint64_t generation, int id, const Eigen::Matrix4d& T_previous_keyframe_tracked,
+                                    const Eigen::Matrix4d& T_previous_keyframe) {
+  std::lock_guard<std::mutex> lock(inbox_mutex_);
+  if (generation != generation_) return;
+  inbox_.corrections.emplace_back(id, T_previous_keyframe_tracked.inverse() * T_previous_keyframe);
+}
+
+void FrameOdometry::relocalised(uint64_t generation, std::optional<Relocalisation> result) {
+  std::lock_guard<std::mutex> lock(inbox_mutex_);
+  if (generation != generation_) return;
+  inbox_.relocalisation = std::move(result);
+}
+
+void FrameOdometry::applyInbox() {
+  Inbox inbox;
+  {
+    std::lock_guard<std::mutex> lock(inbox_mutex_);
+    std::swap(inbox, inbox_);
+  }
+  for (const auto& [id, E] : inbox.corrections) {
+    const auto it = recent_poses_.find(id);
+    if (it == recent_poses_.end()) continue;
+    // The keyframe moves by a right factor E; what was tracked from it (later
+    // keyframes, the current pose) keeps its place relative to it, which is the
+    // left factor D = T E T^-1 in odom.
+    const Eigen::Matrix4d D = it->second * E * it->second.inverse();
+    for (auto later = it; later != recent_poses_.end(); ++later) later->second = D * later->second;
+    if (keyframe_.id >= id) keyframe_.T_odom = D * keyframe_.T_odom;
+    if (last_tracked_) last_tracked_->second = D * last_tracked_->second;
+  }
+  if (inbox.relocalisation) {
+    relocalising_ = false;
+    const auto& found = *inbox.relocalisation;
+    if (found && state_ == TrackingState::Lost) {
+      keyframe_ = TrackedKeyframe{found->keyframe_id, found->T_odom_keyframe, found->covariance, found->pyramid};
+      recent_poses_[keyframe_.id] = keyframe_.T_odom;
+      last_relative_.setIdentity();  // the next frame is tracked from where that frame was
+      velocity_.setIdentity();
+    }
+  }
+}
+
+bool FrameOdometry::needsNewKeyframe(const Eigen::Matrix4d& T_keyframe_frame, double inlier_fraction) const {
+  const double angle = cmhanet::rotationErrorDeg(T_keyframe_frame, Eigen::Matrix4d::Identity());
+  const double distance = T_keyframe_frame.topRightCorner<3, 1>().norm();
+  return distance > options_.keyframe_delta_trans || angle > options_.keyframe_delta_angle_deg ||
+         inlier_fraction < options_.keyframe_min_inlier_fraction;
+}
+
+GlobalRequest FrameOdometry::makeRequest(GlobalRequest::Kind kind, std::shared_ptr<const cmhanet::RgbdFrame> frame,
+                                         std::shared_ptr<const DepthPyramid> pyramid, double stamp,
+                                         const std::string& frame_id) const {
+  GlobalRequest request;
+  request.kind = kind;
+  request.generation = generation();
+  request.frame = std::move(frame);
+  request.pyramid = std::move(pyramid);
+  request.stamp = stamp;
+  request.frame_id = frame_id;
+  return request;
+}
+
+void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, int valid_pixels, double stamp,
+                            OdometryUpdate& update) {
+  keyframe_ = TrackedKeyframe{store_.reserveId(), Eigen::Matrix4d::Identity(), Covariance6::Zero(), pyramid};
+  recent_poses_[keyframe_.id] = keyframe_.T_odom;
+  last_relative_.setIdentity();
+  velocity_.setIdentity();
+  last_tracked_ = std::make_pair(stamp, keyframe_.T_odom);
+  state_ = TrackingState::Tracking;
+  update.state = state_;
+  update.success = update.new_keyframe = true;
+  update.keyframe_id = keyframe_.id;
+  update.message = "first frame: odometry origin";
+  update.dense.success = true;
+  update.dense.inlier_fraction = 1.0;
+  update.dense.inliers = valid_pixels;  // every valid pixel is its own partner
+}
+
+OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp,
+                                    const std::string& frame_id) {
+  OdometryUpdate update;
+  auto start = std::chrono::steady_clock::now();
+  auto pyramid = std::make_shared<const DepthPyramid>(cmhanet::buildDepthPyramid(*frame, options_.dense));
+  update.pyramid_seconds = secondsSince(start);
+  update.pyramid = pyramid;
+  applyInbox();
+
+  const cv::Mat& finest = pyramid->front().vertices;
+  std::vector<cv::Mat> xyz;
+  cv::split(finest, xyz);
+  const int valid = cv::countNonZero(xyz[2] == xyz[2]);  // NaN != NaN
+  const bool too_little_depth = valid < options_.min_valid_fraction * static_cast<double>(finest.total());
+  const std::string depth_problem = "no valid pixel at " + std::to_string(valid) + " of " +
+                                    std::to_string(finest.total()) + " (lens covered, too near or too far?)";
+  if (too_little_depth && (state_ == TrackingState::Initializing || !keyframe_.pyramid))
+    throw cmhanet::InputError("depth", depth_problem + ": cannot start the odometry here");
+
+  if (state_ == TrackingState::Initializing || !keyframe_.pyramid) {
+    startAt(pyramid, valid, stamp, update);
+    update.request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
+    update.request->keyframe_id = keyframe_.id;
+    return update;
+  }
+
+  // Constant velocity while tracking; after a loss, from where it was last seen
+  // (or from the relocalised keyframe itself).
+  update.keyframe_id = keyframe_.id;
+  update.T_odom_keyframe = keyframe_.T_odom;
+  if (too_little_depth) {
+    state_ = TrackingState::Lost;
+    update.state = state_;
+    update.message = "tracker lost: " + depth_problem;
+    return update;
+  }
+
+  const Eigen::Matrix4d prediction =
+      state_ == TrackingState::Tracking ? Eigen::Matrix4d(last_relative_ * velocity_) : last_relative_;
+  start = std::chrono::steady_clock::now();
+  update.dense = cmhanet::denseTrack(*pyramid, *keyframe_.pyramid, prediction, options_.dense);
+  update.track_seconds = secondsSince(start);
+
+  if (!update.dense.success) {
+    state_ = TrackingState::Lost;
+    update.state = state_;
+    update.message = "tracker lost: " + update.dense.message;
+    if (!relocalising_) {
+      relocalising_ = true;
+      update.request = makeRequest(GlobalRequest::Kind::Relocalise, frame, pyramid, stamp, frame_id);
+      update.request->T_odom_frame = last_tracked_ ? last_tracked_->second : keyframe_.T_odom;
+    }
+    return update;
+  }
+
+  update.recovered = state_ == TrackingState::Lost;
+  const Eigen::Matrix4d& T_kf_frame = update.dense.T_target_source;
+  velocity_ = update.recovered ? Eigen::Matrix4d::Identity() : Eigen::Matrix4d(last_relative_.inverse() * T_kf_frame);
+  last_relative_ = T_kf_frame;
+  state_ = TrackingState::Tracking;
+  update.state = state_;
+  update.success = true;
+  update.message = update.recovered ? "tracking again against keyframe " + std::to_string(keyframe_.id) : "tracked";
+  update.T_odom_frame = keyframe_.T_odom * T_kf_frame;
+  update.covariance = composeCovariance(keyframe_.T_odom, keyframe_.covariance, update.dense.covariance);
+  if (last_tracked_ && stamp > last_tracked_->first && !update.recovered) {
+    const double dt = stamp - last_tracked_->first;
+    update.twist = twistBetween(last_tracked_->second, update.T_odom_frame, dt);
+    // The frame's own tracking uncertainty, moved into its axes, over dt^2: the
+    // keyframe's error is common to consecutive frames and cancels in their difference.
+    const Covariance6 Ad = adjoint(T_kf_frame.inverse());
+    update.twist_covariance = Ad * update.dense.covariance * Ad.transpose() / (dt * dt);
+  }
+  last_tracked_ = std::make_pair(stamp, update.T_odom_frame);
+
+  if (needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
+    GlobalRequest request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
+    request.previous_id = keyframe_.id;
+    request.T_odom_previous = keyframe_.T_odom;
+    keyframe_ = TrackedKeyframe{store_.reserveId(), update.T_odom_frame, update.covariance, pyramid};
+    recent_poses_[keyframe_.id] = keyframe_.T_odom;
+    while (recent_poses_.size() > kRecentKeyframes) recent_poses_.erase(recent_poses_.begin());
+    last_relative_.setIdentity();
+    request.keyframe_id = keyframe_.id;
+    request.T_odom_frame = keyframe_.T_odom;
+    request.covariance = keyframe_.covariance;
+    update.request = std::move(request);
+    update.new_keyframe = true;
+  }
+  return update;
+}
+
+}  // namespace cmhanet_ros

@@ -1,0 +1,78 @@
+#include "cmhanet_ros/keyframe_registration.hpp"
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+
+namespace cmhanet_ros {
+
+KeyframeRegistration::KeyframeRegistration(const cmhanet::Registrar& registrar, KeyframeStore& store,
+                                           KeyframeRegistrationOptions options)
+    : registrar_(registrar), store_(store), options_(options) {}
+
+KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
+  KeyframeCheck check;
+  check.keyframe_id = request.keyframe_id;
+  check.previous_id = request.previous_id;
+  check.T_previous_tracked = request.T_odom_previous.inverse() * request.T_odom_frame;
+  check.T_previous_keyframe = check.T_previous_tracked;
+  check.T_odom_keyframe = request.T_odom_frame;
+  Keyframe keyframe{request.keyframe_id, request.stamp, request.frame_id, nullptr, std::nullopt};
+  try {
+    keyframe.frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*request.frame));
+  } catch (const cmhanet::InputError& e) {
+    check.message = std::string("keyframe cannot be prepared for global registration: ") + e.what();
+    return check;
+  }
+  const auto previous = request.previous_id >= 0 ? store_.get(request.previous_id) : std::nullopt;
+  if (previous && previous->T_odom_keyframe) {
+    check.T_odom_previous = *previous->T_odom_keyframe;
+    check.result = registrar_.align(*keyframe.frame, *previous->frame);
+    check.registered = check.result.success;
+    check.disagreement_m = cmhanet::translationErrorM(check.result.T_target_source, check.T_previous_tracked);
+    check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);
+    check.disagrees = check.registered && (check.disagreement_m > options_.max_disagreement_m ||
+                                           check.disagreement_deg > options_.max_disagreement_deg);
+    if (check.disagrees && options_.correct) check.T_previous_keyframe = check.result.T_target_source;
+    // The stored chain follows the stored previous keyframe, so that a correction
+    // made there carries on to this one.
+    check.T_odom_keyframe = check.T_odom_previous * check.T_previous_keyframe;
+    check.message = !check.registered ? "not verified: " + check.result.message
+                    : check.disagrees ? "global registration disagrees with the tracked step"
+                                      : "global registration agrees with the tracked step";
+  } else {
+    check.message = request.previous_id < 0 ? "first keyframe" : "previous keyframe is no longer stored";
+  }
+  keyframe.T_odom_keyframe = check.T_odom_keyframe;
+  store_.add(std::move(keyframe));
+  check.stored = true;
+  return check;
+}
+
+RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& request) const {
+  RelocalisationAttempt attempt;
+  std::shared_ptr<const cmhanet::PreparedFrame> frame;
+  try {
+    frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*request.frame));
+  } catch (const cmhanet::InputError& e) {
+    attempt.message = std::string("frame cannot be relocalised: ") + e.what();
+    return attempt;
+  }
+  for (const Keyframe& candidate : store_.nearestWithPose(request.T_odom_frame, options_.relocalise_candidates)) {
+    ++attempt.tried;
+    attempt.result = registrar_.align(*frame, *candidate.frame);
+    attempt.matched_id = candidate.id;
+    if (!attempt.result.success) continue;
+    attempt.success = true;
+    attempt.T_odom_matched = *candidate.T_odom_keyframe;
+    attempt.T_odom_frame = attempt.T_odom_matched * attempt.result.T_target_source;
+    attempt.keyframe_id = store_.add({-1, request.stamp, request.frame_id, frame, attempt.T_odom_frame});
+    attempt.message = "relocalised against keyframe " + std::to_string(candidate.id);
+    return attempt;
+  }
+  attempt.message = attempt.tried == 0 ? "no keyframe with a pose to relocalise against"
+                                       : "no match among " + std::to_string(attempt.tried) +
+                                             " keyframes (last: " + attempt.result.message + ")";
+  return attempt;
+}
+
+}  // namespace cmhanet_ros

@@ -1,0 +1,191 @@
+#include <gtest/gtest.h>
+
+#include <opencv2/core.hpp>
+
+#include "cmhanet/errors.hpp"
+#include "cmhanet/metrics.hpp"
+#include "cmhanet_ros/frame_odometry.hpp"
+#include "cmhanet_ros/keyframe_registration.hpp"
+#include "cmhanet_ros/keyframe_store.hpp"
+#include "test_helpers.hpp"
+
+using namespace cmhanet;
+using namespace cmhanet_ros;
+
+namespace {
+
+std::shared_ptr<const RgbdFrame> frame(int number) {
+  return std::make_shared<const RgbdFrame>(test::shippedFrame(number));
+}
+
+// The lens covered: every depth pixel 0.
+std::shared_ptr<const RgbdFrame> covered(int number) {
+  RgbdFrame f = test::shippedFrame(number);
+  f.depth.setTo(0);
+  return std::make_shared<const RgbdFrame>(f);
+}
+
+Eigen::Matrix4d truth(int first, int number) {
+  return test::shippedFrame(first).pose->inverse() * *test::shippedFrame(number).pose;
+}
+
+}  // namespace
+
+TEST(FrameOdometry, TracksEveryFrameAndAsksForKeyframeChecks) {
+  KeyframeStore store;
+  FrameOdometryOptions options;
+  options.keyframe_delta_trans = 0.05;
+  FrameOdometry odometry(options, store);
+  int keyframes = 0, twists = 0, last_id = -1;
+  for (int number = 100; number <= 159; ++number) {
+    const OdometryUpdate u = odometry.track(frame(number), number / 30.0, "camera");
+    ASSERT_TRUE(u.success) << number << ": " << u.message;
+    EXPECT_EQ(u.state, TrackingState::Tracking);
+    // Within the ground truth's own offset: frames 120-135 carry 1.5 deg of it (see
+    // test_replay.py), and this chain settles at most 6.1 cm / 3.0 deg from it (frame 123).
+    EXPECT_LT(translationErrorM(u.T_odom_frame, truth(100, number)), 0.08) << number;
+    EXPECT_LT(rotationErrorDeg(u.T_odom_frame, truth(100, number)), 4.0) << number;
+    if (u.new_keyframe) {
+      ++keyframes;
+      ASSERT_TRUE(u.request);
+      EXPECT_EQ(u.request->kind, GlobalRequest::Kind::CheckKeyframe);
+      EXPECT_EQ(u.request->keyframe_id, last_id + 1);  // ids from the store, in order
+      last_id = u.request->keyframe_id;
+    } else {
+      EXPECT_FALSE(u.request) << number;
+    }
+    if (u.twist) {
+      ++twists;
+      // 30 Hz hand-held motion: well under 1 m/s and 2 rad/s.
+      EXPECT_LT(u.twist->head<3>().norm(), 1.0) << number;
+      EXPECT_LT(u.twist->tail<3>().norm(), 2.0) << number;
+      EXPECT_GT(u.twist_covariance(0, 0), 0.0) << number;
+    }
+    if (number > 100) {
+      // The covariance means something: positive, and it only grows along the keyframe chain.
+      EXPECT_GT(u.covariance(0, 0), 0.0) << number;
+      EXPECT_GT(u.covariance(5, 5), 0.0) << number;
+    }
+  }
+  EXPECT_GE(keyframes, 3);
+  EXPECT_EQ(twists, 59);
+}
+
+TEST(FrameOdometry, LostOnCoveredLensAsksOnceToRelocaliseAndAppliesTheAnswer) {
+  KeyframeStore store;
+  FrameOdometry odometry(FrameOdometryOptions{}, store);
+  const OdometryUpdate first = odometry.track(frame(100), 0.0, "camera");
+  ASSERT_TRUE(first.success && first.request);
+  ASSERT_TRUE(odometry.track(frame(101), 0.033, "camera").success);
+
+  const OdometryUpdate lost = odometry.track(covered(102), 0.066, "camera");
+  EXPECT_FALSE(lost.success);
+  EXPECT_EQ(lost.state, TrackingState::Lost);
+  EXPECT_NE(lost.message.find("no valid pixel"), std::string::npos) << lost.message;
+  EXPECT_FALSE(lost.request);  // nothing to relocalise with
+
+  // A frame from elsewhere (frame 170 upside down): lost, and asks to relocalise.
+  RgbdFrame turned = test::shippedFrame(170);
+  cv::rotate(turned.depth, turned.depth, cv::ROTATE_180);
+  const OdometryUpdate elsewhere = odometry.track(std::make_shared<const RgbdFrame>(turned), 0.1, "camera");
+  EXPECT_FALSE(elsewhere.success);
+  ASSERT_TRUE(elsewhere.request) << elsewhere.message;
+  EXPECT_EQ(elsewhere.request->kind, GlobalRequest::Kind::Relocalise);
+  // One request in flight: the next lost frame does not ask again.
+  EXPECT_FALSE(odometry.track(std::make_shared<const RgbdFrame>(turned), 0.133, "camera").request);
+  // No answer found: the next lost frame asks again.
+  odometry.relocalised(odometry.generation(), std::nullopt);
+  EXPECT_TRUE(odometry.track(std::make_shared<const RgbdFrame>(turned), 0.166, "camera").request);
+
+  // The global thread relocalised frame 140 at its true pose: frames from there track.
+  auto pyramid = std::make_shared<const DepthPyramid>(buildDepthPyramid(test::shippedFrame(140)));
+  odometry.relocalised(odometry.generation(), FrameOdometry::Relocalisation{7, truth(100, 140), {}, pyramid});
+  const OdometryUpdate back = odometry.track(frame(141), 0.2, "camera");
+  ASSERT_TRUE(back.success) << back.message;
+  EXPECT_TRUE(back.recovered);
+  EXPECT_EQ(back.keyframe_id, 7);
+  EXPECT_LT(translationErrorM(back.T_odom_frame, truth(100, 141)), 0.03);
+}
+
+TEST(FrameOdometry, RefusesToStartWithoutDepth) {
+  KeyframeStore store;
+  FrameOdometry odometry(FrameOdometryOptions{}, store);
+  EXPECT_THROW(odometry.track(covered(100), 0.0, "camera"), InputError);
+  EXPECT_EQ(odometry.state(), TrackingState::Initializing);
+  EXPECT_TRUE(odometry.track(frame(100), 0.033, "camera").new_keyframe);
+}
+
+TEST(FrameOdometry, CorrectionMovesTheKeyframeAndWhatWasTrackedFromIt) {
+  KeyframeStore store;
+  FrameOdometryOptions options;
+  options.keyframe_delta_trans = 0.0;  // every frame a keyframe
+  FrameOdometry odometry(options, store);
+  odometry.track(frame(100), 0.0, "camera");
+  const OdometryUpdate second = odometry.track(frame(101), 0.033, "camera");
+  ASSERT_TRUE(second.new_keyframe && second.request);
+  const Eigen::Matrix4d tracked = second.request->T_odom_previous.inverse() * second.request->T_odom_frame;
+  const Eigen::Matrix4d shifted = test::makeTransform(0.0, {0, 0, 1}, {0.02, 0, 0}) * tracked;
+  odometry.correctKeyframe(odometry.generation(), second.request->keyframe_id, tracked, shifted);
+  const OdometryUpdate third = odometry.track(frame(102), 0.066, "camera");
+  ASSERT_TRUE(third.success);
+  // Keyframe 1 moved 2 cm along x in keyframe 0's axes (= odom); frame 102 with it.
+  EXPECT_NEAR(third.T_odom_keyframe(0, 3) - second.T_odom_frame(0, 3), 0.02, 1e-9);
+  // A stale answer (before a reset) is dropped.
+  const uint64_t before = odometry.generation();
+  odometry.reset();
+  odometry.correctKeyframe(before, 0, tracked, shifted);
+  EXPECT_TRUE(odometry.track(frame(103), 0.1, "camera").new_keyframe);  // the new origin
+}
+
+TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
+  const Registrar registrar;  // classical: the network's checks run in the rostest
+  KeyframeStore store;
+  FrameOdometryOptions options;
+  options.keyframe_delta_trans = 0.05;
+  FrameOdometry odometry(options, store);
+  KeyframeRegistration global(registrar, store);
+  int checked = 0;
+  for (int number = 100; number <= 150; ++number) {
+    const OdometryUpdate u = odometry.track(frame(number), number / 30.0, "camera");
+    ASSERT_TRUE(u.success) << number;
+    if (!u.request) continue;
+    const KeyframeCheck check = global.check(*u.request);
+    EXPECT_TRUE(check.stored) << check.message;
+    if (check.previous_id < 0) continue;
+    ++checked;
+    // The shipped frames are easy: FPFH + RANSAC + ICP finds the same step as the tracker.
+    EXPECT_TRUE(check.registered) << number << ": " << check.message;
+    EXPECT_FALSE(check.disagrees) << number << ": " << check.disagreement_m << " m";
+  }
+  EXPECT_GE(checked, 2);
+  EXPECT_EQ(static_cast<int>(store.size()), checked + 1);
+
+  GlobalRequest lost;
+  lost.kind = GlobalRequest::Kind::Relocalise;
+  lost.frame = frame(152);
+  lost.T_odom_frame = truth(100, 150);
+  const RelocalisationAttempt found = global.relocalise(lost);
+  ASSERT_TRUE(found.success) << found.message;
+  EXPECT_LT(translationErrorM(found.T_odom_frame, truth(100, 152)), 0.08);
+  EXPECT_EQ(static_cast<int>(store.size()), checked + 2);  // the relocalised frame is a keyframe now
+
+  lost.frame = covered(152);
+  const RelocalisationAttempt refused = global.relocalise(lost);
+  EXPECT_FALSE(refused.success);
+  EXPECT_FALSE(refused.message.empty());
+}
+
+TEST(KeyframeStore, EvictsOldestAndKeepsIds) {
+  KeyframeStore store(2);
+  const int a = store.add({});
+  const int b = store.add({});
+  const int c = store.add({});
+  EXPECT_EQ(store.size(), 2u);
+  EXPECT_FALSE(store.get(a));
+  EXPECT_TRUE(store.get(b));
+  EXPECT_EQ(store.get(c)->id, c);
+  EXPECT_TRUE(store.nearestWithPose(Eigen::Matrix4d::Identity(), 5).empty());  // none of them has a pose
+  store.clear();
+  EXPECT_EQ(store.size(), 0u);
+  EXPECT_FALSE(store.get(b));
+}
