@@ -1,53 +1,124 @@
 #!/usr/bin/env bash
-# Live-node benchmark: replays the shipped bag at real-time rate through the
-# node (classical front end, then CMHANet when models/cmhanet.pt is there) and
-# reports dropped frames, stamp-to-tf latency (median, p95) and the trajectory
-# error, next to Open3D's RGB-D odometry on the same frames as the classical
-# replay (at the stride the node managed live) and on every frame.
+# Live benchmark (issue #12): replays bags at 1x through the real node and
+# reports, per run, frames synchronised / tracked / dropped / lost /
+# relocalised, stamp-to-tf latency, tracker time and the trajectory error, next
+# to Open3D's RGB-D odometry on the same frames (those the node tracked live,
+# and every frame offline).
+#   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress"]
+# Bags: shipped = test/data (redkitchen 100-179); val = redkitchen 700-999 and
+# stress = the same with the lens covered for 20 frames, then 40 frames on (both
+# built here from ../shared/data by scripts/make_bag.py, not shipped).
+# --load N runs N busy processes beside the node (a loaded robot computer).
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 out="$root/bench/results"
-mkdir -p "$out"
-bag="$root/build/test_frames.bag"
-[ -f "$bag" ] || /usr/bin/python3 "$root/scripts/make_bag.py" --out "$bag"
+json="" load=0 methods="cmhanet classical" bags="shipped val stress"
+while [ $# -gt 0 ]; do
+  case "$1" in
+    --json) json=$2; shift 2 ;;
+    --load) load=$2; shift 2 ;;
+    --methods) methods=$2; shift 2 ;;
+    --bags) bags=$2; shift 2 ;;
+    *) echo "unknown argument $1" >&2; exit 2 ;;
+  esac
+done
+mkdir -p "$out" "$root/build/bags"
+kitchen="$root/../shared/data/7scenes-redkitchen"
+bag_path() {
+  case "$1" in
+    shipped) echo "$root/build/test_frames.bag" ;;
+    val) echo "$root/build/bags/redkitchen-700-999.bag" ;;
+    stress) echo "$root/build/bags/redkitchen-700-999-covered.bag" ;;
+  esac
+}
+frames_of() { [ "$1" = shipped ] && echo "$root/test/data" || echo "$kitchen"; }
+first_of() { [ "$1" = shipped ] && echo 100 || echo 700; }
+for b in $bags; do
+  bag=$(bag_path "$b")
+  [ -f "$bag" ] && continue
+  case "$b" in
+    shipped) /usr/bin/python3 "$root/scripts/make_bag.py" --out "$bag" ;;
+    val) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 700 --last 999 --out "$bag" ;;
+    stress) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 700 --last 999 \
+      --cover 100,20,40 --out "$bag" ;;
+  esac
+done
 set +u
 source "$root/build/ws/devel/setup.bash"
 set -u
-replays=(classical)
-roslaunch cmhanet_ros replay.launch bag:="$bag" output:=log report:=true model:=none report_json:="$out/replay-classical.json" \
-  >"$out/replay-classical.log" 2>&1 || true
-if [ -f "$root/models/cmhanet.pt" ]; then
-  replays+=(cmhanet)
-  roslaunch cmhanet_ros replay.launch bag:="$bag" output:=log report:=true model:="$root/models/cmhanet.pt" \
-    report_json:="$out/replay-cmhanet.json" >"$out/replay-cmhanet.log" 2>&1 || true
-fi
-numbers=$(/usr/bin/python3 -c "
-import json; d = json.load(open('$out/replay-classical.json'))
-print(','.join(str(100 + round((t['stamp'] - 1000.0) * 30)) for t in d['trajectory']))")
-OMP_NUM_THREADS=${THREADS:-2} /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$root/test/data" \
-  --numbers "$numbers" --json "$out/odometry_same_frames.json" >/dev/null
-OMP_NUM_THREADS=${THREADS:-2} /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$root/test/data" \
-  --json "$out/odometry_all_frames.json" >/dev/null
-/usr/bin/python3 - "$out" "${replays[@]}" <<'PY'
-import json, sys
-out = sys.argv[1]
-live = {name: json.load(open(f"{out}/replay-{name}.json")) for name in sys.argv[2:]}
-same = json.load(open(f"{out}/odometry_same_frames.json"))
-every = json.load(open(f"{out}/odometry_all_frames.json"))
-for name, r in live.items():
-    print(f"replay of the shipped bag at 1x through the node, {name} ({r['frames_in_bag']} frames, 30 Hz):")
-    print(f"  synchronised {r['frames_received']}, processed {r['frames_processed']}, dropped by the newest-frame "
-          f"policy {r['frames_dropped']}, rejected {r['frames_rejected']}, lost {r['lost']}")
-    print(f"  stamp-to-tf latency: median {1000 * r['latency_median_s']:.0f} ms, "
-          f"p95 {1000 * r['latency_p95_s']:.0f} ms")
-print(f"{'trajectory error':<44}{'poses':>6}{'RMSE (m)':>10}{'worst (m)':>11}{'worst (deg)':>13}")
-rows = [(f"cmhanet_ros {name}, live", len(r["trajectory"]), r["ate_rmse_m"], r["max_translation_error_m"],
-         r["max_rotation_error_deg"]) for name, r in live.items()]
-rows += [("Open3D RGB-D odometry, same frames", same["poses"], same["ate_rmse_m"], same["max_translation_error_m"],
-         same["max_rotation_error_deg"]),
-         ("Open3D RGB-D odometry, every frame (offline)", every["poses"], every["ate_rmse_m"],
-         every["max_translation_error_m"], every["max_rotation_error_deg"])]
-for name, n, rmse, worst, rot in rows:
-    print(f"{name:<44}{n:>6}{rmse:>10.3f}{worst:>11.3f}{rot:>13.2f}")
+
+busy=()
+for _ in $(seq 1 "$load"); do
+  (while :; do :; done) &
+  busy+=($!)
+done
+trap '[ ${#busy[@]} -eq 0 ] || kill "${busy[@]}" 2>/dev/null || true' EXIT
+
+runs=()
+for b in $bags; do
+  for m in $methods; do
+    model=none
+    [ "$m" = cmhanet ] && model="$root/models/cmhanet.pt"
+    name="replay-$b-$m"
+    roslaunch cmhanet_ros replay.launch bag:="$(bag_path "$b")" output:=log report:=true model:="$model" \
+      report_json:="$out/$name.json" >"$out/$name.log" 2>&1 || true
+    runs+=("$out/$name.json")
+  done
+done
+[ ${#busy[@]} -eq 0 ] || kill "${busy[@]}" 2>/dev/null || true
+busy=()
+
+# Open3D on the shipped and val frames: the frames the first method tracked live, and every frame.
+peers=()
+for b in $bags; do
+  [ "$b" = stress ] && continue
+  first_method=${methods%% *}
+  numbers=$(/usr/bin/python3 -c "
+import json; d = json.load(open('$out/replay-$b-$first_method.json'))
+print(','.join(str($(first_of "$b") + round((t['stamp'] - 1000.0) * 30)) for t in d['trajectory']))")
+  [ -n "$numbers" ] || continue
+  every=$(/usr/bin/python3 -c "print(','.join(str(n) for n in range($(first_of "$b"), $(first_of "$b") + $(/usr/bin/python3 -c "
+import json; print(json.load(open('$out/replay-$b-$first_method.json'))['frames'])"))))")
+  OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
+    --numbers "$numbers" --json "$out/open3d-$b-live.json" >/dev/null
+  OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
+    --numbers "$every" --json "$out/open3d-$b-every.json" >/dev/null
+  peers+=("$b:live:$out/open3d-$b-live.json" "$b:every:$out/open3d-$b-every.json")
+done
+
+/usr/bin/python3 - "$json" "$load" "${#runs[@]}" "${runs[@]}" "${peers[@]}" <<'PY'
+import datetime, json, os, platform, sys
+target, load, n = sys.argv[1], int(sys.argv[2]), int(sys.argv[3])
+runs = [json.load(open(p)) for p in sys.argv[4:4 + n] if os.path.exists(p)]
+peers = []
+for spec in sys.argv[4 + n:]:
+    bag, kind, path = spec.split(":", 2)
+    d = json.load(open(path))
+    peers.append({"method": f"open3d_rgbd_odometry_{'same_frames' if kind == 'live' else 'every_frame_offline'}",
+                  "bag": bag, "frames": d["poses"], "rmse_m": d["ate_rmse_m"], "worst_m": d["max_translation_error_m"],
+                  "worst_deg": d["max_rotation_error_deg"], "tracker_ms_median": 1000 * d["median_time_s"]})
+names = ["method", "bag", "frames", "synchronised", "tracked", "dropped", "lost", "relocalised", "latency_median_ms",
+         "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg"]
+def cell(v, digits):
+    return "-" if v is None else (f"{v:.{digits}f}" if isinstance(v, float) else str(v))
+print(f"replay at 1x through the node, {os.cpu_count()} cores, --load {load}")
+print(f"{'method':<10}{'bag':<34}{'frames':>7}{'sync':>6}{'track':>6}{'drop':>6}{'lost':>6}{'reloc':>6}"
+      f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}")
+for r in runs:
+    print(f"{r['method']:<10}{r['bag']:<34}{r['frames']:>7}{r['synchronised']:>6}{r['tracked']:>6}{r['dropped']:>6}"
+          f"{r['lost']:>6}{r['relocalised']:>6}{cell(r['latency_median_ms'], 0):>8}{cell(r['latency_p95_ms'], 0):>6}"
+          f"{cell(r['tracker_ms_median'], 1):>7}{cell(r['rmse_m'], 3):>8}{cell(r['worst_m'], 3):>8}"
+          f"{cell(r['worst_deg'], 1):>6}{cell(r['recovery_s_max'], 2):>8}")
+for p in peers:
+    print(f"{p['method']:<44} {p['bag']:<8}{p['frames']:>7} poses, RMSE {p['rmse_m']:.3f} m, worst {p['worst_m']:.3f} m"
+          f" / {p['worst_deg']:.1f} deg, {p['tracker_ms_median']:.0f} ms per frame")
+if target:
+    with open(target, "w") as f:
+        json.dump({"date": datetime.date.today().isoformat(), "machine": f"{platform.node()}, {os.cpu_count()} cores",
+                   "load": load, "runs": [{k: r.get(k) for k in names} | {"recovery_s_max": r.get("recovery_s_max"),
+                   "tf_while_lost": r.get("tf_while_lost"), "keyframe_checks": r.get("keyframe_checks"),
+                   "keyframe_disagreements": r.get("keyframe_disagreements")} for r in runs],
+                   "peers": peers}, f, indent=1)
+    print(f"wrote {target}")
 PY

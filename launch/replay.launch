@@ -21,7 +21,7 @@
         args="--topics /$(arg camera)/rgb/image_raw /$(arg camera)/rgb/camera_info
               /$(arg camera)/depth_registered/image_raw -- --clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
-        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)'"/>
+        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --model '$(arg model)'"/>
 
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>

@@ -2,7 +2,12 @@
 """Writes a rosbag from a 7-Scenes-layout folder (default: the shipped frames):
 rgb8 Image, 16UC1 depth Image and CameraInfo at --rate Hz on openni2-style
 topics, and the ground-truth camera pose on /tf as gt_world -> gt_camera (a
-tree of its own, so it never mixes with the node's odom -> camera)."""
+tree of its own, so it never mixes with the node's odom -> camera).
+
+--first/--last pick a range of frame numbers; --cover AT,COUNT,SKIP makes a
+stress bag: from the AT-th frame written, COUNT frames with every depth pixel 0
+(the lens covered; colour and ground truth as recorded), then the recording
+goes on SKIP frames later than where it was covered (the camera moved meanwhile)."""
 import argparse
 import glob
 import os
@@ -80,10 +85,20 @@ def main():
     parser.add_argument("--out", required=True)
     parser.add_argument("--rate", type=float, default=30.0)
     parser.add_argument("--camera", default="camera")
+    parser.add_argument("--first", type=int, default=None, help="first frame number")
+    parser.add_argument("--last", type=int, default=None, help="last frame number")
+    parser.add_argument("--cover", default="", help="AT,COUNT,SKIP: a covered lens, then a jump (see above)")
     args = parser.parse_args()
 
     K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
-    numbers = frame_numbers(args.frames)
+    numbers = [n for n in frame_numbers(args.frames)
+               if (args.first is None or n >= args.first) and (args.last is None or n <= args.last)]
+    covered = set()
+    if args.cover:
+        at, count, skip = (int(v) for v in args.cover.split(","))
+        covered = {numbers[i] for i in range(at, at + count)}
+        # Covered frames keep their own content; after them the camera is SKIP frames on.
+        numbers = numbers[:at + count] + numbers[at + skip:]
     rgb_topic = f"/{args.camera}/rgb/image_raw"
     info_topic = f"/{args.camera}/rgb/camera_info"
     depth_topic = f"/{args.camera}/depth_registered/image_raw"
@@ -94,12 +109,17 @@ def main():
             stamp = stamp_of(index, args.rate)
             rgb = np.asarray(PilImage.open(base + ".color.jpg").convert("RGB"))
             depth = np.asarray(PilImage.open(base + ".depth.png")).astype("<u2")
+            if number in covered:
+                depth = np.zeros_like(depth)
             pose = np.loadtxt(base + ".pose.txt")
             bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
             bag.write(info_topic, info_msg(K, rgb.shape[1], rgb.shape[0], stamp), stamp)
             bag.write(depth_topic, image_msg(depth, "16UC1", stamp), stamp)
             bag.write("/tf", pose_msg(pose, stamp), stamp)
     os.replace(tmp, args.out)
+    if covered:
+        print(f"covered lens (depth 0): frames {min(covered)}-{max(covered)}, then from frame "
+              f"{numbers[numbers.index(max(covered)) + 1]} on")
     print(f"wrote {args.out}: {len(numbers)} frames ({numbers[0]}-{numbers[-1]}) at {args.rate} Hz on "
           f"{rgb_topic}, {info_topic}, {depth_topic}; ground truth on /tf gt_world -> gt_camera")
 

@@ -62,9 +62,36 @@ class Report:
                 seen.add(s.keyframe_id)
                 keyframe_stamps.append((s.keyframe_id, round(s.header.stamp.to_sec(), 4)))
         by_stamp = {e[0]: e for e in errors}
+        recovery = self.recovery_seconds(tracked)
         latencies = np.array([s.latency_seconds for s in tracked if s.success]) if tracked else np.zeros(0)
         last = self.statuses[-1] if self.statuses else None
+        tracker_ms = [1000 * sum(t for n, t in zip(s.stage_names, s.stage_seconds) if n in ("pyramid", "dense_track"))
+                      for s in tracked if "dense_track" in s.stage_names]
+        lost_stamps = {round(s.header.stamp.to_sec(), 4) for s in tracked if not s.success}
+        method = "classical" if self.args.model in ("", "none") else "cmhanet"
+        rmse = float(np.sqrt(np.mean([e[2] ** 2 for e in errors]))) if errors else None
         return {
+            # The names other tools read (issue #12).
+            "method": method,
+            "bag": os.path.basename(self.args.bag),
+            "frames": len(self.truth),
+            "synchronised": last.frames_received if last else 0,
+            "tracked": int(sum(s.success for s in tracked)),
+            "dropped": last.frames_dropped if last else 0,
+            "lost": int(sum(not s.success for s in tracked)),
+            "relocalised": last.relocalisations if last else 0,
+            "latency_median_ms": 1000 * float(np.median(latencies)) if latencies.size else None,
+            "latency_p95_ms": 1000 * float(np.percentile(latencies, 95)) if latencies.size else None,
+            "tracker_ms_median": float(np.median(tracker_ms)) if tracker_ms else None,
+            "rmse_m": rmse,
+            "worst_m": max((e[2] for e in errors), default=None),
+            "worst_deg": max((e[1] for e in errors), default=None),
+            # More detail.
+            "recovery_s_max": max(recovery) if recovery else None,
+            "losses": len(recovery),
+            "tf_while_lost": len(lost_stamps & set(self.estimated)),
+            "keyframe_checks": last.keyframe_checks if last else 0,
+            "keyframe_disagreements": last.keyframe_disagreements if last else 0,
             "frames_in_bag": len(self.truth),
             "frames_received": last.frames_received if last else 0,
             "frames_processed": last.frames_processed if last else 0,
@@ -74,13 +101,32 @@ class Report:
             "lost": int(sum(not s.success for s in tracked)),
             "latency_median_s": float(np.median(latencies)) if latencies.size else None,
             "latency_p95_s": float(np.percentile(latencies, 95)) if latencies.size else None,
-            "ate_rmse_m": float(np.sqrt(np.mean([e[2] ** 2 for e in errors]))) if errors else None,
+            "ate_rmse_m": rmse,
             "max_translation_error_m": max((e[2] for e in errors), default=None),
             "max_rotation_error_deg": max((e[1] for e in errors), default=None),
             "keyframes": [{"id": k, "stamp": s, "rre_deg": by_stamp[s][1], "rte_m": by_stamp[s][2]}
                           for k, s in keyframe_stamps if s in by_stamp],
             "trajectory": [{"stamp": e[0], "rre_deg": e[1], "rte_m": e[2]} for e in errors],
         }
+
+    @staticmethod
+    def recovery_seconds(statuses):
+        """Per loss: seconds from the first lost frame that had depth to look at
+        (not a covered lens) to the next tracked frame; 0 when tracking came back
+        as soon as the view did. A loss still open at the end counts to the last frame."""
+        out, start, open_loss = [], None, False
+        for s in statuses:
+            stamp = s.header.stamp.to_sec()
+            if not s.success:
+                open_loss = True
+                if start is None and "no valid pixel" not in s.message:
+                    start = stamp
+            elif open_loss:
+                out.append(stamp - start if start is not None else 0.0)
+                start, open_loss = None, False
+        if open_loss and statuses:
+            out.append(statuses[-1].header.stamp.to_sec() - start if start is not None else float("inf"))
+        return out
 
     def plot(self, path):
         import matplotlib
@@ -113,6 +159,8 @@ def main():
     parser.add_argument("--png", default="")
     parser.add_argument("--json", default="")
     parser.add_argument("--idle", type=float, default=5.0)
+    parser.add_argument("--bag", default="")
+    parser.add_argument("--model", default="", help="the node's model argument (none or empty = classical)")
     parser.add_argument("--timeout", type=float, default=600.0)
     args = parser.parse_args(rospy.myargv()[1:])
     rospy.init_node("replay_report")
@@ -128,7 +176,8 @@ def main():
               f"translation {k['rte_m']:.3f} m")
     print(f"\nSummary: {result['frames_in_bag']} frames in the bag, {result['frames_received']} synchronised, "
           f"{result['frames_processed']} processed, {result['frames_dropped']} dropped by the newest-frame policy, "
-          f"{result['frames_rejected']} rejected; {result['tracked']} tracked, {result['lost']} lost")
+          f"{result['frames_rejected']} rejected; {result['tracked']} tracked, {result['lost']} lost, "
+          f"{result['relocalised']} relocalised")
     if result["latency_median_s"] is not None:
         print(f"stamp-to-tf latency: median {1000 * result['latency_median_s']:.0f} ms, "
               f"p95 {1000 * result['latency_p95_s']:.0f} ms")
