@@ -23,7 +23,7 @@ icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this dista
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
 depth_min: 0.1             # m, nearer depth is invalid
 depth_max: 4.0             # m, farther depth is invalid
-threads: 2                 # OpenMP threads of the worker
+threads: 1                 # threads of the global front end (libtorch, OpenMP); the frame-rate tracker has a core of its own
 # The success test, the same for both front ends (chosen on the training scenes by bench/fit_success.py):
 min_inliers: 20            # success needs this many matches within the inlier threshold ...
 min_inlier_ratio: 0.05     # ... this fraction of the matches as inliers ...

@@ -15,8 +15,12 @@
   <arg name="node_name" default="cmhanet"/>
   <arg name="output" default="screen" doc="screen or log"/>
 
+  <!-- OpenMP threads sleep when idle instead of spinning: the tracker and the
+       global front end share the cores with each other and with the driver. -->
   <node unless="$(arg external_manager)" pkg="nodelet" type="nodelet" name="$(arg manager)" args="manager"
-        output="$(arg output)"/>
+        output="$(arg output)">
+    <env name="OMP_WAIT_POLICY" value="PASSIVE"/>
+  </node>
 
   <node pkg="nodelet" type="nodelet" name="$(arg node_name)"
         args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="$(arg output)">

@@ -270,7 +270,12 @@ void RegistrationNodelet::process(const Pending& pending) {
     if (update.request) {
       {
         std::lock_guard<std::mutex> lock(global_mutex_);
-        global_queue_.push_back(std::move(*update.request));
+        // A relocalisation goes first: no pose is published until it is answered,
+        // while a keyframe check only confirms poses already out.
+        if (update.request->kind == GlobalRequest::Kind::Relocalise)
+          global_queue_.push_front(std::move(*update.request));
+        else
+          global_queue_.push_back(std::move(*update.request));
       }
       global_cv_.notify_one();
     }
