@@ -5,6 +5,7 @@
 # to Open3D's RGB-D odometry on the same frames (those the node tracked live,
 # and every frame offline).
 #   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress"]
+#                         [--no-peers]
 # Bags: shipped = test/data (redkitchen 100-179); val = redkitchen 700-999 and
 # stress = the same with the lens covered for 20 frames, then 40 frames on (both
 # built here from ../shared/data by scripts/make_bag.py, not shipped).
@@ -13,13 +14,14 @@ set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 out="$root/bench/results"
-json="" load=0 methods="cmhanet classical" bags="shipped val stress"
+json="" load=0 methods="cmhanet classical" bags="shipped val stress" peers_too=1
 while [ $# -gt 0 ]; do
   case "$1" in
     --json) json=$2; shift 2 ;;
     --load) load=$2; shift 2 ;;
     --methods) methods=$2; shift 2 ;;
     --bags) bags=$2; shift 2 ;;
+    --no-peers) peers_too=0; shift ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -72,7 +74,7 @@ busy=()
 # Open3D on the shipped and val frames: the frames the first method tracked live, and every frame.
 peers=()
 for b in $bags; do
-  [ "$b" = stress ] && continue
+  [ "$b" = stress ] || [ "$peers_too" = 0 ] && continue
   first_method=${methods%% *}
   numbers=$(/usr/bin/python3 -c "
 import json; d = json.load(open('$out/replay-$b-$first_method.json'))
