@@ -9,7 +9,7 @@ endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
 
 set(CMHANET_ROS_DEPS roscpp nodelet pluginlib message_filters tf2_ros cv_bridge sensor_msgs nav_msgs
-    visualization_msgs std_srvs diagnostic_updater pcl_conversions)
+    visualization_msgs std_srvs diagnostic_updater pcl_conversions tf2_eigen)
 find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs ${CMHANET_ROS_DEPS})
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
@@ -17,7 +17,7 @@ find_package(PCL REQUIRED COMPONENTS common features io search kdtree)
 find_package(OpenMP REQUIRED)
 
 add_message_files(FILES Correspondence.msg CorrespondenceArray.msg RegistrationStatus.msg)
-add_service_files(FILES AddKeyframe.srv Register.srv)
+add_service_files(FILES AddKeyframe.srv Register.srv ResetPose.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
@@ -68,6 +68,7 @@ add_library(cmhanet_ros_layer
   src/ros/frame_odometry.cpp
   src/ros/keyframe_registration.cpp
   src/ros/pose_uncertainty.cpp
+  src/ros/base_frame.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
   src/ros/input_monitor.cpp

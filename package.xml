@@ -23,6 +23,7 @@
   <depend>pluginlib</depend>
   <depend>message_filters</depend>
   <depend>tf2_ros</depend>
+  <depend>tf2_eigen</depend>
   <depend>cv_bridge</depend>
   <depend>sensor_msgs</depend>
   <depend>nav_msgs</depend>

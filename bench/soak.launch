@@ -7,6 +7,7 @@
   <node pkg="nodelet" type="nodelet" name="soak_manager" args="manager"/>
   <node pkg="nodelet" type="nodelet" name="cmhanet" args="load cmhanet_ros/RegistrationNodelet soak_manager">
     <rosparam command="load" file="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+    <param name="frame_id" value=""/>  <!-- a bare camera: the bag has no base frame -->
     <param name="model" value="$(arg model)"/>
     <param name="max_keyframes" value="100"/>
     <remap from="rgb/image" to="/camera/rgb/image_raw"/>

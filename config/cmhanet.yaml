@@ -2,8 +2,12 @@
 
 # --- frames and tf (REP 105) ---
 odom_frame_id: odom        # parent frame of the published tf and of ~aligned_cloud / markers
-frame_id: ""               # child frame; "" = the colour image's frame (no base extrinsic is applied)
+frame_id: base_link        # the moving frame: odom -> frame_id is published; base <- camera comes from tf at
+                           # each image stamp. "" = the colour image's frame (a bare camera, no tf lookup)
+wait_for_transform_duration: 0.2  # s to wait for frame_id <- camera on tf before a frame is refused
 publish_tf: true           # publish tf odom_frame_id -> frame_id for every tracked frame
+publish_null_when_lost: false  # true: an all-zero odom message for each LOST frame (as rtabmap)
+initial_pose: ""           # "x y z roll pitch yaw" (m, rad): the base in odom at the origin; "" = identity
 
 # --- inputs (rtabmap_ros names) ---
 subscribe_cloud: false     # true: organized `cloud` (PointCloud2) instead of `depth/image`

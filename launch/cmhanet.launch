@@ -11,6 +11,7 @@
   <arg name="external_manager" default="false" doc="true: use a running manager (e.g. the driver's)"/>
   <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="CMHANet TorchScript file (the shipped one); model:=none = classical FPFH"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+  <arg name="frame_id" default="base_link" doc="the moving frame (REP 105); base_link needs base_link -> camera on tf; a camera frame (e.g. camera_link) for a hand-held camera"/>
   <arg name="rviz" default="false"/>
   <arg name="node_name" default="cmhanet"/>
   <arg name="output" default="screen" doc="screen or log"/>
@@ -26,6 +27,7 @@
         args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="$(arg output)">
     <rosparam command="load" file="$(arg config)"/>
     <param name="model" value="$(arg model)"/>
+    <param name="frame_id" value="$(arg frame_id)"/>
     <param name="subscribe_cloud" value="$(arg subscribe_cloud)"/>
     <remap from="rgb/image" to="$(arg rgb_topic)"/>
     <remap from="rgb/camera_info" to="$(arg camera_info_topic)"/>

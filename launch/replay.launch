@@ -8,6 +8,7 @@
   <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="the shipped network; model:=none = classical"/>
   <arg name="rviz" default="false"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+  <arg name="frame_id" default="" doc="empty: the bag's camera frame (bags of a bare camera have no base_link)"/>
   <arg name="report" default="false" doc="print errors against the bag's ground truth, then shut down"/>
   <arg name="report_png" default=""/>
   <arg name="report_json" default=""/>
@@ -26,6 +27,7 @@
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>
     <arg name="model" value="$(arg model)"/>
+    <arg name="frame_id" value="$(arg frame_id)"/>
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="config" value="$(arg config)"/>
     <arg name="output" value="$(arg output)"/>

@@ -62,6 +62,7 @@ struct OdometryUpdate {
   TrackingState state = TrackingState::Initializing;
   bool success = false;
   bool new_keyframe = false;
+  bool origin = false;     ///< the first frame after a start or reset: the odometry origin
   bool recovered = false;  ///< tracked again after LOST (by the tracker or after a relocalisation)
   int keyframe_id = -1;    ///< the keyframe the frame was tracked against
   std::string message;     ///< why tracking failed, or what happened

@@ -2,6 +2,7 @@
 // Every parameter of the registration nodelet (documented in config/cmhanet.yaml).
 #include <ros/node_handle.h>
 
+#include <Eigen/Core>
 #include <string>
 
 #include "cmhanet/registration.hpp"
@@ -11,7 +12,10 @@
 namespace cmhanet_ros {
 
 struct NodeOptions {
-  std::string frame_id;  ///< child frame of odom; "" = the colour image's frame
+  std::string frame_id = "base_link";  ///< the moving frame (REP 105); "" = the colour image's frame (a bare camera)
+  double wait_for_transform_duration = 0.2;  ///< s to wait for base <- camera on tf
+  bool publish_null_when_lost = false;       ///< an all-zero odom message for each lost frame (rtabmap)
+  Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
   std::string odom_frame_id = "odom";
   bool publish_tf = true;
   bool subscribe_cloud = false;  ///< organized `cloud` instead of `depth/image`

@@ -8,6 +8,7 @@
 #include <cmhanet_ros/AddKeyframe.h>
 #include <cmhanet_ros/Register.h>
 #include <cmhanet_ros/RegistrationStatus.h>
+#include <cmhanet_ros/ResetPose.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
@@ -19,9 +20,13 @@
 #include <sensor_msgs/CameraInfo.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_srvs/Empty.h>
 #include <std_srvs/Trigger.h>
+#include <tf2_ros/buffer.h>
 #include <tf2_ros/transform_broadcaster.h>
+#include <tf2_ros/transform_listener.h>
 
+#include <atomic>
 #include <condition_variable>
 #include <deque>
 #include <memory>
@@ -30,6 +35,7 @@
 #include <thread>
 
 #include "cmhanet/registration.hpp"
+#include "cmhanet_ros/base_frame.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
@@ -57,7 +63,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   struct Pending {
     std::shared_ptr<const cmhanet::RgbdFrame> frame;
     ros::Time stamp;
-    std::string frame_id;
+    std::string frame_id;      ///< the moving frame published under odom
+    std::string camera_frame;  ///< the colour image's frame
   };
 
   void onInit() override;
@@ -73,7 +80,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
 
   void workerLoop();
   void process(const Pending& pending);
-  void publishUpdate(const Pending& pending, const OdometryUpdate& update);
+  void publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base);
   void globalLoop();
   void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
   void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
@@ -83,6 +90,12 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool addKeyframe(AddKeyframe::Request& req, AddKeyframe::Response& res);
   bool registerKeyframes(Register::Request& req, Register::Response& res);
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
+  bool resetToPose(ResetPose::Request& req, ResetPose::Response& res);
+  bool pause(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
+  bool resume(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
+  /// base <- camera at the frame's stamp from tf; nullopt (and a status) when tf has none.
+  std::optional<Eigen::Matrix4d> baseFromCamera(const Pending& pending);
+  void resetOdometry(const std::optional<Eigen::Matrix4d>& initial_pose);
   void onWatchdog(const ros::WallTimerEvent& event);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
 
@@ -107,6 +120,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::unique_ptr<cmhanet::Registrar> registrar_;
   std::unique_ptr<KeyframeStore> store_;
   std::unique_ptr<FrameOdometry> odometry_;
+  BaseFrameOdometry base_odometry_;  // the worker's, guarded by tracker_mutex_
+  std::atomic<bool> paused_{false};
   std::mutex tracker_mutex_;  // worker vs reset service
   std::unique_ptr<KeyframeRegistration> keyframe_registration_;
 
@@ -138,11 +153,13 @@ class RegistrationNodelet : public nodelet::Nodelet {
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
+  std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
+  std::unique_ptr<tf2_ros::TransformListener> tf_listener_;
 
   // Services on one queue and thread; the watchdog and diagnostics on another.
   ros::CallbackQueue request_queue_, service_queue_;
   std::unique_ptr<ros::AsyncSpinner> request_spinner_, service_spinner_;
-  ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_;
+  ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_, reset_to_pose_srv_, pause_srv_, resume_srv_;
   ros::WallTimer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
 };

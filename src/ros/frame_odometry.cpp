@@ -124,7 +124,7 @@ void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, 
   last_tracked_ = std::make_pair(stamp, keyframe_.T_odom);
   state_ = TrackingState::Tracking;
   update.state = state_;
-  update.success = update.new_keyframe = true;
+  update.success = update.new_keyframe = update.origin = true;
   update.keyframe_id = keyframe_.id;
   update.message = "first frame: odometry origin";
   update.dense.success = true;

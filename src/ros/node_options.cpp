@@ -1,6 +1,10 @@
 #include "cmhanet_ros/node_options.hpp"
 
+#include <cmath>
+#include <sstream>
+
 #include "cmhanet/errors.hpp"
+#include "cmhanet_ros/base_frame.hpp"
 
 namespace cmhanet_ros {
 
@@ -8,6 +12,19 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   NodeOptions o;
   pnh.param("frame_id", o.frame_id, o.frame_id);
   pnh.param("odom_frame_id", o.odom_frame_id, o.odom_frame_id);
+  pnh.param("wait_for_transform_duration", o.wait_for_transform_duration, o.wait_for_transform_duration);
+  pnh.param("publish_null_when_lost", o.publish_null_when_lost, o.publish_null_when_lost);
+  std::string initial_pose;
+  pnh.param("initial_pose", initial_pose, initial_pose);
+  if (!initial_pose.empty()) {
+    std::istringstream in(initial_pose);
+    double v[6];
+    for (double& x : v)
+      if (!(in >> x) || !std::isfinite(x))
+        throw cmhanet::InputError("initial_pose",
+                                  "expected \"x y z roll pitch yaw\" (m, rad), got '" + initial_pose + "'");
+    o.initial_pose = poseFromXyzRpy(v[0], v[1], v[2], v[3], v[4], v[5]);
+  }
   pnh.param("publish_tf", o.publish_tf, o.publish_tf);
   pnh.param("subscribe_cloud", o.subscribe_cloud, o.subscribe_cloud);
   pnh.param("approx_sync", o.approx_sync, o.approx_sync);

@@ -2,6 +2,7 @@
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <tf2_eigen/tf2_eigen.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <boost/bind/bind.hpp>
@@ -48,6 +49,9 @@ RegistrationNodelet::~RegistrationNodelet() {
   add_keyframe_srv_.shutdown();
   register_srv_.shutdown();
   reset_srv_.shutdown();
+  reset_to_pose_srv_.shutdown();
+  pause_srv_.shutdown();
+  resume_srv_.shutdown();
   {
     std::lock_guard<std::mutex> lock(pending_mutex_);
     stopping_ = true;
@@ -90,6 +94,9 @@ void RegistrationNodelet::onInit() {
   markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("correspondence_markers", 2);
   cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("aligned_cloud", 2);
   tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
+  tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
+  tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
+  base_odometry_.setInitialPose(options_.initial_pose);
 
   worker_ = std::thread(&RegistrationNodelet::workerLoop, this);
   global_worker_ = std::thread(&RegistrationNodelet::globalLoop, this);
@@ -107,6 +114,9 @@ void RegistrationNodelet::onInit() {
   add_keyframe_srv_ = request_nh.advertiseService("add_keyframe", &RegistrationNodelet::addKeyframe, this);
   register_srv_ = request_nh.advertiseService("register", &RegistrationNodelet::registerKeyframes, this);
   reset_srv_ = request_nh.advertiseService("reset", &RegistrationNodelet::reset, this);
+  reset_to_pose_srv_ = request_nh.advertiseService("reset_to_pose", &RegistrationNodelet::resetToPose, this);
+  pause_srv_ = request_nh.advertiseService("pause", &RegistrationNodelet::pause, this);
+  resume_srv_ = request_nh.advertiseService("resume", &RegistrationNodelet::resume, this);
   request_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &request_queue_);
   request_spinner_->start();
   ros::NodeHandle service_nh(pnh);
@@ -199,7 +209,9 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   }
   Pending pending;
   pending.stamp = rgb_header.stamp;
-  pending.frame_id = options_.frame_id.empty() ? rgb_header.frame_id : options_.frame_id;
+  // An image without a frame id is taken to be in frame_id (no extrinsic).
+  pending.camera_frame = rgb_header.frame_id.empty() ? options_.frame_id : rgb_header.frame_id;
+  pending.frame_id = options_.frame_id.empty() ? pending.camera_frame : options_.frame_id;
   if (pending.frame_id.empty()) {
     NODELET_WARN_ONCE("frames have an empty frame_id and the frame_id parameter is empty: they are refused");
     publishFailure(rgb_header.stamp,
@@ -256,16 +268,37 @@ void RegistrationNodelet::workerLoop() {
       pending = std::move(*pending_);
       pending_.reset();
     }
-    process(pending);
+    if (!paused_) process(pending);
+  }
+}
+
+std::optional<Eigen::Matrix4d> RegistrationNodelet::baseFromCamera(const Pending& pending) {
+  if (pending.frame_id == pending.camera_frame) return Eigen::Matrix4d::Identity();
+  try {
+    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
+        pending.frame_id, pending.camera_frame, pending.stamp, ros::Duration(options_.wait_for_transform_duration));
+    return tf2::transformToEigen(t).matrix();
+  } catch (const tf2::TransformException& e) {
+    const std::string why = "cannot place the camera '" + pending.camera_frame + "' on frame_id '" + pending.frame_id +
+                            "' (" + e.what() +
+                            "): publish that transform on tf (robot_state_publisher, static_transform_publisher) "
+                            "or set frame_id to the camera's frame, or to \"\" for a bare camera";
+    NODELET_WARN_THROTTLE(5.0, "%s", why.c_str());
+    publishFailure(pending.stamp, why, false);
+    return std::nullopt;
   }
 }
 
 void RegistrationNodelet::process(const Pending& pending) {
   try {
+    const std::optional<Eigen::Matrix4d> T_base_camera = baseFromCamera(pending);
+    if (!T_base_camera) return;
     OdometryUpdate update;
+    BasePose base;
     {
       std::lock_guard<std::mutex> lock(tracker_mutex_);
       update = odometry_->track(pending.frame, pending.stamp.toSec(), pending.frame_id);
+      base = base_odometry_.toBase(update, *T_base_camera);
     }
     if (update.request) {
       {
@@ -279,7 +312,7 @@ void RegistrationNodelet::process(const Pending& pending) {
       }
       global_cv_.notify_one();
     }
-    publishUpdate(pending, update);
+    publishUpdate(pending, update, base);
   } catch (const cmhanet::InputError& e) {
     NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
     publishFailure(pending.stamp, e.what(), true);
@@ -289,14 +322,21 @@ void RegistrationNodelet::process(const Pending& pending) {
   }
 }
 
-void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUpdate& update) {
+void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base) {
   const cmhanet::DenseTrackResult& r = update.dense;
+  if (!update.success && options_.publish_null_when_lost) {
+    nav_msgs::Odometry null;  // all zeros, the quaternion too: "no pose" for rtabmap-style consumers
+    null.header.stamp = pending.stamp;
+    null.header.frame_id = options_.odom_frame_id;
+    null.child_frame_id = pending.frame_id;
+    odom_pub_.publish(null);
+  }
   if (update.success) {
     geometry_msgs::TransformStamped tf;
     tf.header.stamp = pending.stamp;
     tf.header.frame_id = options_.odom_frame_id;
     tf.child_frame_id = pending.frame_id;
-    tf.transform = toTransformMsg(update.T_odom_frame);
+    tf.transform = toTransformMsg(base.T_odom_base);
     if (options_.publish_tf) tf_broadcaster_->sendTransform(tf);
 
     nav_msgs::Odometry odom;
@@ -306,12 +346,12 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
     odom.pose.pose.position.y = tf.transform.translation.y;
     odom.pose.pose.position.z = tf.transform.translation.z;
     odom.pose.pose.orientation = tf.transform.rotation;
-    for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = update.covariance(k / 6, k % 6);
-    if (update.twist) {
-      const auto& v = *update.twist;
+    for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = base.covariance(k / 6, k % 6);
+    if (base.twist) {
+      const auto& v = *base.twist;
       odom.twist.twist.linear.x = v(0), odom.twist.twist.linear.y = v(1), odom.twist.twist.linear.z = v(2);
       odom.twist.twist.angular.x = v(3), odom.twist.twist.angular.y = v(4), odom.twist.twist.angular.z = v(5);
-      for (int k = 0; k < 36; ++k) odom.twist.covariance[k] = update.twist_covariance(k / 6, k % 6);
+      for (int k = 0; k < 36; ++k) odom.twist.covariance[k] = base.twist_covariance(k / 6, k % 6);
     } else {
       odom.twist.covariance[0] = -1.0;  // first frame after a start or a loss: no motion known yet
     }
@@ -352,7 +392,7 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
   }
   status_pub_.publish(status);
   if (update.success && cloud_pub_.getNumSubscribers() > 0 && update.pyramid && update.pyramid->size() > 1)
-    cloud_pub_.publish(toCloudMsg(cmhanet::vertexCloud((*update.pyramid)[1]), update.T_odom_frame,
+    cloud_pub_.publish(toCloudMsg(cmhanet::vertexCloud((*update.pyramid)[1]), base.T_odom_camera,
                                   options_.odom_frame_id, pending.stamp));
 }
 
@@ -417,8 +457,14 @@ void RegistrationNodelet::publishCheck(const GlobalRequest& request, const Keyfr
   if (check.registered && markers_pub_.getNumSubscribers() > 0) {
     const Eigen::Vector3d offset(options_.marker_target_offset[0], options_.marker_target_offset[1],
                                  options_.marker_target_offset[2]);
-    markers_pub_.publish(toCorrespondenceMarkers(r, check.T_odom_keyframe, check.T_odom_previous,
-                                                 options_.odom_frame_id, stamp, offset));
+    Eigen::Matrix4d T_odom_first_camera;
+    {
+      std::lock_guard<std::mutex> lock(tracker_mutex_);
+      T_odom_first_camera = base_odometry_.odomFromFirstCamera();
+    }
+    markers_pub_.publish(toCorrespondenceMarkers(r, T_odom_first_camera * check.T_odom_keyframe,
+                                                 T_odom_first_camera * check.T_odom_previous, options_.odom_frame_id,
+                                                 stamp, offset));
   }
 }
 
@@ -538,24 +584,52 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
   return true;
 }
 
-bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& initial_pose) {
   {
     std::lock_guard<std::mutex> lock(tracker_mutex_);
     odometry_->reset();
     store_->clear();
+    if (initial_pose) base_odometry_.setInitialPose(*initial_pose);
   }
   {
     std::lock_guard<std::mutex> lock(global_mutex_);
     global_queue_.clear();
   }
   stamps_.reset();
-  {
-    std::lock_guard<std::mutex> lock(stats_mutex_);
-    last_state_ = TrackingState::Initializing;
-    last_keyframe_id_ = 0;
-  }
+  std::lock_guard<std::mutex> lock(stats_mutex_);
+  last_state_ = TrackingState::Initializing;
+  last_keyframe_id_ = 0;
+}
+
+bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
+  resetOdometry(std::nullopt);
   res.success = true;
   res.message = "keyframes cleared; the next frame is the new odometry origin";
+  return true;
+}
+
+bool RegistrationNodelet::resetToPose(ResetPose::Request& req, ResetPose::Response& res) {
+  for (const double v : {req.x, req.y, req.z, req.roll, req.pitch, req.yaw})
+    if (!std::isfinite(v)) {
+      res.success = false;
+      res.message = "the pose holds a NaN or infinite value";
+      return true;
+    }
+  resetOdometry(poseFromXyzRpy(req.x, req.y, req.z, req.roll, req.pitch, req.yaw));
+  res.success = true;
+  res.message = "keyframes cleared; the next frame is the new origin, with " + options_.frame_id + " at the given pose";
+  return true;
+}
+
+bool RegistrationNodelet::pause(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+  paused_ = true;
+  NODELET_INFO("paused: frames are not tracked until ~resume");
+  return true;
+}
+
+bool RegistrationNodelet::resume(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+  paused_ = false;
+  NODELET_INFO("resumed");
   return true;
 }
 

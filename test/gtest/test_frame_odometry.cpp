@@ -4,6 +4,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet_ros/base_frame.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
@@ -188,4 +189,38 @@ TEST(KeyframeStore, EvictsOldestAndKeepsIds) {
   store.clear();
   EXPECT_EQ(store.size(), 0u);
   EXPECT_FALSE(store.get(b));
+}
+
+TEST(BaseFrameOdometry, MovesCameraMotionOntoTheBase) {
+  // base_link <- optical: optical z (forward) is base x, optical y (down) is -base z.
+  Eigen::Matrix4d T_base_camera = Eigen::Matrix4d::Identity();
+  T_base_camera.topLeftCorner<3, 3>() << 0, 0, 1, -1, 0, 0, 0, -1, 0;
+  T_base_camera.topRightCorner<3, 1>() << 0.1, 0.0, 0.5;
+  BaseFrameOdometry base;
+  base.setInitialPose(poseFromXyzRpy(1.0, 2.0, 0.0, 0.0, 0.0, M_PI / 2));
+  OdometryUpdate first;
+  first.origin = first.success = true;
+  EXPECT_TRUE(base.toBase(first, T_base_camera).T_odom_base.isApprox(poseFromXyzRpy(1.0, 2.0, 0.0, 0, 0, M_PI / 2)));
+
+  // The camera moves 0.2 m along its optical axis: the base moves 0.2 m forward,
+  // which the initial yaw of 90 deg turns into +y in odom.
+  OdometryUpdate moved;
+  moved.success = true;
+  moved.T_odom_frame.topRightCorner<3, 1>() << 0.0, 0.0, 0.2;
+  moved.covariance = Covariance6::Identity() * 1e-4;
+  moved.twist = Eigen::Matrix<double, 6, 1>();
+  *moved.twist << 0.0, 0.0, 0.5, 0.0, 0.0, 0.0;  // 0.5 m/s along optical z
+  const BasePose pose = base.toBase(moved, T_base_camera);
+  EXPECT_NEAR(pose.T_odom_base(0, 3), 1.0, 1e-9);
+  EXPECT_NEAR(pose.T_odom_base(1, 3), 2.2, 1e-9);
+  EXPECT_NEAR(pose.T_odom_base(2, 3), 0.0, 1e-9);
+  ASSERT_TRUE(pose.twist);
+  EXPECT_NEAR((*pose.twist)(0), 0.5, 1e-9);  // forward in the base frame
+  EXPECT_NEAR(pose.twist->tail<3>().norm(), 0.0, 1e-9);
+  // Rotation variance is kept under the change of axes; the position's grows by the
+  // lever arm of that rotation about the odom origin (the camera starts 2.2 m from it).
+  const double rotation = pose.covariance.bottomRightCorner<3, 3>().trace();
+  const double position = pose.covariance.topLeftCorner<3, 3>().trace();
+  EXPECT_NEAR(rotation, 3e-4, 1e-12);
+  EXPECT_GT(position, 3e-4);
 }

@@ -15,6 +15,9 @@ import yaml
 import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
+import tf2_ros
+from geometry_msgs.msg import Transform, TransformStamped
+from nav_msgs.msg import Odometry
 from sensor_msgs.msg import Image
 from tf2_msgs.msg import TFMessage
 
@@ -22,6 +25,9 @@ sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."
 from trajectory import errors_against_truth, matrix, rotation_deg  # noqa: E402
 
 CAMERA = "camera_rgb_optical_frame"
+BASE = "base_link"
+# base_link <- camera, as static_base_to_camera() publishes it.
+T_BASE_CAMERA = np.array([[0.0, 0.0, 1.0, 0.1], [-1.0, 0.0, 0.0, 0.0], [0.0, -1.0, 0.0, 0.5], [0.0, 0.0, 0.0, 1.0]])
 # Registration of the shipped pairs (make demo: cmhanet_bench on test/data/pairs.txt)
 # has a median error of 0.5 deg / 1.3 cm, 1-3 cm / 1-2.5 deg at 10-40 frame gaps and
 # at most 2.6 deg / 6.8 cm at 60; Open3D's ICP lands on the same poses (bench/peers.py),
@@ -35,6 +41,16 @@ BAG_START, BAG_RATE = 1000.0, 30.0
 KEYFRAME_INDICES = (60, 68)
 MAX_ROTATION_DEG = 4.0
 RVIZ_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "rviz", "cmhanet.rviz")
+
+
+def static_base_to_camera():
+    """The robot's base_link carries the camera 0.1 m forward and 0.5 m up, its
+    optical axis along base x (the usual optical rotation): T_BASE_CAMERA."""
+    t = TransformStamped()
+    t.header.frame_id, t.child_frame_id = BASE, CAMERA
+    t.transform.translation.x, t.transform.translation.z = 0.1, 0.5
+    t.transform.rotation.x, t.transform.rotation.y, t.transform.rotation.z, t.transform.rotation.w = -0.5, 0.5, -0.5, 0.5
+    return t
 
 
 def rviz_displays(path):
@@ -53,12 +69,17 @@ class Replay(unittest.TestCase):
     @classmethod
     def setUpClass(cls):
         rospy.init_node("test_replay")
+        cls.static_tf = tf2_ros.StaticTransformBroadcaster()
+        cls.static_tf.sendTransform(static_base_to_camera())
         cls.lock = threading.Lock()
-        cls.odom, cls.odom_cloud, cls.truth = {}, {}, {}
+        cls.odom, cls.odom_cloud, cls.truth, cls.truth_base = {}, {}, {}, {}
+        cls.odom_msgs = []
         cls.status, cls.status_cloud = [], []
         cls.last_image = None
         rospy.Subscriber("/tf", TFMessage, cls.on_tf, queue_size=100)
         rospy.Subscriber("/cmhanet/status", RegistrationStatus, lambda m: cls.status.append(m), queue_size=100)
+        rospy.Subscriber("/odom", Odometry, lambda m: cls.odom_msgs.append(m), queue_size=100)
+        rospy.Subscriber("/odom_cloud", Odometry, cls.on_odom_cloud, queue_size=100)
         rospy.Subscriber("/cmhanet_cloud/status", RegistrationStatus, lambda m: cls.status_cloud.append(m),
                          queue_size=100)
         rospy.Subscriber("/camera/rgb/image_raw", Image, cls.on_image, queue_size=1)
@@ -74,12 +95,17 @@ class Replay(unittest.TestCase):
         with cls.lock:
             for t in msg.transforms:
                 stamp = round(t.header.stamp.to_sec(), 4)
-                if t.header.frame_id == "odom" and t.child_frame_id == CAMERA:
+                if t.header.frame_id == "odom" and t.child_frame_id == BASE:
                     cls.odom[stamp] = matrix(t.transform)
-                elif t.header.frame_id == "odom_cloud" and t.child_frame_id == "camera_cloud":
-                    cls.odom_cloud[stamp] = matrix(t.transform)
                 elif t.header.frame_id == "gt_world":
-                    cls.truth[stamp] = matrix(t.transform)
+                    cls.truth[stamp] = matrix(t.transform)  # world <- camera
+                    cls.truth_base[stamp] = cls.truth[stamp] @ np.linalg.inv(T_BASE_CAMERA)  # world <- base
+
+    @classmethod
+    def on_odom_cloud(cls, msg):
+        with cls.lock:
+            cls.odom_cloud[round(msg.header.stamp.to_sec(), 4)] = matrix(
+                Transform(msg.pose.pose.position, msg.pose.pose.orientation))
 
     @classmethod
     def on_image(cls, msg):
@@ -113,7 +139,8 @@ class Replay(unittest.TestCase):
         self.assertGreaterEqual(sum(s.success for s in self.status), 5)
 
     def test_b_trajectory_error_within_tolerance(self):
-        errors = errors_against_truth(self.odom, self.truth)
+        # REP 105: odom -> base_link, checked against the ground truth in base axes.
+        errors = errors_against_truth(self.odom, self.truth_base)
         self.assertGreaterEqual(len(errors), 5)
         worst_rot = max(e[1] for e in errors)
         worst_trans = max(e[2] for e in errors)
@@ -124,6 +151,22 @@ class Replay(unittest.TestCase):
         path = max(np.linalg.norm((np.linalg.inv(self.truth[min(self.odom)]) @ self.truth[s])[:3, 3])
                    for s in self.odom)
         self.assertGreater(path, 0.05)
+        # odom is where the base was at the first frame (z up for this base), not the optical frame.
+        first = self.odom[min(self.odom)]
+        self.assertLess(np.abs(first - np.eye(4)).max(), 1e-6)
+
+    def test_b2_odometry_covariance_grows_and_twist_is_estimated(self):
+        msgs = [m for m in self.odom_msgs if m.header.stamp.to_sec() > 0]
+        self.assertGreaterEqual(len(msgs), 10)
+        self.assertTrue(all(m.child_frame_id == BASE and m.header.frame_id == "odom" for m in msgs))
+        variance = [m.pose.covariance[0] + m.pose.covariance[7] + m.pose.covariance[14] for m in msgs]
+        self.assertGreater(variance[-1], variance[1])  # accumulated along the keyframe chain
+        with_twist = [m for m in msgs if m.twist.covariance[0] > 0]
+        self.assertGreaterEqual(len(with_twist), len(msgs) // 2)
+        speeds = [np.linalg.norm([m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z])
+                  for m in with_twist]
+        self.assertGreater(max(speeds), 0.01)  # the camera moves ...
+        self.assertLess(max(speeds), 2.0)  # ... at hand-held speed
 
     def test_c_register_between_keyframes(self):
         first, second = self.keyframes
@@ -147,7 +190,7 @@ class Replay(unittest.TestCase):
     def test_d_cloud_input_from_a_nodelet_in_the_same_manager(self):
         tracked = [s for s in self.status_cloud if s.success]
         self.assertGreaterEqual(len(tracked), 3, "the cloud-fed nodelet did not track")
-        errors = errors_against_truth(self.odom_cloud, self.truth)
+        errors = errors_against_truth(self.odom_cloud, self.truth_base)
         self.assertGreaterEqual(len(errors), 3)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
 
