@@ -83,6 +83,10 @@ class Report:
             "latency_median_ms": 1000 * float(np.median(latencies)) if latencies.size else None,
             "latency_p95_ms": 1000 * float(np.percentile(latencies, 95)) if latencies.size else None,
             "tracker_ms_median": float(np.median(tracker_ms)) if tracker_ms else None,
+            "stage_ms_median": {name: float(np.median([1000 * t for s in tracked for n, t in
+                                                       zip(s.stage_names, s.stage_seconds) if n == name]))
+                                for name in ("pyramid", "dense_track")
+                                if any(name in s.stage_names for s in tracked)},
             "rmse_m": rmse,
             "worst_m": max((e[2] for e in errors), default=None),
             "worst_deg": max((e[1] for e in errors), default=None),

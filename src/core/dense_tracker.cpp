@@ -91,14 +91,14 @@ struct Association {
 // image; a pair when the target pixel has a vertex and normal within the distance
 // and angle limits.
 Association associate(const DepthLevel& source, const DepthLevel& target, const Eigen::Matrix4d& T, double max_distance,
-                      double min_cos) {
+                      double min_cos, int stride = 1) {
   const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
   const Eigen::Vector3d t = T.topRightCorner<3, 1>();
   const double max_sq = max_distance * max_distance;
   const CameraIntrinsics& K = target.K;
   Association a;
-  for (int v = 0; v < source.vertices.rows; ++v)
-    for (int u = 0; u < source.vertices.cols; ++u) {
+  for (int v = 0; v < source.vertices.rows; v += stride)
+    for (int u = 0; u < source.vertices.cols; u += stride) {
       const cv::Vec3f& ns = source.normals.at<cv::Vec3f>(v, u);
       if (!std::isfinite(ns[0])) continue;
       const Eigen::Vector3d p = R * vec(source.vertices.at<cv::Vec3f>(v, u)) + t;
@@ -159,7 +159,8 @@ DenseTrackResult denseTrack(const std::vector<DepthLevel>& source, const std::ve
   for (size_t level = source.size(); level-- > 0;) {
     const double distance = setting(options.max_distance, level);
     for (int it = 0; it < setting(options.iterations, level); ++it) {
-      const Association a = associate(source[level], target[level], result.T_target_source, distance, min_cos);
+      const int stride = level == 0 ? std::max(1, options.finest_stride) : 1;
+      const Association a = associate(source[level], target[level], result.T_target_source, distance, min_cos, stride);
       const detail::Vector6d xi = detail::solveStep(a.eq);
       ++result.iterations;
       if (!xi.allFinite()) break;
@@ -167,6 +168,7 @@ DenseTrackResult denseTrack(const std::vector<DepthLevel>& source, const std::ve
       if (xi.norm() < 1e-6) break;
     }
   }
+  // Every pixel for the quality test and the covariance.
   const Association final_pass =
       associate(source[0], target[0], result.T_target_source, setting(options.max_distance, 0), min_cos);
   const auto& eq = final_pass.eq;
