@@ -69,6 +69,7 @@ add_library(cmhanet_ros_layer
   src/ros/keyframe_registration.cpp
   src/ros/pose_uncertainty.cpp
   src/ros/base_frame.cpp
+  src/ros/compressed_image.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
   src/ros/input_monitor.cpp
@@ -158,4 +159,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/sim_time_diagnostics.test)
   add_rostest(test/rostest/stress.test)
   add_rostest(test/rostest/services.test)
+  add_rostest(test/rostest/compressed.test)
 endif()

@@ -11,6 +11,8 @@ initial_pose: ""           # "x y z roll pitch yaw" (m, rad): the base in odom a
 
 # --- inputs (rtabmap_ros names) ---
 subscribe_cloud: false     # true: organized `cloud` (PointCloud2) instead of `depth/image`
+rgb/image_transport: raw   # raw | compressed: rgb/image/compressed (JPEG/PNG), decoded with OpenCV
+depth/image_transport: raw # raw | compressedDepth: depth/image/compressedDepth (PNG, 16UC1 or 32FC1); RVL is refused
 approx_sync: true          # ApproximateTime; false = ExactTime (identical stamps only)
 approx_sync_max_interval: 0.02  # s; max stamp spread of one synchronised set (0 = no limit)
 topic_queue_size: 5        # per input subscriber

@@ -7,18 +7,23 @@ tree of its own, so it never mixes with the node's odom -> camera).
 --first/--last pick a range of frame numbers; --cover AT,COUNT,SKIP makes a
 stress bag: from the AT-th frame written, COUNT frames with every depth pixel 0
 (the lens covered; colour and ground truth as recorded), then the recording
-goes on SKIP frames later than where it was covered (the camera moved meanwhile)."""
+goes on SKIP frames later than where it was covered (the camera moved meanwhile).
+--compressed writes image_transport's compressed topics instead of raw images:
+JPEG colour on <rgb>/compressed, PNG depth with compressedDepth's 12-byte header
+on <depth>/compressedDepth (as a RealSense is usually recorded)."""
 import argparse
 import glob
+import io
 import os
 import re
+import struct
 
 import numpy as np
 import rosbag
 import rospy
 from geometry_msgs.msg import TransformStamped
 from PIL import Image as PilImage
-from sensor_msgs.msg import CameraInfo, Image
+from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from tf2_msgs.msg import TFMessage
 
 OPTICAL_FRAME = "camera_rgb_optical_frame"
@@ -43,6 +48,28 @@ def image_msg(array, encoding, stamp):
     msg.is_bigendian = 0
     msg.step = array.strides[0]
     msg.data = array.tobytes()
+    return msg
+
+
+def compressed_colour_msg(array, stamp):
+    msg = CompressedImage()
+    msg.header.stamp = stamp
+    msg.header.frame_id = OPTICAL_FRAME
+    msg.format = "rgb8; jpeg compressed bgr8"
+    out = io.BytesIO()
+    PilImage.fromarray(array).save(out, format="JPEG", quality=90)
+    msg.data = out.getvalue()
+    return msg
+
+
+def compressed_depth_msg(depth_mm, stamp):
+    msg = CompressedImage()
+    msg.header.stamp = stamp
+    msg.header.frame_id = OPTICAL_FRAME
+    msg.format = "16UC1; compressedDepth png"
+    out = io.BytesIO()
+    PilImage.fromarray(depth_mm.astype(np.uint16)).save(out, format="PNG")
+    msg.data = struct.pack("<iff", 0, 0.0, 0.0) + out.getvalue()  # ConfigHeader: format, depthQuantA, depthQuantB
     return msg
 
 
@@ -88,6 +115,7 @@ def main():
     parser.add_argument("--first", type=int, default=None, help="first frame number")
     parser.add_argument("--last", type=int, default=None, help="last frame number")
     parser.add_argument("--cover", default="", help="AT,COUNT,SKIP: a covered lens, then a jump (see above)")
+    parser.add_argument("--compressed", action="store_true", help="compressed / compressedDepth topics")
     args = parser.parse_args()
 
     K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
@@ -112,9 +140,13 @@ def main():
             if number in covered:
                 depth = np.zeros_like(depth)
             pose = np.loadtxt(base + ".pose.txt")
-            bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
+            if args.compressed:
+                bag.write(rgb_topic + "/compressed", compressed_colour_msg(rgb, stamp), stamp)
+                bag.write(depth_topic + "/compressedDepth", compressed_depth_msg(depth, stamp), stamp)
+            else:
+                bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
+                bag.write(depth_topic, image_msg(depth, "16UC1", stamp), stamp)
             bag.write(info_topic, info_msg(K, rgb.shape[1], rgb.shape[0], stamp), stamp)
-            bag.write(depth_topic, image_msg(depth, "16UC1", stamp), stamp)
             bag.write("/tf", pose_msg(pose, stamp), stamp)
     os.replace(tmp, args.out)
     if covered:

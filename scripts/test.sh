@@ -8,6 +8,9 @@ ws="$root/build/ws"
 # The install space as a user's `catkin_make install` makes it (test/python/test_install.py).
 "$root/scripts/build.sh" install >/dev/null
 [ -f "$root/build/test_frames.bag" ] || /usr/bin/python3 "$root/scripts/make_bag.py" --out "$root/build/test_frames.bag"
+# The same frames on compressed / compressedDepth topics (test/rostest/compressed.test).
+[ -f "$root/build/test_frames_compressed.bag" ] ||
+  /usr/bin/python3 "$root/scripts/make_bag.py" --compressed --out "$root/build/test_frames_compressed.bag" >/dev/null
 # The lens covered for frames 130-149, then on at 170 (test/rostest/stress.test).
 [ -f "$root/build/test_frames_covered.bag" ] ||
   /usr/bin/python3 "$root/scripts/make_bag.py" --cover 30,20,40 --out "$root/build/test_frames_covered.bag" >/dev/null

@@ -18,7 +18,9 @@ struct NodeOptions {
   Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
   std::string odom_frame_id = "odom";
   bool publish_tf = true;
-  bool subscribe_cloud = false;  ///< organized `cloud` instead of `depth/image`
+  bool subscribe_cloud = false;         ///< organized `cloud` instead of `depth/image`
+  std::string rgb_transport = "raw";    ///< raw | compressed (rgb/image/compressed)
+  std::string depth_transport = "raw";  ///< raw | compressedDepth (depth/image/compressedDepth)
   bool approx_sync = true;
   double approx_sync_max_interval = 0.02;  ///< seconds; 0 = no limit
   int topic_queue_size = 5;

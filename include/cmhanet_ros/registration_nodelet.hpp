@@ -10,6 +10,7 @@
 #include <cmhanet_ros/RegistrationStatus.h>
 #include <cmhanet_ros/ResetPose.h>
 #include <diagnostic_updater/diagnostic_updater.h>
+#include <message_filters/pass_through.h>
 #include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
 #include <message_filters/sync_policies/exact_time.h>
@@ -18,6 +19,7 @@
 #include <ros/callback_queue.h>
 #include <ros/spinner.h>
 #include <sensor_msgs/CameraInfo.h>
+#include <sensor_msgs/CompressedImage.h>
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 #include <std_srvs/Empty.h>
@@ -68,8 +70,14 @@ class RegistrationNodelet : public nodelet::Nodelet {
   };
 
   void onInit() override;
-  template <typename Depth>
-  void subscribe(ros::NodeHandle& nh, message_filters::Subscriber<Depth>& depth_sub);
+  using Decoder = sensor_msgs::ImagePtr (*)(const sensor_msgs::CompressedImage&, const std::string&);
+  /// `topic` raw, or its image_transport `transport` (compressed, compressedDepth)
+  /// decoded here; either way into `out`, which feeds the synchroniser.
+  void subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
+                      message_filters::Subscriber<Image>& raw, ros::Subscriber& compressed,
+                      message_filters::PassThrough<Image>& out, Decoder decode);
+  template <typename Depth, typename DepthInput>
+  void subscribe(ros::NodeHandle& nh, DepthInput& depth_input);
   void onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
                 const sensor_msgs::ImageConstPtr& depth);
   void onCloud(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
@@ -130,7 +138,9 @@ class RegistrationNodelet : public nodelet::Nodelet {
   message_filters::Subscriber<Info> info_sub_;
   message_filters::Subscriber<Image> depth_sub_;
   message_filters::Subscriber<Cloud> cloud_sub_;
-  std::shared_ptr<void> synchronizer_;  // one of the four policy instantiations
+  ros::Subscriber rgb_compressed_sub_, depth_compressed_sub_;
+  message_filters::PassThrough<Image> rgb_in_, depth_in_;  // raw or decoded images, into the synchroniser
+  std::shared_ptr<void> synchronizer_;                     // one of the four policy instantiations
   InputMonitor monitor_;
   StampPolicy stamps_;
   std::vector<std::string> input_topics_;

@@ -27,6 +27,13 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   }
   pnh.param("publish_tf", o.publish_tf, o.publish_tf);
   pnh.param("subscribe_cloud", o.subscribe_cloud, o.subscribe_cloud);
+  pnh.param("rgb/image_transport", o.rgb_transport, o.rgb_transport);
+  pnh.param("depth/image_transport", o.depth_transport, o.depth_transport);
+  if (o.rgb_transport != "raw" && o.rgb_transport != "compressed")
+    throw cmhanet::InputError("rgb/image_transport", "expected raw or compressed, got '" + o.rgb_transport + "'");
+  if (o.depth_transport != "raw" && o.depth_transport != "compressedDepth")
+    throw cmhanet::InputError("depth/image_transport",
+                              "expected raw or compressedDepth, got '" + o.depth_transport + "'");
   pnh.param("approx_sync", o.approx_sync, o.approx_sync);
   pnh.param("approx_sync_max_interval", o.approx_sync_max_interval, o.approx_sync_max_interval);
   pnh.param("topic_queue_size", o.topic_queue_size, o.topic_queue_size);

@@ -12,6 +12,7 @@
 #include "cmhanet/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet_ros/RegistrationStatus.h"
+#include "cmhanet_ros/compressed_image.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/ros_output.hpp"
 
@@ -40,8 +41,10 @@ RegistrationNodelet::~RegistrationNodelet() {
   // unsubscribing waits for a callback that is running.
   synchronizer_.reset();
   rgb_sub_.unsubscribe();
+  rgb_compressed_sub_.shutdown();
   info_sub_.unsubscribe();
   depth_sub_.unsubscribe();
+  depth_compressed_sub_.shutdown();
   cloud_sub_.unsubscribe();
   watchdog_.stop();
   if (service_spinner_) service_spinner_->stop();
@@ -102,9 +105,9 @@ void RegistrationNodelet::onInit() {
   global_worker_ = std::thread(&RegistrationNodelet::globalLoop, this);
 
   if (options_.subscribe_cloud)
-    subscribe(nh, cloud_sub_);
+    subscribe<Cloud>(nh, cloud_sub_);
   else
-    subscribe(nh, depth_sub_);
+    subscribe<Image>(nh, depth_in_);
 
   // Services on a private queue with its own thread (a registration takes
   // hundreds of ms); the watchdog and diagnostics on another, so that a service
@@ -137,22 +140,54 @@ void RegistrationNodelet::onInit() {
       nh.resolveName(options_.subscribe_cloud ? "cloud" : "depth/image").c_str());
 }
 
-template <typename Depth>
-void RegistrationNodelet::subscribe(ros::NodeHandle& nh, message_filters::Subscriber<Depth>& depth_sub) {
+void RegistrationNodelet::subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
+                                         message_filters::Subscriber<Image>& raw, ros::Subscriber& compressed,
+                                         message_filters::PassThrough<Image>& out, Decoder decode) {
+  const int q = options_.topic_queue_size;
+  if (transport == "raw") {
+    raw.subscribe(nh, topic, q);
+    raw.registerCallback([this, topic, &out](const sensor_msgs::ImageConstPtr& m) {
+      monitor_.received(topic, m->header.stamp.toSec());
+      out.add(m);
+    });
+    return;
+  }
+  // image_transport's naming: the transport after the resolved (remapped) base topic.
+  const std::string name = nh.resolveName(topic) + "/" + transport;
+  compressed = nh.subscribe<sensor_msgs::CompressedImage>(
+      name, q,
+      boost::function<void(const sensor_msgs::CompressedImageConstPtr&)>(
+          [this, topic, name, &out, decode](const sensor_msgs::CompressedImageConstPtr& m) {
+            monitor_.received(topic, m->header.stamp.toSec());
+            try {
+              out.add(decode(*m, name));
+            } catch (const cmhanet::InputError& e) {
+              NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
+              publishFailure(m->header.stamp, e.what(), true);
+            }
+          }));
+}
+
+template <typename Depth, typename DepthInput>
+void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input) {
   const std::string depth_topic = options_.subscribe_cloud ? "cloud" : "depth/image";
   const int q = options_.topic_queue_size;
-  rgb_sub_.subscribe(nh, "rgb/image", q);
+  subscribeImage(nh, "rgb/image", options_.rgb_transport, rgb_sub_, rgb_compressed_sub_, rgb_in_,
+                 &decodeCompressedColour);
   info_sub_.subscribe(nh, "rgb/camera_info", q);
-  depth_sub.subscribe(nh, depth_topic, q);
   input_topics_ = {"rgb/image", "rgb/camera_info", depth_topic};
-  rgb_sub_.registerCallback(
-      [this](const sensor_msgs::ImageConstPtr& m) { monitor_.received("rgb/image", m->header.stamp.toSec()); });
   info_sub_.registerCallback([this](const sensor_msgs::CameraInfoConstPtr& m) {
     monitor_.received("rgb/camera_info", m->header.stamp.toSec());
   });
-  depth_sub.registerCallback([this, depth_topic](const boost::shared_ptr<const Depth>& m) {
-    monitor_.received(depth_topic, m->header.stamp.toSec());
-  });
+  if constexpr (std::is_same_v<Depth, Image>) {
+    subscribeImage(nh, depth_topic, options_.depth_transport, depth_sub_, depth_compressed_sub_, depth_in_,
+                   &decodeCompressedDepth);
+  } else {
+    cloud_sub_.subscribe(nh, depth_topic, q);
+    cloud_sub_.registerCallback([this, depth_topic](const sensor_msgs::PointCloud2ConstPtr& m) {
+      monitor_.received(depth_topic, m->header.stamp.toSec());
+    });
+  }
 
   auto connect = [&](auto& sync) {
     if constexpr (std::is_same_v<Depth, Image>)
@@ -164,15 +199,15 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, message_filters::Subscr
   };
   const int sq = options_.sync_queue_size;
   if (options_.approx_sync) {
-    auto sync = std::make_shared<message_filters::Synchronizer<Approx<Depth>>>(Approx<Depth>(sq), rgb_sub_, info_sub_,
-                                                                               depth_sub);
+    auto sync = std::make_shared<message_filters::Synchronizer<Approx<Depth>>>(Approx<Depth>(sq), rgb_in_, info_sub_,
+                                                                               depth_input);
     if (options_.approx_sync_max_interval > 0.0)
       sync->setMaxIntervalDuration(ros::Duration(options_.approx_sync_max_interval));
     connect(sync);
     synchronizer_ = sync;
   } else {
-    auto sync =
-        std::make_shared<message_filters::Synchronizer<Exact<Depth>>>(Exact<Depth>(sq), rgb_sub_, info_sub_, depth_sub);
+    auto sync = std::make_shared<message_filters::Synchronizer<Exact<Depth>>>(Exact<Depth>(sq), rgb_in_, info_sub_,
+                                                                              depth_input);
     connect(sync);
     synchronizer_ = sync;
   }

@@ -1,11 +1,15 @@
+#include <cv_bridge/cv_bridge.h>
 #include <gtest/gtest.h>
 #include <sensor_msgs/image_encodings.h>
 #include <sensor_msgs/point_cloud2_iterator.h>
 
+#include <cstring>
 #include <limits>
+#include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
 #include "cmhanet/errors.hpp"
+#include "cmhanet_ros/compressed_image.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/ros_output.hpp"
@@ -210,4 +214,54 @@ TEST(StampPolicy, RefusesZeroRepeatedAndOlderStampsAndRestartsWhenTheClockJumpsB
   EXPECT_NE(StampPolicy::explain(V::Older, 999.0, 1000.1).find("1.100 s older"), std::string::npos);
   policy.reset();
   EXPECT_EQ(policy.check(5.0, 1000.1), V::Accept);
+}
+
+TEST(CompressedImage, DecodesColourAndBothDepthFormatsAndNamesBadInput) {
+  const cmhanet::RgbdFrame frame = cmhanet::test::shippedFrame(100);
+  sensor_msgs::CompressedImage colour;
+  colour.format = "rgb8; jpeg compressed bgr8";
+  cv::imencode(".jpg", frame.color, colour.data);
+  const sensor_msgs::ImagePtr rgb = decodeCompressedColour(colour, "rgb/image/compressed");
+  EXPECT_EQ(rgb->encoding, "bgr8");
+  EXPECT_EQ(static_cast<int>(rgb->width), frame.color.cols);
+
+  // 16UC1: the 12-byte header, then a lossless PNG of the millimetres.
+  sensor_msgs::CompressedImage depth;
+  depth.format = "16UC1; compressedDepth png";
+  std::vector<uint8_t> png;
+  cv::imencode(".png", frame.depth, png);
+  depth.data.assign(12, 0);
+  depth.data.insert(depth.data.end(), png.begin(), png.end());
+  const sensor_msgs::ImagePtr mm = decodeCompressedDepth(depth, "depth/image/compressedDepth");
+  EXPECT_EQ(mm->encoding, "16UC1");
+  const cv::Mat back = cv_bridge::toCvShare(mm)->image;
+  EXPECT_EQ(cv::norm(back, frame.depth, cv::NORM_INF), 0.0);
+
+  // 32FC1: inverse depth q = a / d + b, 0 = no depth.
+  const float a = 1000.f, b = 10.f;
+  cv::Mat q(2, 2, CV_16UC1, cv::Scalar(0));
+  q.at<uint16_t>(0, 1) = static_cast<uint16_t>(a / 2.0f + b);  // 2 m
+  cv::imencode(".png", q, png);
+  depth.format = "32FC1; compressedDepth png";
+  depth.data.assign(12, 0);
+  std::memcpy(depth.data.data() + 4, &a, 4);
+  std::memcpy(depth.data.data() + 8, &b, 4);
+  depth.data.insert(depth.data.end(), png.begin(), png.end());
+  const sensor_msgs::ImagePtr m = decodeCompressedDepth(depth, "d");
+  const cv::Mat metres = cv_bridge::toCvShare(m)->image;
+  EXPECT_NEAR(metres.at<float>(0, 1), 2.0f, 1e-4);
+  EXPECT_TRUE(std::isnan(metres.at<float>(0, 0)));
+
+  depth.format = "16UC1; compressedDepth rvl";
+  EXPECT_THROW(decodeCompressedDepth(depth, "d"), cmhanet::InputError);
+  depth.format = "16UC1; compressedDepth png";
+  depth.data.resize(8);
+  EXPECT_THROW(decodeCompressedDepth(depth, "d"), cmhanet::InputError);
+  colour.data.assign(100, 7);
+  try {
+    decodeCompressedColour(colour, "rgb/image/compressed");
+    FAIL() << "garbage decoded";
+  } catch (const cmhanet::InputError& e) {
+    EXPECT_NE(std::string(e.what()).find("rgb/image/compressed"), std::string::npos) << e.what();
+  }
 }
