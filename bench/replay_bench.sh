@@ -76,12 +76,12 @@ peers=()
 for b in $bags; do
   [ "$b" = stress ] || [ "$peers_too" = 0 ] && continue
   first_method=${methods%% *}
-  numbers=$(/usr/bin/python3 -c "
-import json; d = json.load(open('$out/replay-$b-$first_method.json'))
-print(','.join(str($(first_of "$b") + round((t['stamp'] - 1000.0) * 30)) for t in d['trajectory']))")
-  [ -n "$numbers" ] || continue
-  every=$(/usr/bin/python3 -c "print(','.join(str(n) for n in range($(first_of "$b"), $(first_of "$b") + $(/usr/bin/python3 -c "
-import json; print(json.load(open('$out/replay-$b-$first_method.json'))['frames'])"))))")
+  # Frame numbers of the live trajectory, then of every frame in the bag.
+  read -r numbers every < <(/usr/bin/python3 -c "
+import json; d = json.load(open('$out/replay-$b-$first_method.json')); first = $(first_of "$b")
+live = [first + round((t['stamp'] - 1000.0) * 30) for t in d['trajectory']]
+print(','.join(map(str, live)) or '-', ','.join(str(first + k) for k in range(d['frames'])))")
+  [ "$numbers" != - ] || continue
   OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
     --numbers "$numbers" --json "$out/open3d-$b-live.json" >/dev/null
   OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \

@@ -51,26 +51,26 @@ def image_msg(array, encoding, stamp):
     return msg
 
 
-def compressed_colour_msg(array, stamp):
+def compressed_msg(array, stamp, fmt, codec, prefix=b"", **options):
+    """CompressedImage of `array` encoded by PIL as `codec`, after `prefix`."""
     msg = CompressedImage()
     msg.header.stamp = stamp
     msg.header.frame_id = OPTICAL_FRAME
-    msg.format = "rgb8; jpeg compressed bgr8"
+    msg.format = fmt
     out = io.BytesIO()
-    PilImage.fromarray(array).save(out, format="JPEG", quality=90)
-    msg.data = out.getvalue()
+    PilImage.fromarray(array).save(out, format=codec, **options)
+    msg.data = prefix + out.getvalue()
     return msg
+
+
+def compressed_colour_msg(array, stamp):
+    return compressed_msg(array, stamp, "rgb8; jpeg compressed bgr8", "JPEG", quality=90)
 
 
 def compressed_depth_msg(depth_mm, stamp):
-    msg = CompressedImage()
-    msg.header.stamp = stamp
-    msg.header.frame_id = OPTICAL_FRAME
-    msg.format = "16UC1; compressedDepth png"
-    out = io.BytesIO()
-    PilImage.fromarray(depth_mm.astype(np.uint16)).save(out, format="PNG")
-    msg.data = struct.pack("<iff", 0, 0.0, 0.0) + out.getvalue()  # ConfigHeader: format, depthQuantA, depthQuantB
-    return msg
+    # compressedDepth's ConfigHeader (format, depthQuantA, depthQuantB), then the PNG.
+    return compressed_msg(depth_mm.astype(np.uint16), stamp, "16UC1; compressedDepth png", "PNG",
+                          prefix=struct.pack("<iff", 0, 0.0, 0.0))
 
 
 def info_msg(K, width, height, stamp):

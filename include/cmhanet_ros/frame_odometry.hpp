@@ -120,6 +120,8 @@ class FrameOdometry {
   };
 
   void applyInbox();
+  /// Makes `keyframe` current and remembers its pose for corrections (the last kRecentKeyframes).
+  void setKeyframe(TrackedKeyframe keyframe);
   void startAt(const std::shared_ptr<const DepthPyramid>& pyramid, int valid_pixels, double stamp,
                OdometryUpdate& update);
   bool needsNewKeyframe(const Eigen::Matrix4d& T_keyframe_frame, double inlier_fraction) const;

@@ -87,12 +87,17 @@ void FrameOdometry::applyInbox() {
     relocalising_ = false;
     const auto& found = *inbox.relocalisation;
     if (found && state_ == TrackingState::Lost) {
-      keyframe_ = TrackedKeyframe{found->keyframe_id, found->T_odom_keyframe, found->covariance, found->pyramid};
-      recent_poses_[keyframe_.id] = keyframe_.T_odom;
+      setKeyframe(TrackedKeyframe{found->keyframe_id, found->T_odom_keyframe, found->covariance, found->pyramid});
       last_relative_.setIdentity();  // the next frame is tracked from where that frame was
       velocity_.setIdentity();
     }
   }
+}
+
+void FrameOdometry::setKeyframe(TrackedKeyframe keyframe) {
+  keyframe_ = std::move(keyframe);
+  recent_poses_[keyframe_.id] = keyframe_.T_odom;
+  while (recent_poses_.size() > kRecentKeyframes) recent_poses_.erase(recent_poses_.begin());
 }
 
 bool FrameOdometry::needsNewKeyframe(const Eigen::Matrix4d& T_keyframe_frame, double inlier_fraction) const {
@@ -117,8 +122,7 @@ GlobalRequest FrameOdometry::makeRequest(GlobalRequest::Kind kind, std::shared_p
 
 void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, int valid_pixels, double stamp,
                             OdometryUpdate& update) {
-  keyframe_ = TrackedKeyframe{store_.reserveId(), Eigen::Matrix4d::Identity(), Covariance6::Zero(), pyramid};
-  recent_poses_[keyframe_.id] = keyframe_.T_odom;
+  setKeyframe(TrackedKeyframe{store_.reserveId(), Eigen::Matrix4d::Identity(), Covariance6::Zero(), pyramid});
   last_relative_.setIdentity();
   velocity_.setIdentity();
   last_tracked_ = std::make_pair(stamp, keyframe_.T_odom);
@@ -142,9 +146,9 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
   applyInbox();
 
   const cv::Mat& finest = pyramid->front().vertices;
-  std::vector<cv::Mat> xyz;
-  cv::split(finest, xyz);
-  const int valid = cv::countNonZero(xyz[2] == xyz[2]);  // NaN != NaN
+  cv::Mat z;
+  cv::extractChannel(finest, z, 2);
+  const int valid = cv::countNonZero(z == z);  // NaN != NaN
   const bool too_little_depth = valid < options_.min_valid_fraction * static_cast<double>(finest.total());
   const std::string depth_problem = "no valid pixel at " + std::to_string(valid) + " of " +
                                     std::to_string(finest.total()) + " (lens covered, too near or too far?)";
@@ -211,9 +215,7 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
     GlobalRequest request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
     request.previous_id = keyframe_.id;
     request.T_odom_previous = keyframe_.T_odom;
-    keyframe_ = TrackedKeyframe{store_.reserveId(), update.T_odom_frame, update.covariance, pyramid};
-    recent_poses_[keyframe_.id] = keyframe_.T_odom;
-    while (recent_poses_.size() > kRecentKeyframes) recent_poses_.erase(recent_poses_.begin());
+    setKeyframe(TrackedKeyframe{store_.reserveId(), update.T_odom_frame, update.covariance, pyramid});
     last_relative_.setIdentity();
     request.keyframe_id = keyframe_.id;
     request.T_odom_frame = keyframe_.T_odom;
