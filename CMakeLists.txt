@@ -13,7 +13,7 @@ set(CMHANET_ROS_DEPS roscpp nodelet pluginlib message_filters tf2_ros cv_bridge 
 find_package(catkin REQUIRED COMPONENTS message_generation std_msgs geometry_msgs ${CMHANET_ROS_DEPS})
 find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
-find_package(PCL REQUIRED COMPONENTS common features io search kdtree)
+find_package(PCL REQUIRED COMPONENTS common features io search kdtree sample_consensus segmentation)
 find_package(OpenMP REQUIRED)
 
 add_message_files(FILES Correspondence.msg CorrespondenceArray.msg RegistrationStatus.msg)
@@ -41,6 +41,7 @@ add_library(cmhanet_core
   src/core/icp.cpp
   src/core/metrics.cpp
   src/core/visibility.cpp
+  src/core/planes.cpp
   src/core/point_to_plane.cpp
   src/core/dense_tracker.cpp
   src/core/datasets.cpp

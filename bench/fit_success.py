@@ -2,11 +2,14 @@
 """Chooses the registrar's success test (one for every front end) on training
 scenes only, from cmhanet_bench JSON runs of each front end (the network alone:
 --no-fallback) on training pairs; every record carries the features the test reads.
+Runs made with --perturb-deg/--perturb-m (ground truth moved, then ICP: hard
+negatives where ICP ends in a wrong minimum, and positives where it comes back)
+count in the precision constraint and the right claims, not in the RR with the fallback.
 
     bench/fit_success.py RUN.json [RUN.json ...]
 
-For every candidate test (minimum inliers, overlap, ICP fitness and inlier ratio,
-maximum ICP residual) it counts, per run, the claims and how many of them are
+For every candidate test (minimum inliers, overlap, ICP fitness, inlier ratio and
+structure overlap, maximum ICP residual and free-space violation) it counts, per run, the claims and how many of them are
 right (RR: < 15 deg, < 0.3 m). Runs on the same pairs with the two front ends
 also give the network-with-fallback answer the registrar would return (the
 network's if claimed, else the classical one's if claimed, else the one whose
@@ -20,20 +23,29 @@ import json
 
 import numpy as np
 
-FEATURES = ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse")
+FEATURES = ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse", "free_space", "structure_overlap")
+# Each threshold's candidates; a test is one value of each (the cross product).
+# "at least" thresholds first, then "at most" ones.
 GRID = {
-    "min_inliers": [3, 5, 8, 12, 20, 30, 50],
-    "min_overlap": [x / 40 for x in range(2, 21)],
-    "min_fitness": [x / 20 for x in range(0, 13)],
-    "min_inlier_ratio": [0, 0.02, 0.05, 0.08, 0.1, 0.12, 0.15, 0.2, 0.25],
-    "max_rmse": [0.006, 0.0065, 0.007, 0.0075, 0.008, 0.0085, 0.009, 0.01, 1.0],
+    "min_inliers": [5, 12, 20, 30, 50],
+    "min_overlap": [0.05, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.4],
+    "min_fitness": [0, 0.05, 0.1, 0.2, 0.3],
+    "min_inlier_ratio": [0, 0.02, 0.05, 0.08, 0.12],
+    "max_rmse": [0.007, 0.0085, 0.01, 1.0],
+    "max_free_space": [0.005, 0.01, 0.02, 0.03, 0.05, 1.0],
+    "min_structure_overlap": [0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5],
 }
+AT_MOST = ("max_rmse", "max_free_space")
+FEATURE_OF = dict(zip(GRID, ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse", "free_space",
+                             "structure_overlap")))
 
 
 def claimed(run, test):
-    inliers, overlap, fitness, ratio, rmse = run["x"]
-    return ((inliers >= test[0]) & (overlap >= test[1]) & (fitness >= test[2]) & (ratio >= test[3])
-            & (rmse <= test[4]))
+    ok = np.ones(len(run["right"]), bool)
+    for (name, _), value in zip(GRID.items(), test):
+        x = run["x"][FEATURES.index(FEATURE_OF[name])]
+        ok &= (x <= value) if name in AT_MOST else (x >= value)
+    return ok
 
 
 def figures(runs, test):
@@ -48,7 +60,8 @@ def fallback_rr(runs, test):
     """Per scene (runs sharing their pairs), the RR of network + classical fallback."""
     by_pairs = {}
     for run in runs.values():
-        by_pairs.setdefault(run["pairs"], {})[run["front_end"]] = run
+        if not run["perturbed"]:
+            by_pairs.setdefault(run["pairs"], {})[run["front_end"]] = run
     out = []
     for scene in by_pairs.values():
         if {"cmhanet", "classical"} <= set(scene):
@@ -64,7 +77,8 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--precision", type=float, default=0.99)
-    parser.add_argument("--current", default="20,0.125,0.05,0.05,0.0085", help="the test in use, in the order of the grid")
+    parser.add_argument("--current", default="20,0.125,0.05,0.05,0.0085,1,0",
+                        help="the test in use, in the order of the grid")
     args = parser.parse_args()
     runs = {}
     for path in args.runs:
@@ -72,13 +86,14 @@ def main():
         runs[path] = {"x": [np.array([p[f] for p in pairs], float) for f in FEATURES],
                       "right": np.array([p["success"] for p in pairs], bool),
                       "pairs": tuple((p["i"], p["j"]) for p in pairs),
-                      "front_end": pairs[0]["front_end"].split()[0]}
+                      "front_end": pairs[0]["front_end"].split()[0],
+                      "perturbed": "perturbed" in json.load(open(path))["method"]}
     best, best_key = None, None
     for test in itertools.product(*GRID.values()):
         f = figures(runs, test)
         if any(c and right / c < args.precision for c, right, _, _ in f.values()):
             continue
-        strictness = (test[0], test[1], test[2], test[3], -test[4])
+        strictness = tuple(-v if name in AT_MOST else v for name, v in zip(GRID, test))
         key = (round(sum(fallback_rr(runs, test)), 6), sum(right for _, right, _, _ in f.values()), strictness)
         if best_key is None or key > best_key:
             best, best_key = test, key

@@ -58,8 +58,15 @@ struct RegistrationOptions {
   double min_overlap = 0.125;
   /// ... this ICP fitness (last pass) ...
   double min_fitness = 0.05;
-  /// ... and at most this point-to-plane residual (RMS, metres) in the last ICP pass.
+  /// ... at most this point-to-plane residual (RMS, metres) in the last ICP pass ...
   double max_rmse = 0.0085;
+  /// ... and at most this share of either frame's points in the space the other
+  /// camera saw through (freeSpaceViolation, both ways): a wrong alignment of
+  /// plane-rich scenes can fit its ICP residual and still put a wall in front of
+  /// what the other camera saw. Physics, not appearance: the same for every sensor.
+  double max_free_space = 1.0;
+  /// ... and at least this structure overlap (RegistrationResult::structure_overlap).
+  double min_structure_overlap = 0.0;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -81,9 +88,10 @@ struct StageTiming {
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from);
 
 struct PreparedFrame {
-  PointCloud coarse;                                     ///< features live here (points + normals)
-  PointCloud fine;                                       ///< ICP cloud (points + normals)
-  Descriptors descriptors;                               ///< classical front end
+  PointCloud coarse;        ///< features live here (points + normals)
+  PointCloud fine;          ///< ICP cloud (points + normals)
+  Points structure;         ///< the feature-grid points off the frame's dominant plane (the success test reads them)
+  Descriptors descriptors;  ///< classical front end
   std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
   std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
 
@@ -101,6 +109,10 @@ struct RegistrationResult {
   double fitness = 0.0;       ///< last ICP pass: fraction of ICP-grid source points with a target within its distance
   double rmse = 0.0;          ///< last ICP pass: point-to-plane residual RMS over those points (metres)
   double conditioning = 0.0;  ///< last ICP pass: IcpResult::conditioning (near 0: the pose can slide)
+  double free_space = 0.0;    ///< the larger freeSpaceViolation of the two directions (ICP clouds)
+  /// The overlap of what lies off each frame's dominant plane (5 cm, feature grid),
+  /// the smaller of the two directions: low when only a shared floor or wall fits.
+  double structure_overlap = 0.0;
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
@@ -131,8 +143,22 @@ class Registrar {
                            const Eigen::Matrix4d* initial_guess = nullptr) const;
   RegistrationResult align(const RgbdFrame& source, const RgbdFrame& target) const;
 
+  /// Refines a transform found elsewhere (ICP from it) and judges it with the
+  /// same success test, against this front end's own matches: no estimator and
+  /// no fallback. How a caller checks a pose from another source, and what the
+  /// benchmark's hard negatives (perturbed ground truth) are made of.
+  RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
+                            const Eigen::Matrix4d& T_target_source) const;
+
  private:
+  /// A result that says why the frames cannot be registered (message empty when they can).
+  RegistrationResult unregistered(const PreparedFrame& source, const PreparedFrame& target) const;
+  Correspondences matches(const PreparedFrame& source, const PreparedFrame& target) const;
   EstimateResult estimate(const Correspondences& correspondences) const;
+  /// ICP from result.T_target_source, then the success test: fills the evidence,
+  /// `success` and the message (`accepted` when it passes).
+  void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
+             const std::string& accepted) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,

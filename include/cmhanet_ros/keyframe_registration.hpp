@@ -28,6 +28,9 @@ struct KeyframeCheck {
   bool stored = false;      ///< prepared and in the store (false: the frame could not be prepared)
   bool registered = false;  ///< global registration passed its success test
   bool disagrees = false;   ///< registered, and farther from the tracked step than the limits
+  /// disagrees, and the tracked step (refined) passes the success test too, far
+  /// from the global answer: the tracked step is kept, not corrected.
+  bool tracked_supported = false;
   double disagreement_m = 0.0, disagreement_deg = 0.0;
   Eigen::Matrix4d T_previous_tracked = Eigen::Matrix4d::Identity();   ///< previous keyframe <- keyframe, tracked
   Eigen::Matrix4d T_previous_keyframe = Eigen::Matrix4d::Identity();  ///< the step kept in the store

@@ -7,6 +7,8 @@
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
+#include "cmhanet/planes.hpp"
+#include "cmhanet/visibility.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
 namespace cmhanet {
@@ -120,6 +122,8 @@ PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe)
   if (options_.refine_icp)
     prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
   lap("normals");
+  prepared.structure = offDominantPlane(prepared.coarse.points);
+  lap("planes");
   if (describe) {
     prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
     lap("fpfh");
@@ -152,6 +156,11 @@ double PreparedFrame::prepareSeconds() const {
   return total;
 }
 
+Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFrame& target) const {
+  if (model_) return model_->match(*source.encoding, *target.encoding);
+  return matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
+}
+
 EstimateResult Registrar::estimate(const Correspondences& correspondences) const {
   switch (options_.estimator) {
     case Estimator::Ransac: {
@@ -174,26 +183,23 @@ EstimateResult Registrar::estimate(const Correspondences& correspondences) const
   return {};
 }
 
+RegistrationResult Registrar::unregistered(const PreparedFrame& source, const PreparedFrame& target) const {
+  RegistrationResult result;
+  result.front_end = model_ ? "cmhanet" : "classical";
+  if (source.coarse.empty() || target.coarse.empty())
+    result.message = "empty frame: nothing to register";
+  else if (model_ && !(source.encoding && target.encoding))
+    result.message = "frames were prepared without the network (prepare them with this registrar)";
+  return result;
+}
+
 RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
                                     const Eigen::Matrix4d* initial_guess) const {
-  RegistrationResult result;
-  const bool learned = model_ && source.encoding && target.encoding;
-  result.front_end = learned ? "cmhanet" : "classical";
-  if (source.coarse.empty() || target.coarse.empty()) {
-    result.message = "empty frame: nothing to register";
-    return result;
-  }
-  if (model_ && !learned) {
-    result.message = "frames were prepared without the network (prepare them with this registrar)";
-    return result;
-  }
+  RegistrationResult result = unregistered(source, target);
+  if (!result.message.empty()) return result;
 
   auto start = Clock::now();
-  if (learned)
-    result.correspondences = model_->match(*source.encoding, *target.encoding);
-  else
-    result.correspondences =
-        matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
+  result.correspondences = matches(source, target);
   result.timings.push_back({"match", secondsSince(start)});
 
   start = Clock::now();
@@ -213,8 +219,29 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     return result;
   }
 
+  judge(source, target, result, from_guess ? "ok (ICP from the initial guess)" : "ok");
+  if (!result.success && model_ && fallback_)
+    return alignWithFallback(source, target, initial_guess, std::move(result));
+  return result;
+}
+
+RegistrationResult Registrar::refine(const PreparedFrame& source, const PreparedFrame& target,
+                                     const Eigen::Matrix4d& T_target_source) const {
+  RegistrationResult result = unregistered(source, target);
+  if (!result.message.empty()) return result;
+  const auto start = Clock::now();
+  result.correspondences = matches(source, target);
+  result.timings.push_back({"match", secondsSince(start)});
+  result.T_target_source = T_target_source;
+  result.inlier_indices = inlierIndices(result.correspondences, T_target_source, options_.ransac.inlier_threshold);
+  judge(source, target, result, "ok (refined from the given transform)");
+  return result;
+}
+
+void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
+                      const std::string& accepted) const {
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
-    start = Clock::now();
+    const auto start = Clock::now();
     IcpOptions pass = options_.icp;
     for (double distance : options_.icp_distances) {
       pass.max_correspondence_distance = distance;
@@ -231,6 +258,16 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   }
   // Same definition as the benchmark pairs files: 5 cm radius on the feature grid.
   result.overlap = overlapRatio(source.coarse.points, target.coarse.points, result.T_target_source, 0.05);
+  result.structure_overlap =
+      std::min(overlapRatio(source.structure, target.coarse.points, result.T_target_source, 0.05),
+               overlapRatio(target.structure, source.coarse.points, result.T_target_source.inverse(), 0.05));
+  if (!source.fine.empty() && !target.fine.empty()) {
+    const auto start = Clock::now();
+    result.free_space =
+        std::max(freeSpaceViolation(source.fine.points, target.fine.points, result.T_target_source),
+                 freeSpaceViolation(target.fine.points, source.fine.points, result.T_target_source.inverse()));
+    result.timings.push_back({"free space", secondsSince(start)});
+  }
   result.inliers = static_cast<int>(result.inlier_indices.size());
   result.inlier_ratio =
       result.correspondences.empty() ? 0.0 : static_cast<double>(result.inliers) / result.correspondences.size();
@@ -240,20 +277,22 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
   const bool tight_enough =
       !options_.refine_icp || (result.rmse <= options_.max_rmse && result.fitness >= options_.min_fitness);
-  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough;
+  const bool consistent =
+      result.free_space <= options_.max_free_space && result.structure_overlap >= options_.min_structure_overlap;
+  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough && consistent;
   if (result.success) {
-    result.message = from_guess ? "ok (ICP from the initial guess)" : "ok";
+    result.message = accepted;
   } else {
-    result.message = "rejected: " + std::to_string(result.inliers) + " inliers (need " +
-                     std::to_string(options_.min_inliers) + "), overlap " + std::to_string(result.overlap) + " (need " +
-                     std::to_string(options_.min_overlap) + "), inlier ratio " + std::to_string(result.inlier_ratio) +
-                     " (need " + std::to_string(options_.min_inlier_ratio) + "), ICP fitness " +
-                     std::to_string(result.fitness) + " (need " + std::to_string(options_.min_fitness) +
-                     "), ICP residual " + std::to_string(result.rmse) + " m (at most " +
-                     std::to_string(options_.max_rmse) + ")";
-    if (learned && fallback_) return alignWithFallback(source, target, initial_guess, std::move(result));
+    result.message =
+        "rejected: " + std::to_string(result.inliers) + " inliers (need " + std::to_string(options_.min_inliers) +
+        "), overlap " + std::to_string(result.overlap) + " (need " + std::to_string(options_.min_overlap) +
+        "), inlier ratio " + std::to_string(result.inlier_ratio) + " (need " +
+        std::to_string(options_.min_inlier_ratio) + "), ICP fitness " + std::to_string(result.fitness) + " (need " +
+        std::to_string(options_.min_fitness) + "), ICP residual " + std::to_string(result.rmse) + " m (at most " +
+        std::to_string(options_.max_rmse) + "), free-space violation " + std::to_string(result.free_space) +
+        " (at most " + std::to_string(options_.max_free_space) + "), structure overlap " +
+        std::to_string(result.structure_overlap) + " (need " + std::to_string(options_.min_structure_overlap) + ")";
   }
-  return result;
 }
 
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,

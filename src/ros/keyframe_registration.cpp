@@ -32,11 +32,28 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
     check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);
     check.disagrees = check.registered && (check.disagreement_m > options_.max_disagreement_m ||
                                            check.disagreement_deg > options_.max_disagreement_deg);
-    if (check.disagrees && options_.correct) check.T_previous_keyframe = check.result.T_target_source;
+    if (check.disagrees) {
+      // Two answers. Judge the tracked step by the same success test (ICP from
+      // it, against the same matches) before trusting the global one: when the
+      // frames support both (a floor or wall that fits either way, a repeated
+      // structure), the tracker, which followed the motion frame by frame, keeps it.
+      const cmhanet::RegistrationResult tracked =
+          registrar_.refine(*keyframe.frame, *previous->frame, check.T_previous_tracked);
+      check.tracked_supported =
+          tracked.success && (cmhanet::translationErrorM(tracked.T_target_source, check.result.T_target_source) >
+                                  options_.max_disagreement_m ||
+                              cmhanet::rotationErrorDeg(tracked.T_target_source, check.result.T_target_source) >
+                                  options_.max_disagreement_deg);
+    }
+    if (check.disagrees && options_.correct && !check.tracked_supported)
+      check.T_previous_keyframe = check.result.T_target_source;
     // The stored chain follows the stored previous keyframe, so that a correction
     // made there carries on to this one.
     check.T_odom_keyframe = check.T_odom_previous * check.T_previous_keyframe;
     check.message = !check.registered ? "not verified: " + check.result.message
+                    : check.disagrees && check.tracked_supported
+                        ? "global registration disagrees with the tracked step, which the frames support as well: "
+                          "kept the tracked step"
                     : check.disagrees ? "global registration disagrees with the tracked step"
                                       : "global registration agrees with the tracked step";
   } else {

@@ -27,9 +27,11 @@ std::string registrationUsage() {
       << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
       << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
       << "  --threads N       worker threads (default " << d.threads << ")\n"
-      << "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M\n"
+      << "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M,\n"
+      << "  --max-free-space S, --min-structure-overlap O\n"
       << "                    the success test, the same for both front ends (default " << d.min_inliers << ", "
-      << d.min_inlier_ratio << ", " << d.min_overlap << ", " << d.min_fitness << ", " << d.max_rmse << ")\n"
+      << d.min_inlier_ratio << ", " << d.min_overlap << ", " << d.min_fitness << ", " << d.max_rmse << ", "
+      << d.max_free_space << ", " << d.min_structure_overlap << ")\n"
       << "  --no-icp          skip point-to-plane ICP refinement\n"
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
       << "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
@@ -37,8 +39,10 @@ std::string registrationUsage() {
 }
 
 const std::set<std::string> kRegistrationOptions{
-    "method", "estimator", "voxel",       "icp-voxel",   "depth-min",        "depth-max",   "threads",
-    "model",  "device",    "min-inliers", "min-overlap", "min-inlier-ratio", "min-fitness", "max-rmse"};
+    "method",      "estimator",   "voxel",          "icp-voxel",
+    "depth-min",   "depth-max",   "threads",        "model",
+    "device",      "min-inliers", "min-overlap",    "min-inlier-ratio",
+    "min-fitness", "max-rmse",    "max-free-space", "min-structure-overlap"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
@@ -147,6 +151,8 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.min_overlap = args.number("min-overlap", o.min_overlap, 0.0, 1.0);
   o.min_fitness = args.number("min-fitness", o.min_fitness, 0.0, 1.0);
   o.max_rmse = args.number("max-rmse", o.max_rmse, 0.0, 1.0);
+  o.max_free_space = args.number("max-free-space", o.max_free_space, 0.0, 1.0);
+  o.min_structure_overlap = args.number("min-structure-overlap", o.min_structure_overlap, 0.0, 1.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

@@ -8,6 +8,13 @@ namespace cmhanet::tools {
 
 namespace {
 
+std::vector<double> rowMajor(const Eigen::Matrix4d& T) {
+  std::vector<double> values;
+  for (int r = 0; r < 4; ++r)
+    for (int c = 0; c < 4; ++c) values.push_back(T(r, c));
+  return values;
+}
+
 double median(std::vector<double> values) {
   if (values.empty()) return 0.0;
   std::sort(values.begin(), values.end());
@@ -99,9 +106,11 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"rmse", r.rmse},
                           {"conditioning", r.conditioning},
                           {"free_space", r.free_space},
+                          {"structure_overlap", r.structure_overlap},
                           {"front_end", r.front_end},
                           {"true_inlier_ratio", r.true_inlier_ratio},
-                          {"correspondences", r.correspondences}});
+                          {"correspondences", r.correspondences},
+                          {"T_target_source", rowMajor(r.T_target_source)}});
   j["bands"] = nlohmann::json::object();
   for (const auto& b : bands)
     j["bands"][b.name] = {{"n", b.n},

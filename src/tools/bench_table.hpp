@@ -1,4 +1,5 @@
 #pragma once
+#include <Eigen/Core>
 // Benchmark records and their summary per overlap band; the JSON layout is
 // read by bench/compare.py and must keep its key names.
 #include <nlohmann/json.hpp>
@@ -24,9 +25,11 @@ struct PairRecord {
   double rmse = 0.0;
   double conditioning = 0.0;
   double free_space = 0.0;
+  double structure_overlap = 0.0;
   std::string front_end;           ///< "classical", "cmhanet" or "classical (fallback)"
   double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  ///< the answer (to compare front ends offline)
 };
 
 struct BandSummary {

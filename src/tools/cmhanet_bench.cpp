@@ -1,9 +1,12 @@
 // cmhanet_bench: registers every pair of a pairs file (or a 3DMatch gt.log)
 // and prints RR, tight RR, median errors and time per overlap band.
+#include <Eigen/Geometry>
 #include <chrono>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
+#include <random>
+#include <sstream>
 
 #include "arguments.hpp"
 #include "bench_table.hpp"
@@ -11,7 +14,7 @@
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
-#include "cmhanet/visibility.hpp"
+#include "cmhanet/planes.hpp"
 #include "cmhanet/voxel_grid.hpp"
 #include "frame_source.hpp"
 #include "stage_medians.hpp"
@@ -26,6 +29,11 @@ const std::string kUsage =
         "FILE: pairs file ('i j overlap T00..T33', T = T_j_i) or a 3DMatch gt.log (fragments).\n"
         "--verbose prints one line per pair (errors against ground truth) before the table.\n"
         "--dense registers with the frame-rate depth-image tracker from identity instead (small motions only).\n"
+        "--perturb-deg A --perturb-m D: no front end; each pair is refined and judged from the ground truth\n"
+        "  moved by a random rotation of up to A degrees and translation of up to D metres (seed --seed S):\n"
+        "  the hard negatives (and positives) bench/fit_success.py fits the success test on.\n"
+        "--perturb-plane: the rotation turns about the normal of the target's dominant plane (through its\n"
+        "  centroid) and the translation lies in that plane: a floor or wall slid onto itself.\n"
         "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +
     tools::registrationUsage();
 
@@ -78,15 +86,50 @@ RegistrationResult denseRegistration(const RgbdFrame* source, const RgbdFrame* t
   return r;
 }
 
+// A rigid motion with a uniformly random axis and direction, rotation angle in
+// [0, max_deg] and translation length in [0, max_m].
+Eigen::Matrix4d randomMotion(std::mt19937& random, double max_deg, double max_m) {
+  std::normal_distribution<double> gaussian;
+  std::uniform_real_distribution<double> unit(0.0, 1.0);
+  const Eigen::Vector3d axis = Eigen::Vector3d(gaussian(random), gaussian(random), gaussian(random)).normalized();
+  const Eigen::Vector3d direction = Eigen::Vector3d(gaussian(random), gaussian(random), gaussian(random)).normalized();
+  Eigen::Matrix4d motion = Eigen::Matrix4d::Identity();
+  motion.topLeftCorner<3, 3>() = Eigen::AngleAxisd(unit(random) * max_deg * M_PI / 180.0, axis).toRotationMatrix();
+  motion.topRightCorner<3, 1>() = unit(random) * max_m * direction;
+  return motion;
+}
+
+// A turn about the normal of the dominant plane of `target` (through its
+// centroid) by up to max_deg either way, then a shift of up to max_m within it.
+Eigen::Matrix4d randomSlide(std::mt19937& random, const Points& target, double max_deg, double max_m) {
+  const auto plane = dominantPlane(target);
+  if (!plane) return randomMotion(random, max_deg, max_m);
+  std::uniform_real_distribution<double> symmetric(-1.0, 1.0), unit(0.0, 1.0);
+  const Eigen::Vector3d n = plane->normal;
+  const Eigen::Vector3d u = n.unitOrthogonal(), v = n.cross(u);
+  const double heading = unit(random) * 2.0 * M_PI;
+  Eigen::Matrix4d slide = Eigen::Matrix4d::Identity();
+  const Eigen::Matrix3d R = Eigen::AngleAxisd(symmetric(random) * max_deg * M_PI / 180.0, n).toRotationMatrix();
+  slide.topLeftCorner<3, 3>() = R;
+  slide.topRightCorner<3, 1>() =
+      plane->centroid - R * plane->centroid + unit(random) * max_m * (std::cos(heading) * u + std::sin(heading) * v);
+  return slide;
+}
+
 }  // namespace
 
 int main(int argc, char** argv) {
   const tools::Arguments args(argc, argv, kUsage,
-                              tools::merged({"frames", "pairs", "json", "limit"}, tools::kRegistrationOptions),
-                              tools::merged({"verbose", "dense"}, tools::kRegistrationSwitches));
+                              tools::merged({"frames", "pairs", "json", "limit", "perturb-deg", "perturb-m", "seed"},
+                                            tools::kRegistrationOptions),
+                              tools::merged({"verbose", "dense", "perturb-plane"}, tools::kRegistrationSwitches));
   return tools::runGuarded([&] {
     const Registrar registrar(tools::registrationOptions(args));
     const bool dense = args.has("dense");
+    const bool perturbed = args.has("perturb-deg") || args.has("perturb-m");
+    std::mt19937 random(static_cast<unsigned>(args.integer("seed", 1)));
+    const double perturb_deg = args.number("perturb-deg", 0.0, 0.0, 180.0);
+    const double perturb_m = args.number("perturb-m", 0.0, 0.0, 10.0);
     const std::string pairs_path = args.required("pairs");
     auto pairs = endsWith(pairs_path, ".log") ? readGtLog(pairs_path) : readPairsFile(pairs_path);
     if (args.has("limit")) pairs.resize(std::min<size_t>(pairs.size(), args.integer("limit", 0, 1)));
@@ -113,7 +156,14 @@ int main(int argc, char** argv) {
       } else {
         s = source->prepare(pair.i, registrar);
         t = source->prepare(pair.j, registrar);
-        result = registrar.align(s, t);
+        if (perturbed) {
+          const Eigen::Matrix4d motion = args.has("perturb-plane")
+                                             ? randomSlide(random, t.coarse.points, perturb_deg, perturb_m)
+                                             : randomMotion(random, perturb_deg, perturb_m);
+          result = registrar.refine(s, t, motion * pair.T_j_i);
+        } else {
+          result = registrar.align(s, t);
+        }
       }
       record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
       stages.addFrame(s.timings);
@@ -130,10 +180,9 @@ int main(int argc, char** argv) {
       record.fitness = result.fitness;
       record.rmse = result.rmse;
       record.conditioning = result.conditioning;
-      // A measurement for fitting the success test (bench/fit_success.py), not part
-      // of it: the bench takes it, the registrar's hot path does not.
-      if (!s.fine.empty() && !t.fine.empty())
-        record.free_space = freeSpaceViolation(s.fine.points, t.fine.points, result.T_target_source);
+      record.free_space = result.free_space;
+      record.structure_overlap = result.structure_overlap;
+      record.T_target_source = result.T_target_source;
       record.front_end = result.front_end;
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);
@@ -143,10 +192,13 @@ int main(int argc, char** argv) {
     }
     const auto bands = tools::summarise(records);
     const std::string method =
-        dense ? "dense depth-image tracker (from identity)"
-              : registrar.options().method + "/" + toString(registrar.options().estimator) +
-                    (registrar.options().refine_icp ? "+icp" : "") +
-                    (registrar.network() && registrar.options().classical_fallback ? "+classical fallback" : "");
+        perturbed ? registrar.options().method + " success test on the ground truth perturbed by up to " +
+                        (std::ostringstream() << perturb_deg).str() + " deg / " +
+                        (std::ostringstream() << perturb_m).str() + " m + icp"
+        : dense ? "dense depth-image tracker (from identity)"
+                : registrar.options().method + "/" + toString(registrar.options().estimator) +
+                      (registrar.options().refine_icp ? "+icp" : "") +
+                      (registrar.network() && registrar.options().classical_fallback ? "+classical fallback" : "");
     tools::printTable(std::cout, method, bands);
     stages.print(std::cout);
     if (args.has("json")) {

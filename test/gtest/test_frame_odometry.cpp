@@ -176,6 +176,31 @@ TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
   EXPECT_FALSE(refused.message.empty());
 }
 
+TEST(KeyframeRegistration, CorrectsATrackedStepTheFramesDoNotSupport) {
+  const Registrar registrar;
+  KeyframeStore store;
+  KeyframeRegistration global(registrar, store);
+  GlobalRequest first;
+  first.keyframe_id = 0;
+  first.frame = frame(100);
+  first.T_odom_frame = truth(100, 100);
+  ASSERT_TRUE(global.check(first).stored);
+  // Frame 120 handed over with a tracked pose 30 deg and 40 cm off: ICP from it
+  // cannot come back, so the frames support only the global answer, which wins.
+  GlobalRequest second;
+  second.keyframe_id = 1;
+  second.previous_id = 0;
+  second.frame = frame(120);
+  second.T_odom_previous = first.T_odom_frame;
+  second.T_odom_frame = truth(100, 120) * test::makeTransform(30, {0, 1, 0}, {0.4, 0, 0});
+  const KeyframeCheck check = global.check(second);
+  ASSERT_TRUE(check.registered) << check.message;
+  EXPECT_TRUE(check.disagrees);
+  EXPECT_FALSE(check.tracked_supported) << check.message;
+  EXPECT_LT(translationErrorM(check.T_odom_keyframe, truth(100, 120)), 0.05);
+  EXPECT_LT(rotationErrorDeg(check.T_odom_keyframe, truth(100, 120)), 2.0);
+}
+
 TEST(KeyframeStore, EvictsOldestAndKeepsIds) {
   KeyframeStore store(2);
   const int a = store.add({});

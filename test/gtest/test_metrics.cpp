@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/planes.hpp"
 #include "cmhanet/visibility.hpp"
 #include "test_helpers.hpp"
 
@@ -68,4 +69,27 @@ TEST(FreeSpace, RightTransformSitsOnTheSurfaceAndAShiftedOneInFrontOfIt) {
   nearer(2, 3) -= 0.4;
   EXPECT_GT(freeSpaceViolation(source, target, nearer), 0.3);
   EXPECT_EQ(freeSpaceViolation(Points(0, 3), target, truth), 0.0);  // nothing to judge
+}
+
+TEST(Planes, DominantPlaneOfAFloorWithABoxOnIt) {
+  // A 2 x 2 m floor (z = 0) sampled every 5 cm and a 40 cm box standing on it.
+  std::vector<Eigen::Vector3f> rows;
+  for (int x = -20; x <= 20; ++x)
+    for (int y = -20; y <= 20; ++y) rows.emplace_back(0.05f * x, 0.05f * y, 0.f);
+  for (int a = 0; a <= 8; ++a)
+    for (int h = 1; h <= 8; ++h) {
+      rows.emplace_back(0.05f * a, 0.f, 0.05f * h);  // front face
+      rows.emplace_back(0.f, 0.05f * a, 0.05f * h);  // side face
+    }
+  Points points(static_cast<Eigen::Index>(rows.size()), 3);
+  for (size_t i = 0; i < rows.size(); ++i) points.row(static_cast<Eigen::Index>(i)) = rows[i].transpose();
+  const auto plane = dominantPlane(points);
+  ASSERT_TRUE(plane);
+  EXPECT_GT(std::abs(plane->normal.z()), 0.999);
+  EXPECT_EQ(plane->inliers.size(), 41u * 41u);
+  const Points off = offDominantPlane(points);
+  EXPECT_EQ(off.rows(), static_cast<Eigen::Index>(rows.size()) - 41 * 41);
+  EXPECT_GT(off.col(2).minCoeff(), 0.02f);  // what is left stands off the floor
+  EXPECT_FALSE(dominantPlane(Points(2, 3)));
+  EXPECT_EQ(offDominantPlane(Points(2, 3)).rows(), 2);
 }

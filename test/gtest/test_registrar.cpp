@@ -48,3 +48,21 @@ TEST(Registrar, BadInputRaisesInputError) {
   EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
   EXPECT_THROW(estimatorFromString("icp"), InputError);
 }
+
+TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const Registrar registrar;
+  const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
+  // From 2 deg / 2 cm off, ICP comes back to the truth and the test accepts it.
+  const RegistrationResult near = registrar.refine(s, t, test::makeTransform(2, {0, 1, 0}, {0.02, 0, 0}) * truth);
+  EXPECT_TRUE(near.success) << near.message;
+  EXPECT_LT(rotationErrorDeg(near.T_target_source, truth), 2.0);
+  EXPECT_GT(near.structure_overlap, 0.3);
+  EXPECT_LT(near.free_space, 0.02);
+  // Half a metre away and turned, it does not; the message names every figure.
+  const RegistrationResult far = registrar.refine(s, t, test::makeTransform(40, {0, 1, 0}, {0.5, 0, 0}) * truth);
+  EXPECT_FALSE(far.success);
+  EXPECT_NE(far.message.find("structure overlap"), std::string::npos) << far.message;
+  EXPECT_NE(far.message.find("free-space violation"), std::string::npos) << far.message;
+}
