@@ -46,27 +46,29 @@ struct RegistrationOptions {
   /// Coarse-to-fine ICP: one pass per correspondence distance (metres).
   std::vector<double> icp_distances{0.05, 0.02};
   /// The success test, one for every front end (the network's result and the
-  /// classical fallback's are judged alike). Chosen by bench/fit_success.py on
-  /// pairs of the two training scenes (redkitchen 0-699, TUM fr1/rpy) for both
-  /// front ends: the most right answers with the fallback while every claim of
-  /// either front end was right. Success needs at least this many
-  /// correspondences within the inlier threshold after refinement ...
-  int min_inliers = 20;
+  /// classical fallback's are judged alike). Chosen by bench/fit_success.py
+  /// (bench/fit_runs.sh) on pairs of the two training scenes (redkitchen 0-699,
+  /// TUM fr1/rpy) for both front ends, as found and with the ground truth slid
+  /// along each target's dominant plane (hard negatives): the most right answers
+  /// with the fallback while not one claim of either front end was wrong.
+  /// Success needs at least this many correspondences within the inlier
+  /// threshold after refinement ...
+  int min_inliers = 5;
   /// ... this fraction of the correspondences as inliers ...
-  double min_inlier_ratio = 0.05;
+  double min_inlier_ratio = 0.02;
   /// ... this estimated overlap ...
   double min_overlap = 0.125;
   /// ... this ICP fitness (last pass) ...
   double min_fitness = 0.05;
   /// ... at most this point-to-plane residual (RMS, metres) in the last ICP pass ...
   double max_rmse = 0.0085;
-  /// ... and at most this share of either frame's points in the space the other
+  /// ... at most this share of either frame's points in the space the other
   /// camera saw through (freeSpaceViolation, both ways): a wrong alignment of
   /// plane-rich scenes can fit its ICP residual and still put a wall in front of
-  /// what the other camera saw. Physics, not appearance: the same for every sensor.
-  double max_free_space = 1.0;
+  /// what the other camera saw. Physics, not appearance: the same for every sensor ...
+  double max_free_space = 0.03;
   /// ... and at least this structure overlap (RegistrationResult::structure_overlap).
-  double min_structure_overlap = 0.0;
+  double min_structure_overlap = 0.05;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;

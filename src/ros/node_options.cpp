@@ -76,6 +76,8 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("min_inlier_ratio", r.min_inlier_ratio, r.min_inlier_ratio);
   pnh.param("min_fitness", r.min_fitness, r.min_fitness);
   pnh.param("max_rmse", r.max_rmse, r.max_rmse);
+  pnh.param("max_free_space", r.max_free_space, r.max_free_space);
+  pnh.param("min_structure_overlap", r.min_structure_overlap, r.min_structure_overlap);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 
   auto& t = o.odometry;

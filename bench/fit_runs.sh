@@ -1,0 +1,34 @@
+#!/usr/bin/env bash
+# The runs bench/fit_success.py chooses the success test on: training scenes only
+# (redkitchen 0-699: the 108 train-tune pairs; TUM fr1/rpy: its 300 training
+# pairs), each front end (the network alone: --no-fallback), on the pairs as
+# they are and on the ground truth slid along each target's dominant plane
+# (--perturb-plane: the hard negatives of plane-rich rooms). Then the fit.
+#   bench/fit_runs.sh [DATA (default ../shared/data)] [OUT (default bench/results/fit)]
+# About 25 minutes on 2 cores. Never the validation sets (redkitchen 700-999, TUM fr3 cabinet).
+set -euo pipefail
+export PATH=/usr/bin:$PATH
+root=$(cd "$(dirname "$0")/.." && pwd)
+data=${1:-$root/../shared/data}
+out=${2:-$root/bench/results/fit}
+bench="$root/build/ws/devel/lib/cmhanet_ros/cmhanet_bench"
+mkdir -p "$out"
+runs=()
+run() {  # name frames pairs [extra options]
+  local name=$1 frames=$2 pairs=$3
+  shift 3
+  for front_end in classical cmhanet; do
+    local extra=()
+    [ "$front_end" = cmhanet ] && extra=(--method cmhanet --model "$root/models/cmhanet.pt" --no-fallback)
+    echo "== $name, $front_end"
+    "$bench" --frames "$frames" --pairs "$pairs" --threads 2 "${extra[@]}" "$@" --json "$out/$name-$front_end.json" \
+      | head -3
+    runs+=("$out/$name-$front_end.json")
+  done
+}
+slide=(--perturb-deg 40 --perturb-m 0.4 --perturb-plane)
+run tune "$data/7scenes-redkitchen" "$root/bench/pairs/redkitchen-train-tune.txt"
+run rpy "$data/tum-fr1-rpy" "$data/pairs/tum-fr1-rpy-train.txt"
+run tune-slide "$data/7scenes-redkitchen" "$root/bench/pairs/redkitchen-train-tune.txt" "${slide[@]}" --seed 1
+run rpy-slide "$data/tum-fr1-rpy" "$data/pairs/tum-fr1-rpy-train.txt" "${slide[@]}" --seed 2
+/usr/bin/python3 "$root/bench/fit_success.py" "${runs[@]}"
