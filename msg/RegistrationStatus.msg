@@ -20,6 +20,7 @@ uint32 frames_rejected    # bad input
 uint32 frames_lost        # processed, but the tracker failed (no tf for them)
 uint32 keyframe_checks         # keyframes registered globally against the previous one
 uint32 keyframe_disagreements  # of them, the global front end disagreed with the tracker
+uint32 keyframe_disagreements_kept  # of those, the tracked step kept: the frames supported it as well (success test)
 uint32 relocalisations         # LOST frames relocalised against the keyframe store
 uint32 keyframe_id
 float32 latency_seconds   # ROS time at publication minus the frame stamp

@@ -113,7 +113,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   uint32_t received_ = 0, processed_ = 0, dropped_ = 0, rejected_ = 0;
   uint32_t refused_stamps_ = 0, restarts_ = 0;  // of rejected_: stamp 0, repeated or older; clock jumps back
   uint32_t lost_ = 0;                           // frames the tracker could not track
-  uint32_t checks_ = 0, disagreements_ = 0, unverified_ = 0;  // keyframe checks by the global front end
+  // Keyframe checks by the global front end.
+  uint32_t checks_ = 0, disagreements_ = 0, disagreements_kept_ = 0, unverified_ = 0;
   uint32_t relocalisations_ = 0, relocalisation_attempts_ = 0;
   double last_tracker_seconds_ = 0.0;
   int last_keyframe_id_ = 0;  // what the worker last reported (tracker_ is the worker's)

@@ -473,13 +473,17 @@ void RegistrationNodelet::publishCheck(const GlobalRequest& request, const Keyfr
     ++checks_;
     if (!check.registered) ++unverified_;
     if (check.disagrees) ++disagreements_;
+    if (check.tracked_supported) ++disagreements_kept_;
   }
   if (check.disagrees)
     NODELET_WARN(
         "keyframe %d: the global front end (%s) disagrees with the tracked step from keyframe %d by "
         "%.3f m / %.1f deg; %s",
         check.keyframe_id, check.result.front_end.c_str(), check.previous_id, check.disagreement_m,
-        check.disagreement_deg, options_.keyframes.correct ? "corrected" : "kept the tracked step");
+        check.disagreement_deg,
+        check.tracked_supported      ? "kept the tracked step: the frames support it as well"
+        : options_.keyframes.correct ? "corrected"
+                                     : "kept the tracked step (keyframe_check_correct: false)");
   else
     NODELET_DEBUG("keyframe %d: %s", check.keyframe_id, check.message.c_str());
   const cmhanet::RegistrationResult& r = check.result;
@@ -524,6 +528,7 @@ void RegistrationNodelet::fillCounters(RegistrationStatus& status) const {
   status.frames_lost = lost_;
   status.keyframe_checks = checks_;
   status.keyframe_disagreements = disagreements_;
+  status.keyframe_disagreements_kept = disagreements_kept_;
   status.relocalisations = relocalisations_;
 }
 
@@ -711,6 +716,7 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("tracker time, last frame (s)", last_tracker_seconds_);
   status.add("keyframe checks by the global front end", checks_);
   status.add("of them disagreeing with the tracker", disagreements_);
+  status.add("of those kept: the frames support the tracked step too", disagreements_kept_);
   status.add("of them not verified (global registration failed)", unverified_);
   status.add("relocalisations (succeeded / tried)",
              std::to_string(relocalisations_) + " / " + std::to_string(relocalisation_attempts_));

@@ -214,6 +214,7 @@ class Replay(unittest.TestCase):
             self.assertTrue(all(s.front_end == "dense_tracker" for s in statuses if s.success))
             self.assertGreaterEqual(last.keyframe_checks, 1)
             self.assertEqual(last.keyframe_disagreements, 0)
+            self.assertEqual(last.keyframe_disagreements_kept, 0)  # none to keep
         tracked = [s for s in self.status if s.success]
         self.assertEqual(len(tracked), self.status[-1].frames_processed)
         self.assertGreaterEqual(len(self.odom), len(tracked) - 1)  # one tf per tracked frame
