@@ -35,15 +35,12 @@ GRID = {
     "max_free_space": [0.005, 0.01, 0.02, 0.03, 0.05, 1.0],
     "min_structure_overlap": [0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5],
 }
-AT_MOST = ("max_rmse", "max_free_space")
-FEATURE_OF = dict(zip(GRID, ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse", "free_space",
-                             "structure_overlap")))
+AT_MOST = ("max_rmse", "max_free_space")  # GRID's thresholds are on FEATURES, in the same order
 
 
 def claimed(run, test):
     ok = np.ones(len(run["right"]), bool)
-    for (name, _), value in zip(GRID.items(), test):
-        x = run["x"][FEATURES.index(FEATURE_OF[name])]
+    for name, x, value in zip(GRID, run["x"], test):
         ok &= (x <= value) if name in AT_MOST else (x >= value)
     return ok
 
@@ -82,12 +79,13 @@ def main():
     args = parser.parse_args()
     runs = {}
     for path in args.runs:
-        pairs = json.load(open(path))["pairs"]
+        run = json.load(open(path))
+        pairs = run["pairs"]
         runs[path] = {"x": [np.array([p[f] for p in pairs], float) for f in FEATURES],
                       "right": np.array([p["success"] for p in pairs], bool),
                       "pairs": tuple((p["i"], p["j"]) for p in pairs),
                       "front_end": pairs[0]["front_end"].split()[0],
-                      "perturbed": "perturbed" in json.load(open(path))["method"]}
+                      "perturbed": "perturbed" in run["method"]}
     best, best_key = None, None
     for test in itertools.product(*GRID.values()):
         f = figures(runs, test)

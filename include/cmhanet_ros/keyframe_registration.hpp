@@ -58,6 +58,8 @@ class KeyframeRegistration {
   RelocalisationAttempt relocalise(const GlobalRequest& request) const;
 
  private:
+  /// Two steps farther apart than the disagreement limits.
+  bool farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const;
   const cmhanet::Registrar& registrar_;
   KeyframeStore& store_;
   KeyframeRegistrationOptions options_;

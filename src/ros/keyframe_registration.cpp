@@ -9,6 +9,11 @@ KeyframeRegistration::KeyframeRegistration(const cmhanet::Registrar& registrar, 
                                            KeyframeRegistrationOptions options)
     : registrar_(registrar), store_(store), options_(options) {}
 
+bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const {
+  return cmhanet::translationErrorM(a, b) > options_.max_disagreement_m ||
+         cmhanet::rotationErrorDeg(a, b) > options_.max_disagreement_deg;
+}
+
 KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
   KeyframeCheck check;
   check.keyframe_id = request.keyframe_id;
@@ -30,8 +35,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
     check.registered = check.result.success;
     check.disagreement_m = cmhanet::translationErrorM(check.result.T_target_source, check.T_previous_tracked);
     check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);
-    check.disagrees = check.registered && (check.disagreement_m > options_.max_disagreement_m ||
-                                           check.disagreement_deg > options_.max_disagreement_deg);
+    check.disagrees = check.registered && farApart(check.result.T_target_source, check.T_previous_tracked);
     if (check.disagrees) {
       // Two answers. Judge the tracked step by the same success test (ICP from
       // it, against the same matches) before trusting the global one: when the
@@ -39,11 +43,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
       // structure), the tracker, which followed the motion frame by frame, keeps it.
       const cmhanet::RegistrationResult tracked =
           registrar_.refine(*keyframe.frame, *previous->frame, check.T_previous_tracked);
-      check.tracked_supported =
-          tracked.success && (cmhanet::translationErrorM(tracked.T_target_source, check.result.T_target_source) >
-                                  options_.max_disagreement_m ||
-                              cmhanet::rotationErrorDeg(tracked.T_target_source, check.result.T_target_source) >
-                                  options_.max_disagreement_deg);
+      check.tracked_supported = tracked.success && farApart(tracked.T_target_source, check.result.T_target_source);
     }
     if (check.disagrees && options_.correct && !check.tracked_supported)
       check.T_previous_keyframe = check.result.T_target_source;
