@@ -4,7 +4,8 @@
   <arg name="camera" default="camera" doc="camera namespace"/>
   <arg name="rgb_topic" default="/$(arg camera)/rgb/image_raw"/>
   <arg name="camera_info_topic" default="/$(arg camera)/rgb/camera_info"/>
-  <arg name="depth_topic" default="/$(arg camera)/depth_registered/image_raw" doc="depth registered to colour"/>
+  <arg name="depth_topic" default="/$(arg camera)/depth_registered/image_raw" doc="depth registered to colour, or depth in its own frame (then with depth_camera_info_topic and the depth -> colour transform on tf)"/>
+  <arg name="depth_camera_info_topic" default="/$(arg camera)/depth/camera_info" doc="read only when depth is not registered to colour"/>
   <arg name="cloud_topic" default="/$(arg camera)/depth_registered/points" doc="used with subscribe_cloud:=true"/>
   <arg name="subscribe_cloud" default="false"/>
   <arg name="manager" default="cmhanet_manager" doc="nodelet manager to load into"/>
@@ -32,6 +33,7 @@
     <remap from="rgb/image" to="$(arg rgb_topic)"/>
     <remap from="rgb/camera_info" to="$(arg camera_info_topic)"/>
     <remap from="depth/image" to="$(arg depth_topic)"/>
+    <remap from="depth/camera_info" to="$(arg depth_camera_info_topic)"/>
     <remap from="cloud" to="$(arg cloud_topic)"/>
   </node>
 

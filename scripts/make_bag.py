@@ -10,7 +10,12 @@ stress bag: from the AT-th frame written, COUNT frames with every depth pixel 0
 goes on SKIP frames later than where it was covered (the camera moved meanwhile).
 --compressed writes image_transport's compressed topics instead of raw images:
 JPEG colour on <rgb>/compressed, PNG depth with compressedDepth's 12-byte header
-on <depth>/compressedDepth (as a RealSense is usually recorded)."""
+on <depth>/compressedDepth (as a RealSense is usually recorded).
+--unregistered writes depth as a sensor with depth_registration:=false gives it:
+the recorded depth re-rendered into a depth camera of its own (320x240, other
+intrinsics, 2.5 cm to the side and turned 1 degree) on /<camera>/depth/image_raw
+and /<camera>/depth/camera_info in camera_depth_optical_frame, and the
+colour <- depth transform latched on /tf_static."""
 import argparse
 import glob
 import io
@@ -27,6 +32,13 @@ from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from tf2_msgs.msg import TFMessage
 
 OPTICAL_FRAME = "camera_rgb_optical_frame"
+DEPTH_FRAME = "camera_depth_optical_frame"
+# The unregistered depth camera: its intrinsics (320x240) and colour <- depth.
+DEPTH_K = np.array([[290.0, 0.0, 161.0], [0.0, 292.0, 118.0], [0.0, 0.0, 1.0]])
+DEPTH_SIZE = (320, 240)
+DEPTH_YAW = np.radians(1.0)
+T_COLOR_DEPTH = np.array([[np.cos(DEPTH_YAW), 0.0, np.sin(DEPTH_YAW), -0.025], [0.0, 1.0, 0.0, 0.0],
+                          [-np.sin(DEPTH_YAW), 0.0, np.cos(DEPTH_YAW), 0.0], [0.0, 0.0, 0.0, 1.0]])
 START = 1000.0  # seconds: bag time of the first frame
 
 
@@ -39,10 +51,10 @@ def stamp_of(index, rate):
     return rospy.Time.from_sec(START + index / rate)
 
 
-def image_msg(array, encoding, stamp):
+def image_msg(array, encoding, stamp, frame=OPTICAL_FRAME):
     msg = Image()
     msg.header.stamp = stamp
-    msg.header.frame_id = OPTICAL_FRAME
+    msg.header.frame_id = frame
     msg.height, msg.width = array.shape[:2]
     msg.encoding = encoding
     msg.is_bigendian = 0
@@ -73,10 +85,10 @@ def compressed_depth_msg(depth_mm, stamp):
                           prefix=struct.pack("<iff", 0, 0.0, 0.0))
 
 
-def info_msg(K, width, height, stamp):
+def info_msg(K, width, height, stamp, frame=OPTICAL_FRAME):
     msg = CameraInfo()
     msg.header.stamp = stamp
-    msg.header.frame_id = OPTICAL_FRAME
+    msg.header.frame_id = frame
     msg.width, msg.height = width, height
     msg.distortion_model = "plumb_bob"
     msg.D = [0.0] * 5
@@ -86,15 +98,33 @@ def info_msg(K, width, height, stamp):
     return msg
 
 
-def pose_msg(pose, stamp):
+def render_depth_camera(depth_mm, K):
+    """The colour-registered depth seen by the depth camera (DEPTH_K, T_COLOR_DEPTH):
+    every pixel moved into it and splatted, the nearest surface kept."""
+    v, u = np.nonzero(depth_mm)
+    z = depth_mm[v, u].astype(np.float64) / 1000.0
+    points = np.stack([(u - K[0, 2]) * z / K[0, 0], (v - K[1, 2]) * z / K[1, 1], z, np.ones_like(z)])
+    d = np.linalg.inv(T_COLOR_DEPTH) @ points
+    front = d[2] > 0.1
+    d = d[:, front]
+    ud = np.round(DEPTH_K[0, 0] * d[0] / d[2] + DEPTH_K[0, 2]).astype(int)
+    vd = np.round(DEPTH_K[1, 1] * d[1] / d[2] + DEPTH_K[1, 2]).astype(int)
+    inside = (ud >= 0) & (ud < DEPTH_SIZE[0]) & (vd >= 0) & (vd < DEPTH_SIZE[1])
+    ud, vd, zd = ud[inside], vd[inside], d[2, inside]
+    order = np.argsort(-zd)  # far first: the nearest write to a pixel is the last
+    out = np.zeros((DEPTH_SIZE[1], DEPTH_SIZE[0]), dtype="<u2")
+    out[vd[order], ud[order]] = np.round(zd[order] * 1000.0).astype("<u2")
+    return out
+
+
+def transform_msg(T, parent, child, stamp):
     t = TransformStamped()
     t.header.stamp = stamp
-    t.header.frame_id = "gt_world"
-    t.child_frame_id = "gt_camera"
-    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = pose[:3, 3]
-    R = pose[:3, :3]
-    # Rotation matrix -> quaternion (R is orthonormal, trace branch is enough for KinectFusion poses
-    # except near 180 deg; use the robust form).
+    t.header.frame_id = parent
+    t.child_frame_id = child
+    t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = T[:3, 3]
+    R = T[:3, :3]
+    # Rotation matrix -> quaternion, the robust form (KinectFusion poses come near 180 deg).
     w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
     x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
     y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
@@ -102,7 +132,11 @@ def pose_msg(pose, stamp):
     n = np.linalg.norm([w, x, y, z])
     t.transform.rotation.w, t.transform.rotation.x = w / n, x / n
     t.transform.rotation.y, t.transform.rotation.z = y / n, z / n
-    return TFMessage([t])
+    return t
+
+
+def pose_msg(pose, stamp):
+    return TFMessage([transform_msg(pose, "gt_world", "gt_camera", stamp)])
 
 
 def main():
@@ -116,6 +150,7 @@ def main():
     parser.add_argument("--last", type=int, default=None, help="last frame number")
     parser.add_argument("--cover", default="", help="AT,COUNT,SKIP: a covered lens, then a jump (see above)")
     parser.add_argument("--compressed", action="store_true", help="compressed / compressedDepth topics")
+    parser.add_argument("--unregistered", action="store_true", help="depth in a camera of its own (see above)")
     args = parser.parse_args()
 
     K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
@@ -130,8 +165,18 @@ def main():
     rgb_topic = f"/{args.camera}/rgb/image_raw"
     info_topic = f"/{args.camera}/rgb/camera_info"
     depth_topic = f"/{args.camera}/depth_registered/image_raw"
+    if args.unregistered:
+        depth_topic = f"/{args.camera}/depth/image_raw"
+        depth_info_topic = f"/{args.camera}/depth/camera_info"
     tmp = args.out + ".tmp"
     with rosbag.Bag(tmp, "w") as bag:
+        if args.unregistered:
+            first = stamp_of(0, args.rate)
+            static = TFMessage([transform_msg(T_COLOR_DEPTH, OPTICAL_FRAME, DEPTH_FRAME, first)])
+            # Latched, as a driver's static publisher is: rosbag play latches it again.
+            header = {"callerid": "/make_bag", "topic": "/tf_static", "type": static._type,
+                      "md5sum": static._md5sum, "message_definition": static._full_text, "latching": "1"}
+            bag.write("/tf_static", static, first, connection_header=header)
         for index, number in enumerate(numbers):
             base = os.path.join(args.frames, f"frame-{number:06d}")
             stamp = stamp_of(index, args.rate)
@@ -143,6 +188,10 @@ def main():
             if args.compressed:
                 bag.write(rgb_topic + "/compressed", compressed_colour_msg(rgb, stamp), stamp)
                 bag.write(depth_topic + "/compressedDepth", compressed_depth_msg(depth, stamp), stamp)
+            elif args.unregistered:
+                bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
+                bag.write(depth_topic, image_msg(render_depth_camera(depth, K), "16UC1", stamp, DEPTH_FRAME), stamp)
+                bag.write(depth_info_topic, info_msg(DEPTH_K, *DEPTH_SIZE, stamp, DEPTH_FRAME), stamp)
             else:
                 bag.write(rgb_topic, image_msg(rgb, "rgb8", stamp), stamp)
                 bag.write(depth_topic, image_msg(depth, "16UC1", stamp), stamp)

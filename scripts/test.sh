@@ -11,6 +11,9 @@ ws="$root/build/ws"
 # The same frames on compressed / compressedDepth topics (test/rostest/compressed.test).
 [ -f "$root/build/test_frames_compressed.bag" ] ||
   /usr/bin/python3 "$root/scripts/make_bag.py" --compressed --out "$root/build/test_frames_compressed.bag" >/dev/null
+# The same frames with depth in a camera of its own (test/rostest/unregistered.test).
+[ -f "$root/build/test_frames_unregistered.bag" ] ||
+  /usr/bin/python3 "$root/scripts/make_bag.py" --unregistered --out "$root/build/test_frames_unregistered.bag" >/dev/null
 # The lens covered for frames 130-149, then on at 170 (test/rostest/stress.test).
 [ -f "$root/build/test_frames_covered.bag" ] ||
   /usr/bin/python3 "$root/scripts/make_bag.py" --cover 30,20,40 --out "$root/build/test_frames_covered.bag" >/dev/null

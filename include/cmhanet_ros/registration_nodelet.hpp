@@ -38,6 +38,7 @@
 
 #include "cmhanet/registration.hpp"
 #include "cmhanet_ros/base_frame.hpp"
+#include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
@@ -66,7 +67,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
     std::shared_ptr<const cmhanet::RgbdFrame> frame;
     ros::Time stamp;
     std::string frame_id;      ///< the moving frame published under odom
-    std::string camera_frame;  ///< the colour image's frame
+    std::string camera_frame;  ///< the frame the points are in (colour, or an unregistered depth camera)
   };
 
   void onInit() override;
@@ -84,7 +85,10 @@ class RegistrationNodelet : public nodelet::Nodelet {
                const sensor_msgs::PointCloud2ConstPtr& cloud);
   template <typename Convert>
   void acceptFrame(const std_msgs::Header& rgb_header, double depth_stamp, const std::string& depth_frame,
-                   Convert&& convert);
+                   const std::string& points_frame, Convert&& convert);
+  /// depth/camera_info and colour <- depth from tf, for depth in a frame of its
+  /// own; nullopt (and a warning saying what is missing) when either is not there.
+  std::optional<DepthCamera> depthCamera(const std::string& rgb_frame, const std::string& depth_frame);
 
   void workerLoop();
   void process(const Pending& pending);
@@ -140,6 +144,9 @@ class RegistrationNodelet : public nodelet::Nodelet {
   message_filters::Subscriber<Image> depth_sub_;
   message_filters::Subscriber<Cloud> cloud_sub_;
   ros::Subscriber rgb_compressed_sub_, depth_compressed_sub_;
+  ros::Subscriber depth_info_sub_;  // unregistered depth only: the latest depth/camera_info, not synchronised
+  std::mutex depth_info_mutex_;
+  sensor_msgs::CameraInfoConstPtr depth_info_;
   message_filters::PassThrough<Image> rgb_in_, depth_in_;  // raw or decoded images, into the synchroniser
   std::shared_ptr<void> synchronizer_;                     // one of the four policy instantiations
   InputMonitor monitor_;

@@ -227,12 +227,19 @@ std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame
                          .div(255.0)
                          .contiguous()
                          .to(impl_->device);
-  const auto& K = frame.depth_intrinsics;
+  // The points are in the depth camera's frame; an unregistered colour camera
+  // sees them through its own lens from where it sits.
+  const bool registered = frame.depth_registered_to_color;
+  const auto& K = registered ? frame.depth_intrinsics : frame.color_intrinsics;
   at::Tensor Kt = torch::tensor({static_cast<float>(K.fx), 0.f, static_cast<float>(K.cx), 0.f, static_cast<float>(K.fy),
                                  static_cast<float>(K.cy), 0.f, 0.f, 1.f})
                       .reshape({3, 3})
                       .to(impl_->device);
-  at::Tensor T = torch::eye(4, torch::kFloat32).to(impl_->device);
+  const Eigen::Matrix4f T_cam_points =
+      registered ? Eigen::Matrix4f::Identity() : Eigen::Matrix4f(frame.T_color_depth.matrix().cast<float>());
+  // Eigen is column-major: the row-major copy torch reads is the transpose.
+  const Eigen::Matrix<float, 4, 4, Eigen::RowMajor> T_rows = T_cam_points;
+  at::Tensor T = torch::from_blob(const_cast<float*>(T_rows.data()), {4, 4}, torch::kFloat32).clone().to(impl_->device);
 
   torch::NoGradGuard no_grad;
   auto out = impl_->module.get_method("encode")(

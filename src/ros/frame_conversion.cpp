@@ -55,18 +55,19 @@ cv::Mat toRgb(const sensor_msgs::Image& rgb) {
 
 }  // namespace
 
-cmhanet::CameraIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& info, int width, int height) {
+cmhanet::CameraIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& info, int width, int height,
+                                       const std::string& topic, const std::string& image_topic) {
   for (size_t k = 0; k < info.K.size(); ++k)
     if (!std::isfinite(info.K[k]))
-      throw InputError("rgb/camera_info.K", "K[" + std::to_string(k) + "] is " + std::to_string(info.K[k]) +
-                                                ": intrinsics must be finite numbers");
+      throw InputError(topic + ".K", "K[" + std::to_string(k) + "] is " + std::to_string(info.K[k]) +
+                                         ": intrinsics must be finite numbers");
   if (!(info.K[0] > 0.0) || !(info.K[4] > 0.0))
-    throw InputError("rgb/camera_info.K", "fx = " + std::to_string(info.K[0]) + ", fy = " + std::to_string(info.K[4]) +
-                                              ": both must be > 0; the camera is not calibrated (check the driver's "
-                                              "camera_info_url)");
+    throw InputError(topic + ".K", "fx = " + std::to_string(info.K[0]) + ", fy = " + std::to_string(info.K[4]) +
+                                       ": both must be > 0; the camera is not calibrated (check the driver's "
+                                       "camera_info_url)");
   if (info.width != 0 && (static_cast<int>(info.width) != width || static_cast<int>(info.height) != height))
-    throw InputError("rgb/camera_info", "is for " + size(info.width, info.height) + " but rgb/image is " +
-                                            size(width, height) + " (camera_info of another stream or resolution?)");
+    throw InputError(topic, "is for " + size(info.width, info.height) + " but " + image_topic + " is " +
+                                size(width, height) + " (camera_info of another stream or resolution?)");
   cmhanet::CameraIntrinsics K;
   K.fx = info.K[0];
   K.fy = info.K[4];
@@ -78,18 +79,19 @@ cmhanet::CameraIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& info, int 
 }
 
 cmhanet::RgbdFrame toRgbdFrame(const sensor_msgs::Image& rgb, const sensor_msgs::CameraInfo& info,
-                               const sensor_msgs::Image& depth) {
+                               const sensor_msgs::Image& depth, const DepthCamera* unregistered) {
   if (depth.width == 0 || depth.height == 0 || depth.data.empty()) throw InputError("depth/image", "image is empty");
   const std::string& e = depth.encoding;
   if (e != enc::TYPE_16UC1 && e != enc::MONO16 && e != enc::TYPE_32FC1)
     throw InputError("depth/image.encoding", "got '" + e +
                                                  "'; expected 16UC1 (millimetres) or 32FC1 (metres): "
                                                  "subscribe to the driver's depth image, not a colourised one");
-  if (depth.width != rgb.width || depth.height != rgb.height)
+  if (!unregistered && (depth.width != rgb.width || depth.height != rgb.height))
     throw InputError("depth/image", "is " + size(depth.width, depth.height) + " but rgb/image is " +
                                         size(rgb.width, rgb.height) +
                                         ": depth must be registered to the colour camera (realsense: "
-                                        "align_depth:=true; openni2: depth_registration:=true)");
+                                        "align_depth:=true; openni2: depth_registration:=true), or "
+                                        "depth/camera_info and the depth -> colour transform on tf must be there");
   checkImageLayout(depth, "depth/image");
 
   cmhanet::RgbdFrame frame;
@@ -99,11 +101,21 @@ cmhanet::RgbdFrame toRgbdFrame(const sensor_msgs::Image& rgb, const sensor_msgs:
   } catch (const cv_bridge::Exception& ex) {
     throw InputError("depth/image", std::string("cannot convert: ") + ex.what());
   }
-  frame.depth_intrinsics = toIntrinsics(info, static_cast<int>(rgb.width), static_cast<int>(rgb.height));
-  frame.color_intrinsics = frame.depth_intrinsics;
-  frame.depth_registered_to_color = true;
   frame.stamp = rgb.header.stamp.toSec();
-  frame.frame_id = rgb.header.frame_id;
+  frame.color_intrinsics = toIntrinsics(info, static_cast<int>(rgb.width), static_cast<int>(rgb.height));
+  if (unregistered) {
+    // Points stay in the depth camera's frame; colour is looked up through the
+    // extrinsic (depthToPoints, the network's image branch).
+    frame.depth_intrinsics = toIntrinsics(unregistered->info, static_cast<int>(depth.width),
+                                          static_cast<int>(depth.height), "depth/camera_info", "depth/image");
+    frame.depth_registered_to_color = false;
+    frame.T_color_depth = unregistered->T_color_depth;
+    frame.frame_id = depth.header.frame_id;
+  } else {
+    frame.depth_intrinsics = frame.color_intrinsics;
+    frame.depth_registered_to_color = true;
+    frame.frame_id = rgb.header.frame_id;
+  }
   return frame;
 }
 

@@ -45,6 +45,7 @@ RegistrationNodelet::~RegistrationNodelet() {
   info_sub_.unsubscribe();
   depth_sub_.unsubscribe();
   depth_compressed_sub_.shutdown();
+  depth_info_sub_.shutdown();
   cloud_sub_.unsubscribe();
   watchdog_.stop();
   if (service_spinner_) service_spinner_->stop();
@@ -182,6 +183,13 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input
   if constexpr (std::is_same_v<Depth, Image>) {
     subscribeImage(nh, depth_topic, options_.depth_transport, depth_sub_, depth_compressed_sub_, depth_in_,
                    &decodeCompressedDepth);
+    // The depth camera's own model: used only when depth comes in a frame of its
+    // own (not registered to colour). A camera's intrinsics do not change, so the
+    // latest one is enough and it need not pass the synchroniser.
+    depth_info_sub_ = nh.subscribe<Info>("depth/camera_info", 2, [this](const sensor_msgs::CameraInfoConstPtr& m) {
+      std::lock_guard<std::mutex> lock(depth_info_mutex_);
+      depth_info_ = m;
+    });
   } else {
     cloud_sub_.subscribe(nh, depth_topic, q);
     cloud_sub_.registerCallback([this, depth_topic](const sensor_msgs::PointCloud2ConstPtr& m) {
@@ -215,37 +223,69 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input
 
 void RegistrationNodelet::onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
                                    const sensor_msgs::ImageConstPtr& depth) {
-  acceptFrame(rgb->header, depth->header.stamp.toSec(), depth->header.frame_id,
-              [&] { return toRgbdFrame(*rgb, *info, *depth); });
+  std::optional<DepthCamera> depth_camera;
+  if (!depth->header.frame_id.empty() && depth->header.frame_id != rgb->header.frame_id)
+    depth_camera = depthCamera(rgb->header.frame_id, depth->header.frame_id);
+  const std::string& points_frame = depth_camera ? depth->header.frame_id : rgb->header.frame_id;
+  acceptFrame(rgb->header, depth->header.stamp.toSec(), depth->header.frame_id, points_frame,
+              [&] { return toRgbdFrame(*rgb, *info, *depth, depth_camera ? &*depth_camera : nullptr); });
+}
+
+std::optional<DepthCamera> RegistrationNodelet::depthCamera(const std::string& rgb_frame,
+                                                            const std::string& depth_frame) {
+  DepthCamera camera;
+  {
+    std::lock_guard<std::mutex> lock(depth_info_mutex_);
+    if (!depth_info_) {
+      NODELET_WARN_THROTTLE(30.0, "depth is in '%s', colour in '%s', and no depth/camera_info has come (%s)",
+                            depth_frame.c_str(), rgb_frame.c_str(),
+                            getNodeHandle().resolveName("depth/camera_info").c_str());
+      return std::nullopt;
+    }
+    camera.info = *depth_info_;
+  }
+  try {
+    // The latest transform, not the one at the stamp: the two lenses sit on one
+    // rigid body (drivers publish it on /tf_static), and the manager thread must
+    // not wait here.
+    camera.T_color_depth = tf2::transformToEigen(tf_buffer_->lookupTransform(rgb_frame, depth_frame, ros::Time(0)));
+  } catch (const tf2::TransformException& e) {
+    NODELET_WARN_THROTTLE(30.0, "depth is in '%s', colour in '%s', and tf cannot relate them: %s", depth_frame.c_str(),
+                          rgb_frame.c_str(), e.what());
+    return std::nullopt;
+  }
+  return camera;
 }
 
 void RegistrationNodelet::onCloud(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
                                   const sensor_msgs::PointCloud2ConstPtr& cloud) {
-  acceptFrame(rgb->header, cloud->header.stamp.toSec(), cloud->header.frame_id,
+  acceptFrame(rgb->header, cloud->header.stamp.toSec(), cloud->header.frame_id, rgb->header.frame_id,
               [&] { return toRgbdFrame(*rgb, *info, *cloud); });
 }
 
 // Runs on the manager's thread: converts and hands over, nothing heavier.
 template <typename Convert>
 void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double depth_stamp,
-                                      const std::string& depth_frame, Convert&& convert) {
+                                      const std::string& depth_frame, const std::string& points_frame,
+                                      Convert&& convert) {
   monitor_.synchronised(rgb_header.stamp.toSec(), depth_stamp);
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++received_;
     last_stamp_offset_ = rgb_header.stamp.toSec() - depth_stamp;
   }
-  if (depth_frame != rgb_header.frame_id && !warned_frame_ids_) {
+  if (depth_frame != points_frame && !warned_frame_ids_) {
     warned_frame_ids_ = true;
     NODELET_WARN(
-        "depth frame '%s' differs from the colour frame '%s': depth must be registered to the colour camera "
-        "(realsense align_depth:=true, openni2 depth_registration:=true); continuing in '%s'",
-        depth_frame.c_str(), rgb_header.frame_id.c_str(), rgb_header.frame_id.c_str());
+        "depth frame '%s' differs from the colour frame '%s', and it is used as if registered to colour: "
+        "register depth (realsense align_depth:=true, openni2 depth_registration:=true), or publish "
+        "depth/camera_info and the depth -> colour transform on tf; continuing in '%s'",
+        depth_frame.c_str(), rgb_header.frame_id.c_str(), points_frame.c_str());
   }
   Pending pending;
   pending.stamp = rgb_header.stamp;
   // An image without a frame id is taken to be in frame_id (no extrinsic).
-  pending.camera_frame = rgb_header.frame_id.empty() ? options_.frame_id : rgb_header.frame_id;
+  pending.camera_frame = points_frame.empty() ? options_.frame_id : points_frame;
   pending.frame_id = options_.frame_id.empty() ? pending.camera_frame : options_.frame_id;
   if (pending.frame_id.empty()) {
     NODELET_WARN_ONCE("frames have an empty frame_id and the frame_id parameter is empty: they are refused");

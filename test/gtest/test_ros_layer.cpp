@@ -8,6 +8,7 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
+#include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet_ros/compressed_image.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
@@ -85,6 +86,39 @@ TEST(FrameConversion, BadInputNamesTopicAndField) {
             "depth/image");
   EXPECT_EQ(errorField([&] { toRgbdFrame(imageMsg(cv::Mat(480, 640, CV_16UC3), "rgb16"), infoMsg(585), m.depth); }),
             "rgb/image.encoding");
+}
+
+// A depth camera of half the resolution at the colour camera's centre: every
+// depth pixel (u, v) is colour pixel (2u, 2v), so the unregistered frame's
+// coloured points must be the registered frame's at stride 2. A frame treated
+// as registered would take colour pixel (u, v) instead.
+TEST(FrameConversion, UnregisteredDepthIsColouredThroughItsOwnCamera) {
+  const Msgs m = shippedMsgs();
+  cv::Mat half;
+  cv::resize(cmhanet::test::shippedFrame(100).depth, half, cv::Size(320, 240), 0, 0, cv::INTER_NEAREST);
+  sensor_msgs::Image depth = imageMsg(half, "16UC1");
+  depth.header.frame_id = "cam_depth";
+  DepthCamera camera;
+  camera.info = infoMsg(292.5, 320, 240);
+  camera.info.K[2] = 160;
+  camera.info.K[5] = 120;
+  const cmhanet::RgbdFrame f = toRgbdFrame(m.rgb, infoMsg(585), depth, &camera);
+  EXPECT_FALSE(f.depth_registered_to_color);
+  EXPECT_EQ(f.frame_id, "cam_depth");
+  EXPECT_DOUBLE_EQ(f.depth_intrinsics.fx, 292.5);
+  EXPECT_DOUBLE_EQ(f.color_intrinsics.fx, 585);
+
+  cmhanet::DepthOptions every_other;
+  every_other.stride = 2;
+  const cmhanet::PointCloud expected = cmhanet::depthToPoints(toRgbdFrame(m.rgb, infoMsg(585), m.depth), every_other);
+  const cmhanet::PointCloud got = cmhanet::depthToPoints(f);
+  ASSERT_EQ(got.size(), expected.size());
+  EXPECT_LT((got.points - expected.points).cwiseAbs().maxCoeff(), 1e-5);
+  EXPECT_LT((got.colors - expected.colors).cwiseAbs().maxCoeff(), 1e-6);
+
+  // The depth camera_info is checked against the depth image, and named.
+  camera.info = infoMsg(292.5);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), depth, &camera); }), "depth/camera_info");
 }
 
 TEST(FrameConversion, OrganizedCloudGivesDepth) {

@@ -44,6 +44,13 @@ def test_driver_wrappers_remap_to_the_driver_topics(launch, rgb, depth, info):
     assert "manager" in node(config, "cmhanet_manager").args
 
 
+def test_openni2_without_depth_registration_reads_the_depth_camera():
+    remaps = dict(node(load("openni2.launch", "driver:=false", "depth_registration:=false"), "cmhanet").remap_args)
+    assert remaps["depth/image"] == "/camera/depth/image_raw"
+    assert remaps["depth/camera_info"] == "/camera/depth/camera_info"
+    assert remaps["rgb/camera_info"] == "/camera/rgb/camera_info"
+
+
 def test_main_launch_loads_the_shipped_parameters_and_rviz_config():
     config = load("cmhanet.launch", "rviz:=true", "camera:=cam")
     # The network by default: the shipped model, found from the package.
