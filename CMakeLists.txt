@@ -70,6 +70,7 @@ add_library(cmhanet_ros_layer
   src/ros/keyframe_registration.cpp
   src/ros/pose_uncertainty.cpp
   src/ros/base_frame.cpp
+  src/ros/motion_guess.cpp
   src/ros/compressed_image.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
@@ -162,4 +163,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/services.test)
   add_rostest(test/rostest/compressed.test)
   add_rostest(test/rostest/unregistered.test)
+  add_rostest(test/rostest/guess_frame.test)
 endif()

@@ -6,6 +6,9 @@ frame_id: base_link        # the moving frame: odom -> frame_id is published; ba
                            # each image stamp. "" = the colour image's frame (a bare camera, no tf lookup)
 wait_for_transform_duration: 0.2  # s to wait for frame_id <- camera on tf before a frame is refused
 publish_tf: true           # publish tf odom_frame_id -> frame_id for every tracked frame
+guess_frame_id: ""         # another odometry's frame (rtabmap's guess_frame_id, e.g. wheel odometry publishing
+                           # guess_frame_id -> frame_id): its motion predicts the tracker's (instead of constant
+                           # velocity), and odom -> guess_frame_id is published in place of odom -> frame_id
 publish_null_when_lost: false  # true: an all-zero odom message for each LOST frame (as rtabmap)
 initial_pose: ""           # "x y z roll pitch yaw" (m, rad): the base in odom at the origin; "" = identity
 

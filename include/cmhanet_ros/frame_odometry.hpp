@@ -84,7 +84,11 @@ class FrameOdometry {
 
   /// Tracks one frame. Throws cmhanet::InputError on a frame that cannot be used
   /// (bad intrinsics, wrong depth type, no depth to start from); the state is then unchanged.
-  OdometryUpdate track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp, const std::string& frame_id);
+  /// `motion_prior`: the camera's motion since the previous frame given here
+  /// (previous <- this) by another odometry (guess_frame_id); while tracking it
+  /// replaces the constant-velocity prediction.
+  OdometryUpdate track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp, const std::string& frame_id,
+                       const std::optional<Eigen::Matrix4d>& motion_prior = std::nullopt);
 
   /// Starts again: the next frame is the new origin. Answers to earlier requests are dropped.
   void reset();

@@ -17,6 +17,10 @@ struct NodeOptions {
   bool publish_null_when_lost = false;       ///< an all-zero odom message for each lost frame (rtabmap)
   Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
   std::string odom_frame_id = "odom";
+  /// Another odometry's frame (rtabmap's guess_frame_id): its guess_frame -> frame_id
+  /// motion predicts the tracker's, and odom -> guess_frame_id is published instead
+  /// of odom -> frame_id. "" = constant velocity.
+  std::string guess_frame_id;
   bool publish_tf = true;
   bool subscribe_cloud = false;         ///< organized `cloud` instead of `depth/image`
   std::string rgb_transport = "raw";    ///< raw | compressed (rgb/image/compressed)

@@ -43,6 +43,7 @@
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
+#include "cmhanet_ros/motion_guess.hpp"
 #include "cmhanet_ros/node_options.hpp"
 #include "cmhanet_ros/stamp_policy.hpp"
 
@@ -92,7 +93,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
 
   void workerLoop();
   void process(const Pending& pending);
-  void publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base);
+  void publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base,
+                     const std::optional<Eigen::Matrix4d>& T_guess_base);
   void globalLoop();
   void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
   void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
@@ -107,6 +109,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool resume(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   /// base <- camera at the frame's stamp from tf; nullopt (and a status) when tf has none.
   std::optional<Eigen::Matrix4d> baseFromCamera(const Pending& pending);
+  /// guess_frame_id <- frame_id at the frame's stamp; nullopt (and a warning) when tf has none.
+  std::optional<Eigen::Matrix4d> guessedBase(const Pending& pending);
   void resetOdometry(const std::optional<Eigen::Matrix4d>& initial_pose);
   void onWatchdog(const ros::WallTimerEvent& event);
   void diagnose(diagnostic_updater::DiagnosticStatusWrapper& status);
@@ -134,6 +138,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::unique_ptr<KeyframeStore> store_;
   std::unique_ptr<FrameOdometry> odometry_;
   BaseFrameOdometry base_odometry_;  // the worker's, guarded by tracker_mutex_
+  MotionGuess motion_guess_;         // the same
   std::atomic<bool> paused_{false};
   std::mutex tracker_mutex_;  // worker vs reset service
   std::unique_ptr<KeyframeRegistration> keyframe_registration_;

@@ -137,7 +137,7 @@ void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, 
 }
 
 OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp,
-                                    const std::string& frame_id) {
+                                    const std::string& frame_id, const std::optional<Eigen::Matrix4d>& motion_prior) {
   OdometryUpdate update;
   auto start = std::chrono::steady_clock::now();
   auto pyramid = std::make_shared<const DepthPyramid>(cmhanet::buildDepthPyramid(*frame, options_.dense));
@@ -162,8 +162,8 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
     return update;
   }
 
-  // Constant velocity while tracking; after a loss, from where it was last seen
-  // (or from the relocalised keyframe itself).
+  // Constant velocity (or the guess's motion) while tracking; after a loss, from
+  // where it was last seen (or from the relocalised keyframe itself).
   update.keyframe_id = keyframe_.id;
   update.T_odom_keyframe = keyframe_.T_odom;
   if (too_little_depth) {
@@ -173,8 +173,9 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
     return update;
   }
 
-  const Eigen::Matrix4d prediction =
-      state_ == TrackingState::Tracking ? Eigen::Matrix4d(last_relative_ * velocity_) : last_relative_;
+  const Eigen::Matrix4d prediction = state_ == TrackingState::Tracking
+                                         ? Eigen::Matrix4d(last_relative_ * (motion_prior ? *motion_prior : velocity_))
+                                         : last_relative_;
   start = std::chrono::steady_clock::now();
   update.dense = cmhanet::denseTrack(*pyramid, *keyframe_.pyramid, prediction, options_.dense);
   update.track_seconds = secondsSince(start);

@@ -12,6 +12,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   NodeOptions o;
   pnh.param("frame_id", o.frame_id, o.frame_id);
   pnh.param("odom_frame_id", o.odom_frame_id, o.odom_frame_id);
+  pnh.param("guess_frame_id", o.guess_frame_id, o.guess_frame_id);
   pnh.param("wait_for_transform_duration", o.wait_for_transform_duration, o.wait_for_transform_duration);
   pnh.param("publish_null_when_lost", o.publish_null_when_lost, o.publish_null_when_lost);
   std::string initial_pose;

@@ -302,6 +302,7 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
     NODELET_WARN("%s", StampPolicy::explain(verdict, rgb_header.stamp.toSec(), last_stamp).c_str());
     std::lock_guard<std::mutex> lock(tracker_mutex_);
     odometry_->reset();  // keyframes stay: ~register still reaches them
+    motion_guess_.forget();
     std::lock_guard<std::mutex> stats(stats_mutex_);
     ++restarts_;
   } else if (verdict != StampPolicy::Verdict::Accept) {
@@ -364,15 +365,36 @@ std::optional<Eigen::Matrix4d> RegistrationNodelet::baseFromCamera(const Pending
   }
 }
 
+std::optional<Eigen::Matrix4d> RegistrationNodelet::guessedBase(const Pending& pending) {
+  if (options_.guess_frame_id.empty()) return std::nullopt;
+  try {
+    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
+        options_.guess_frame_id, pending.frame_id, pending.stamp, ros::Duration(options_.wait_for_transform_duration));
+    return tf2::transformToEigen(t).matrix();
+  } catch (const tf2::TransformException& e) {
+    NODELET_WARN_THROTTLE(5.0,
+                          "no guess for this frame: %s; tracked from constant velocity, and no tf published "
+                          "(odom -> %s needs the guess at the frame's stamp)",
+                          e.what(), options_.guess_frame_id.c_str());
+    return std::nullopt;
+  }
+}
+
 void RegistrationNodelet::process(const Pending& pending) {
   try {
     const std::optional<Eigen::Matrix4d> T_base_camera = baseFromCamera(pending);
     if (!T_base_camera) return;
+    const std::optional<Eigen::Matrix4d> T_guess_base = guessedBase(pending);
     OdometryUpdate update;
     BasePose base;
     {
       std::lock_guard<std::mutex> lock(tracker_mutex_);
-      update = odometry_->track(pending.frame, pending.stamp.toSec(), pending.frame_id);
+      std::optional<Eigen::Matrix4d> motion_prior;
+      if (T_guess_base)
+        motion_prior = motion_guess_.cameraMotion(*T_guess_base, *T_base_camera);
+      else
+        motion_guess_.forget();
+      update = odometry_->track(pending.frame, pending.stamp.toSec(), pending.frame_id, motion_prior);
       base = base_odometry_.toBase(update, *T_base_camera);
     }
     if (update.request) {
@@ -387,7 +409,7 @@ void RegistrationNodelet::process(const Pending& pending) {
       }
       global_cv_.notify_one();
     }
-    publishUpdate(pending, update, base);
+    publishUpdate(pending, update, base, T_guess_base);
   } catch (const cmhanet::InputError& e) {
     NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
     publishFailure(pending.stamp, e.what(), true);
@@ -397,7 +419,8 @@ void RegistrationNodelet::process(const Pending& pending) {
   }
 }
 
-void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base) {
+void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base,
+                                        const std::optional<Eigen::Matrix4d>& T_guess_base) {
   const cmhanet::DenseTrackResult& r = update.dense;
   if (!update.success && options_.publish_null_when_lost) {
     nav_msgs::Odometry null;  // all zeros, the quaternion too: "no pose" for rtabmap-style consumers
@@ -412,8 +435,6 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
     tf.header.frame_id = options_.odom_frame_id;
     tf.child_frame_id = pending.frame_id;
     tf.transform = toTransformMsg(base.T_odom_base);
-    if (options_.publish_tf) tf_broadcaster_->sendTransform(tf);
-
     nav_msgs::Odometry odom;
     odom.header = tf.header;
     odom.child_frame_id = pending.frame_id;
@@ -421,6 +442,14 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
     odom.pose.pose.position.y = tf.transform.translation.y;
     odom.pose.pose.position.z = tf.transform.translation.z;
     odom.pose.pose.orientation = tf.transform.rotation;
+    // With a guess frame the base already has a parent (the guess): tf gets the
+    // correction odom -> guess, and nothing when this frame's guess is missing.
+    if (!options_.guess_frame_id.empty() && T_guess_base) {
+      tf.child_frame_id = options_.guess_frame_id;
+      tf.transform = toTransformMsg(MotionGuess::correction(base.T_odom_base, *T_guess_base));
+    }
+    if (options_.publish_tf && (options_.guess_frame_id.empty() || T_guess_base)) tf_broadcaster_->sendTransform(tf);
+
     for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = base.covariance(k / 6, k % 6);
     if (base.twist) {
       const auto& v = *base.twist;
@@ -668,6 +697,7 @@ void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& in
   {
     std::lock_guard<std::mutex> lock(tracker_mutex_);
     odometry_->reset();
+    motion_guess_.forget();
     store_->clear();
     if (initial_pose) base_odometry_.setInitialPose(*initial_pose);
   }

@@ -1,5 +1,7 @@
 #include <gtest/gtest.h>
 
+#include <Eigen/Geometry>
+#include <cmath>
 #include <opencv2/core.hpp>
 
 #include "cmhanet/errors.hpp"
@@ -8,6 +10,7 @@
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
+#include "cmhanet_ros/motion_guess.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;
@@ -248,4 +251,50 @@ TEST(BaseFrameOdometry, MovesCameraMotionOntoTheBase) {
   const double position = pose.covariance.topLeftCorner<3, 3>().trace();
   EXPECT_NEAR(rotation, 3e-4, 1e-12);
   EXPECT_GT(position, 3e-4);
+}
+
+// A jump constant velocity cannot bridge (frames 101 -> 150, e.g. a robot that
+// turned while frames were lost in transit) is tracked from another odometry's
+// guess of the motion (guess_frame_id), and the guess is only a start: a guess
+// 2 cm / 1 deg off still ends at the truth.
+TEST(FrameOdometry, AMotionGuessBridgesAJumpConstantVelocityCannot) {
+  const auto run = [](const std::optional<Eigen::Matrix4d>& prior) {
+    KeyframeStore store;
+    FrameOdometryOptions options;
+    options.keyframe_delta_trans = 10.0;  // one keyframe: the jump is tracked against frame 100
+    options.keyframe_delta_angle_deg = 180.0;
+    options.keyframe_min_inlier_fraction = 0.0;
+    FrameOdometry odometry(options, store);
+    odometry.track(frame(100), 100 / 30.0, "camera");
+    EXPECT_TRUE(odometry.track(frame(101), 101 / 30.0, "camera").success);
+    return odometry.track(frame(150), 150 / 30.0, "camera", prior);
+  };
+  const OdometryUpdate blind = run(std::nullopt);
+  EXPECT_TRUE(!blind.success || translationErrorM(blind.T_odom_frame, truth(100, 150)) > 0.1)
+      << "constant velocity bridged the jump: the test needs a longer one";
+  Eigen::Matrix4d off = Eigen::Matrix4d::Identity();
+  off.topLeftCorner<3, 3>() = Eigen::AngleAxisd(1.0 * M_PI / 180.0, Eigen::Vector3d::UnitY()).toRotationMatrix();
+  off(0, 3) = 0.02;
+  const OdometryUpdate guessed = run(Eigen::Matrix4d(truth(101, 150) * off));
+  ASSERT_TRUE(guessed.success) << guessed.message;
+  // The bounds of the frame-by-frame run above: the ground truth's own offset on these frames.
+  EXPECT_LT(translationErrorM(guessed.T_odom_frame, truth(100, 150)), 0.08);
+  EXPECT_LT(rotationErrorDeg(guessed.T_odom_frame, truth(100, 150)), 4.0);
+}
+
+TEST(MotionGuess, CameraMotionFromTheGuessedBaseAndTheCorrectionCloseTheChain) {
+  const Eigen::Matrix4d T_base_camera = poseFromXyzRpy(0.1, 0.0, 0.5, -M_PI / 2, 0.0, -M_PI / 2);
+  const Eigen::Matrix4d A = poseFromXyzRpy(1.0, 2.0, 0.0, 0.0, 0.0, 0.3);
+  const Eigen::Matrix4d B = poseFromXyzRpy(1.5, 2.2, 0.0, 0.0, 0.0, 0.5);
+  MotionGuess guess;
+  EXPECT_FALSE(guess.cameraMotion(A, T_base_camera));
+  const std::optional<Eigen::Matrix4d> motion = guess.cameraMotion(B, T_base_camera);
+  ASSERT_TRUE(motion);
+  // The camera moved as the base did, seen from the camera.
+  EXPECT_LT((A * T_base_camera * *motion - B * T_base_camera).norm(), 1e-12);
+  guess.forget();
+  EXPECT_FALSE(guess.cameraMotion(A, T_base_camera));
+  // odom -> guess -> base composes to the tracked base pose.
+  const Eigen::Matrix4d T_odom_base = poseFromXyzRpy(0.3, -0.1, 0.0, 0.0, 0.0, 0.1);
+  EXPECT_LT((MotionGuess::correction(T_odom_base, B) * B - T_odom_base).norm(), 1e-12);
 }

@@ -1,5 +1,6 @@
-"""What a replay rostest watches: the node's odom -> camera poses and the bag's
-ground truth on /tf, and the node's status messages, until tf goes quiet."""
+"""What a replay rostest watches: the node's odom -> child poses and the bag's
+ground truth on /tf, and the node's status messages, until tf goes quiet.
+`on_truth(stamp, world <- camera)` is called for each ground-truth pose."""
 import os
 import sys
 import threading
@@ -14,8 +15,10 @@ from trajectory import matrix  # noqa: E402
 
 
 class TrackRecorder:
-    def __init__(self, camera):
-        self.camera = camera
+    def __init__(self, child, on_truth=None):
+        self.child = child
+        self.on_truth = on_truth
+        self.parents = set()  # every frame the node published `child` under
         self.lock = threading.Lock()
         self.odom, self.truth, self.statuses = {}, {}, []
         self.last_tf = None
@@ -27,10 +30,14 @@ class TrackRecorder:
             self.last_tf = time.time()
             for t in msg.transforms:
                 stamp = round(t.header.stamp.to_sec(), 4)
-                if t.header.frame_id == "odom" and t.child_frame_id == self.camera:
+                if t.child_frame_id == self.child:
+                    self.parents.add(t.header.frame_id)
+                if t.header.frame_id == "odom" and t.child_frame_id == self.child:
                     self.odom[stamp] = matrix(t.transform)
                 elif t.header.frame_id == "gt_world":
                     self.truth[stamp] = matrix(t.transform)
+                    if self.on_truth:
+                        self.on_truth(t.header.stamp, self.truth[stamp])
 
     def wait_until_quiet(self, timeout_s=120.0, quiet_s=5.0):
         """Returns once tf has been silent for quiet_s after the first message, or at the timeout."""
