@@ -1,5 +1,9 @@
 cmake_minimum_required(VERSION 3.16)
 project(cmhanet_ros LANGUAGES CXX)
+# catkin_lint (test/python/test_packaging.py): the executables under scripts/,
+# bench/ and training/ are developer tools run from the source tree (build, test,
+# benchmark, train); what a robot runs is installed below.
+#catkin_lint: ignore uninstalled_script
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -47,6 +51,8 @@ add_library(cmhanet_core
   src/core/datasets.cpp
   src/core/fragments.cpp
 )
+# PUBLIC: what links the core compiles against its PCL types and definitions too.
+#catkin_lint: ignore_once external_interface_path
 target_include_directories(cmhanet_core PUBLIC include ${EIGEN3_INCLUDE_DIR} ${PCL_INCLUDE_DIRS})
 target_compile_definitions(cmhanet_core PUBLIC ${PCL_DEFINITIONS})
 target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP::OpenMP_CXX)
@@ -78,6 +84,8 @@ add_library(cmhanet_ros_layer
   src/ros/node_options.cpp
   src/ros/stamp_policy.cpp
 )
+# PUBLIC: the ROS layer's headers take ROS messages, so whatever includes them needs ROS's.
+#catkin_lint: ignore_once external_interface_path
 target_include_directories(cmhanet_ros_layer PUBLIC include ${catkin_INCLUDE_DIRS})
 target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_registration ${catkin_LIBRARIES})
 add_dependencies(cmhanet_ros_layer ${PROJECT_NAME}_generate_messages_cpp)

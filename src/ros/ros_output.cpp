@@ -3,32 +3,31 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 #include <pcl_conversions/pcl_conversions.h>
+#include <tf2_eigen/tf2_eigen.h>
 
 #include <Eigen/Geometry>
 #include <algorithm>
+#include <cmath>
 
 namespace cmhanet_ros {
 
 geometry_msgs::Transform toTransformMsg(const Eigen::Matrix4d& T) {
-  geometry_msgs::Transform msg;
-  msg.translation.x = T(0, 3);
-  msg.translation.y = T(1, 3);
-  msg.translation.z = T(2, 3);
-  const Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
-  msg.rotation.x = q.x();
-  msg.rotation.y = q.y();
-  msg.rotation.z = q.z();
-  msg.rotation.w = q.w();
-  return msg;
+  return tf2::eigenToTransform(Eigen::Isometry3d(T)).transform;
 }
 
 Eigen::Matrix4d fromTransformMsg(const geometry_msgs::Transform& msg) {
-  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
-  Eigen::Quaterniond q(msg.rotation.w, msg.rotation.x, msg.rotation.y, msg.rotation.z);
-  if (q.norm() < 1e-9) q = Eigen::Quaterniond::Identity();  // an all-zero message means "no rotation"
-  T.topLeftCorner<3, 3>() = q.normalized().toRotationMatrix();
-  T.topRightCorner<3, 1>() << msg.translation.x, msg.translation.y, msg.translation.z;
-  return T;
+  geometry_msgs::Transform unit = msg;
+  auto& q = unit.rotation;
+  // An all-zero quaternion (a message left at its defaults) means "no rotation";
+  // any other is normalised, as tf2 does on insertion.
+  const double norm = std::sqrt(q.x * q.x + q.y * q.y + q.z * q.z + q.w * q.w);
+  if (norm < 1e-9) {
+    q.x = q.y = q.z = 0.0;
+    q.w = 1.0;
+  } else {
+    q.x /= norm, q.y /= norm, q.z /= norm, q.w /= norm;
+  }
+  return tf2::transformToEigen(unit).matrix();
 }
 
 void fillTimings(const std::vector<cmhanet::StageTiming>& timings, std::vector<std::string>& names,
