@@ -66,8 +66,11 @@ target_compile_options(cmhanet_model PRIVATE ${TORCH_CXX_FLAGS})
 target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIES} nlohmann_json::nlohmann_json)
 
 # ---- registration: Registrar over core + model -----------------------------
-add_library(cmhanet_registration src/registration/registration.cpp)
-target_link_libraries(cmhanet_registration PUBLIC cmhanet_core cmhanet_model)
+# The model runtime is not linked: loadModel() opens it when a model is given,
+# so that the classical path never loads libtorch (built first all the same).
+add_library(cmhanet_registration src/registration/registration.cpp src/registration/model_loader.cpp)
+target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS})
+add_dependencies(cmhanet_registration cmhanet_model)
 
 # ---- ros: thin wrapper over the core ----------------------------------------
 add_library(cmhanet_ros_layer

@@ -136,7 +136,30 @@ struct FrameEncoding {
   c10::Dict<std::string, at::Tensor> tensors;
 };
 
-struct CmhanetModel::Impl {
+// The libtorch implementation; the library's one entry point is
+// cmhanet_model_create() below, for loadModel().
+class TorchModel final : public CmhanetModel {
+ public:
+  explicit TorchModel(const ModelOptions& options);
+  ~TorchModel() override;
+  const ModelConfig& config() const override;
+  const std::string& path() const override;
+  const std::string& hash() const override;
+  std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame) const override;
+  std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame, const Points& camera_points) const override;
+  DepthOptions depthOptions() const override;
+  Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const override;
+  size_t encodingBytes(const FrameEncoding& encoding) const override;
+  void dump(const FrameEncoding& encoding, const std::string& path) const override;
+  void dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const override;
+
+ private:
+  void warmUp() const;
+  struct Impl;
+  std::unique_ptr<Impl> impl_;
+};
+
+struct TorchModel::Impl {
   ModelOptions options;
   ModelConfig config;
   std::string hash;
@@ -144,7 +167,7 @@ struct CmhanetModel::Impl {
   mutable torch::jit::Module module;
 };
 
-CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique<Impl>()) {
+TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Impl>()) {
   impl_->options = options;
   const std::string& path = options.path;
   if (path.empty()) throw ModelError("model: no file given");
@@ -178,7 +201,7 @@ CmhanetModel::CmhanetModel(const ModelOptions& options) : impl_(std::make_unique
   warmUp();
 }
 
-void CmhanetModel::warmUp() const {
+void TorchModel::warmUp() const {
   // libtorch sets up its thread pool, allocator caches and the interpreter's
   // plans on the first calls (about a second here): pay that at load, not on
   // a live frame. It also refuses a file whose methods load but cannot run.
@@ -191,25 +214,25 @@ void CmhanetModel::warmUp() const {
   }
 }
 
-CmhanetModel::~CmhanetModel() = default;
+TorchModel::~TorchModel() = default;
 
-const ModelConfig& CmhanetModel::config() const { return impl_->config; }
-const std::string& CmhanetModel::path() const { return impl_->options.path; }
-const std::string& CmhanetModel::hash() const { return impl_->hash; }
+const ModelConfig& TorchModel::config() const { return impl_->config; }
+const std::string& TorchModel::path() const { return impl_->options.path; }
+const std::string& TorchModel::hash() const { return impl_->hash; }
 
-DepthOptions CmhanetModel::depthOptions() const {
+DepthOptions TorchModel::depthOptions() const {
   DepthOptions depth;
   depth.depth_min = impl_->config.depth_min;
   depth.depth_max = impl_->config.depth_max;
   return depth;
 }
 
-std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame) const {
+std::shared_ptr<const FrameEncoding> TorchModel::encode(const RgbdFrame& frame) const {
   if (frame.color.empty()) throw InputError("color", "CMHANet needs the colour image");
   return encode(frame, depthToPoints(frame, depthOptions()).points);
 }
 
-std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame, const Points& camera_points) const {
+std::shared_ptr<const FrameEncoding> TorchModel::encode(const RgbdFrame& frame, const Points& camera_points) const {
   const ModelConfig& c = impl_->config;
   if (frame.color.empty()) throw InputError("color", "CMHANet needs the colour image");
   const Points points = gridSubsample(camera_points, c.pyramid.voxel);
@@ -257,7 +280,7 @@ std::shared_ptr<const FrameEncoding> CmhanetModel::encode(const RgbdFrame& frame
   return encoding;
 }
 
-Correspondences CmhanetModel::match(const FrameEncoding& source, const FrameEncoding& target) const {
+Correspondences TorchModel::match(const FrameEncoding& source, const FrameEncoding& target) const {
   torch::NoGradGuard no_grad;
   const c10::IValue result = impl_->module.get_method("match")({source.tensors, target.tensors});
   if (!result.isGenericDict()) throw ModelError(impl_->options.path + ": 'match' does not return a dict");
@@ -287,17 +310,17 @@ void pickleToFile(const c10::Dict<std::string, at::Tensor>& tensors, const std::
 
 }  // namespace
 
-size_t CmhanetModel::encodingBytes(const FrameEncoding& encoding) const {
+size_t TorchModel::encodingBytes(const FrameEncoding& encoding) const {
   size_t bytes = 0;
   for (const auto& item : encoding.tensors) bytes += item.value().numel() * item.value().element_size();
   return bytes;
 }
 
-void CmhanetModel::dump(const FrameEncoding& encoding, const std::string& path) const {
+void TorchModel::dump(const FrameEncoding& encoding, const std::string& path) const {
   pickleToFile(encoding.tensors, path);
 }
 
-void CmhanetModel::dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const {
+void TorchModel::dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const {
   torch::NoGradGuard no_grad;
   auto out = impl_->module.get_method("match")({source.tensors, target.tensors}).toGenericDict();
   c10::Dict<std::string, at::Tensor> tensors;
@@ -306,3 +329,10 @@ void CmhanetModel::dumpMatch(const FrameEncoding& source, const FrameEncoding& t
 }
 
 }  // namespace cmhanet::model
+
+// What loadModel() looks up after dlopen. Exceptions (ModelError, InputError)
+// pass through: caller and library are C++ built by the same compiler.
+extern "C" __attribute__((visibility("default"))) cmhanet::model::CmhanetModel* cmhanet_model_create(
+    const cmhanet::model::ModelOptions* options) {
+  return new cmhanet::model::TorchModel(*options);
+}

@@ -87,8 +87,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
       classical.estimator = Estimator::Ransac;
       fallback_ = std::make_shared<const Registrar>(classical);
     }
-    model_ = std::make_shared<const model::CmhanetModel>(
-        model::ModelOptions{options_.model_path, options_.device, options_.threads});
+    model_ = model::loadModel(model::ModelOptions{options_.model_path, options_.device, options_.threads});
     options_.lgr.acceptance_radius = model_->config().acceptance_radius;
   }
 }

@@ -1,6 +1,7 @@
 """The command-line tools on the shipped frames: output formats other tools
 rely on, exit codes, and agreement between the C++ and Python band summaries."""
 import json
+import os
 import shutil
 import subprocess
 import sys
@@ -130,3 +131,20 @@ def test_bench_dense_tracks_small_motions_from_identity(tool, data, tmp_path):
     assert len(pairs) == 3 and all(p["front_end"] == "dense" for p in pairs)
     assert all(p["success"] and p["claimed_success"] for p in pairs)
     assert all(p["rre_deg"] < 1.0 and p["rte_m"] < 0.02 for p in pairs)
+
+
+def loaded_libraries(args):
+    """The shared objects the dynamic loader opened while running `args`."""
+    proc = subprocess.run(args, capture_output=True, text=True, timeout=600, env=dict(os.environ, LD_DEBUG="files"))
+    assert proc.returncode == 0, proc.stderr[-2000:]
+    return {line.split("file=")[1].split()[0] for line in proc.stderr.splitlines() if "file=" in line}
+
+
+def test_libtorch_is_loaded_only_with_a_model(tool, data):
+    """The classical front end never loads the CMHANet runtime nor libtorch; the network opens both."""
+    pair = ["--frames", str(data), "--source", "110", "--target", "100"]
+    classical = loaded_libraries([tool("cmhanet_register"), *pair, "--method", "classical"])
+    assert not any("libtorch" in name or "libcmhanet_model" in name for name in classical), sorted(classical)
+    network = loaded_libraries([tool("cmhanet_register"), *pair, "--method", "cmhanet"])
+    assert any("libcmhanet_model" in name for name in network)
+    assert any("libtorch" in name for name in network)

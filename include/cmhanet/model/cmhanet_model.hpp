@@ -42,44 +42,45 @@ struct ModelOptions {
   int threads = 2;
 };
 
+/// The network, as the registrar and the tools use it. The implementation lives
+/// in libcmhanet_model.so with libtorch, loaded by loadModel() on first use: a
+/// process on the classical front end never loads libtorch.
 class CmhanetModel {
  public:
-  /// Throws ModelError naming the file and what is wrong. Runs the model once
-  /// on a synthetic frame (warmUp) before returning.
-  explicit CmhanetModel(const ModelOptions& options);
-  ~CmhanetModel();
+  virtual ~CmhanetModel() = default;
 
-  const ModelConfig& config() const;
-  const std::string& path() const;
+  virtual const ModelConfig& config() const = 0;
+  virtual const std::string& path() const = 0;
   /// FNV-1a 64 of the file, hex: identifies the model in diagnostics.
-  const std::string& hash() const;
+  virtual const std::string& hash() const = 0;
 
   /// Back-projects, builds the pyramid and runs the encoders. Throws InputError on bad frames.
-  std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame) const;
+  virtual std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame) const = 0;
 
   /// The same, from this frame's camera-frame points when the caller has
   /// already back-projected them with depthOptions() (saves a pass over the image).
-  std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame, const Points& camera_points) const;
+  virtual std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame, const Points& camera_points) const = 0;
 
   /// The back-projection the model was trained with.
-  DepthOptions depthOptions() const;
+  virtual DepthOptions depthOptions() const = 0;
 
   /// Correspondences source -> target; `group` is the superpoint pair index.
-  Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const;
+  virtual Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const = 0;
 
   /// Memory the cached encoding holds (its tensors' bytes).
-  size_t encodingBytes(const FrameEncoding& encoding) const;
+  virtual size_t encodingBytes(const FrameEncoding& encoding) const = 0;
 
   /// Writes the encoding's tensors (and, when given, the match) as a pickled dict
   /// readable by torch.load: the parity test compares them with the Python model.
-  void dump(const FrameEncoding& encoding, const std::string& path) const;
+  virtual void dump(const FrameEncoding& encoding, const std::string& path) const = 0;
   /// Same for the raw output of match() (superpoint pairs and their scores included).
-  void dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const;
-
- private:
-  void warmUp() const;
-  struct Impl;
-  std::unique_ptr<Impl> impl_;
+  virtual void dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const = 0;
 };
+
+/// Loads the model file (libcmhanet_model.so first, from beside the library that
+/// calls this, else from the library path). Throws ModelError naming the file
+/// and what is wrong, or naming the runtime library when that cannot be loaded.
+/// Runs the model once on a synthetic frame before returning.
+std::shared_ptr<const CmhanetModel> loadModel(const ModelOptions& options);
 
 }  // namespace cmhanet::model
