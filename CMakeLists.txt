@@ -135,6 +135,11 @@ foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 endforeach()
 
+# The node's odometry offline (ROS-free classes of the ROS layer).
+add_executable(cmhanet_track src/tools/cmhanet_track.cpp)
+target_link_libraries(cmhanet_track cmhanet_tools_common cmhanet_ros_layer)
+install(TARGETS cmhanet_track RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+
 install(TARGETS cmhanet_core cmhanet_model cmhanet_registration cmhanet_tools_common
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})

@@ -48,6 +48,7 @@ tracker_min_inlier_fraction: 0.35  # lost when fewer of the frame's valid pixels
 tracker_max_rmse: 0.012            # ... or the point-to-plane residual exceeds this (m) ...
 tracker_min_conditioning: 1.0e-4   # ... or the geometry leaves a direction unconstrained
 tracker_finest_stride: 2           # every 2nd pixel each way while iterating at 320x240 (the test uses all)
+tracker_photometric_weight: 0.5    # share of the colour term beside point-to-plane (0 = depth alone)
 keyframe_delta_trans: 0.10         # m from the keyframe before the frame becomes a keyframe
 keyframe_delta_angle: 10.0         # deg from the keyframe before the frame becomes a keyframe
 keyframe_min_inlier_fraction: 0.6  # fewer tracked pixels also make a new keyframe

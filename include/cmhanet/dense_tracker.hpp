@@ -5,7 +5,10 @@
 // for a 640x480 camera), normals from the depth image, and a quality test of its
 // own (inlier fraction, residual, conditioning). KinectFusion's ICP, as in
 // Open3D's RGB-D odometry with the point-to-plane term; the caller brings the
-// initial guess (e.g. constant velocity). ROS-free.
+// initial guess (e.g. constant velocity). With colour, a photometric term joins
+// the geometric one on the same pairs (Open3D's hybrid RGB-D odometry): the
+// intensity at the source pixel against the target's, sub-pixel, where the
+// target's image gradient says which way to move. ROS-free.
 #include <Eigen/Core>
 #include <string>
 #include <vector>
@@ -24,6 +27,14 @@ struct DenseTrackerOptions {
   std::vector<int> iterations{4, 6, 10};
   std::vector<double> max_distance{0.04, 0.08, 0.15};
   double max_normal_angle_deg = 30.0;  ///< between a pair's normals
+  /// Share of the photometric term in the normal equations (as Open3D's 1 -
+  /// lambda_hybrid_depth); 0 = geometry alone. Intensities are in [0, 1]. Chosen
+  /// with cmhanet_track on training frames only (redkitchen 0-699, four runs):
+  /// RMSE 0 -> 0.5: 4.6 -> 3.3 cm (100-179), 6.7 -> 2.5 (0-299), 5.4 -> 6.0
+  /// (300-599), 9.1 -> 7.3 (400-699); 0.3 and 0.9 within a few mm of 0.5.
+  double photometric_weight = 0.5;
+  int photometric_levels = 2;  ///< the finest levels that use it; the coarsest, geometry alone, keeps the wide basin
+  double photometric_huber = 0.05;  ///< intensity difference beyond which a pair's weight falls off
   /// Source pixels used while iterating at the finest level: every `finest_stride`-th
   /// in each direction (the coarser levels have already converged near the
   /// answer). Halves the tracker's time on 2 cores at the same trajectory error
@@ -36,11 +47,14 @@ struct DenseTrackerOptions {
   double min_conditioning = 1e-4;
 };
 
-/// One level: vertices and normals (CV_32FC3, camera frame; NaN where invalid) and
-/// the intrinsics of that resolution.
+/// One level: vertices and normals (CV_32FC3, camera frame; NaN where invalid),
+/// the intensity seen at each depth pixel and its gradient per pixel (CV_32F,
+/// [0, 1]; empty without colour, NaN where the colour camera does not see the
+/// point) and the intrinsics of that resolution.
 struct DepthLevel {
   CameraIntrinsics K;
   cv::Mat vertices, normals;
+  cv::Mat intensity, gradient_x, gradient_y;
 };
 
 /// Finest level first. Throws InputError where depthInMetres does (an empty or

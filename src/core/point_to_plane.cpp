@@ -20,6 +20,13 @@ void NormalEquations::add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, co
   ++count;
 }
 
+void NormalEquations::addRow(const Vector6d& J, double r, double w) {
+  JtJ += w * J * J.transpose();
+  Jtr += w * r * J;
+  sum_sq += w * r * r;
+  ++count;
+}
+
 Eigen::Matrix4d exponential(const Vector6d& xi) {
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   const Eigen::Vector3d omega = xi.head<3>();
@@ -32,6 +39,12 @@ Eigen::Matrix4d exponential(const Vector6d& xi) {
 Vector6d solveStep(const NormalEquations& eq) {
   if (eq.count < 6) return Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
   return eq.JtJ.ldlt().solve(-eq.Jtr);
+}
+
+Vector6d solveStep(const NormalEquations& eq, const NormalEquations& other, double w) {
+  if (eq.count < 6) return Vector6d::Constant(std::numeric_limits<double>::quiet_NaN());
+  const Matrix6d JtJ = (1.0 - w) * eq.JtJ + w * other.JtJ;
+  return JtJ.ldlt().solve(-((1.0 - w) * eq.Jtr + w * other.Jtr));
 }
 
 // With J = [p x n; n] about the origin, moving the rotation centre to the

@@ -20,6 +20,9 @@ struct NormalEquations {
 
   /// One pair: p the moved source point, q its target, n the target normal.
   void add(const Eigen::Vector3d& p, const Eigen::Vector3d& q, const Eigen::Vector3d& n);
+  /// Any other residual r with Jacobian J (same motion convention) and weight w;
+  /// leaves the point sums of the conditioning alone.
+  void addRow(const Vector6d& J, double r, double w);
 };
 
 /// The rigid motion of a Gauss-Newton step xi = (omega, tau).
@@ -27,6 +30,9 @@ Eigen::Matrix4d exponential(const Vector6d& xi);
 
 /// The solved step, or empty (all NaN) when there are fewer than 6 pairs.
 Vector6d solveStep(const NormalEquations& eq);
+/// The step of (1 - w) `eq` + w `other` (e.g. geometric and photometric terms);
+/// empty when `eq` has fewer than 6 pairs.
+Vector6d solveStep(const NormalEquations& eq, const NormalEquations& other, double w);
 
 /// Smallest over largest eigenvalue of J^T J with rotations about the matched
 /// points' centroid, scaled by their RMS radius (IcpResult::conditioning).

@@ -89,6 +89,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("tracker_max_rmse", t.dense.max_rmse, t.dense.max_rmse);
   pnh.param("tracker_min_conditioning", t.dense.min_conditioning, t.dense.min_conditioning);
   pnh.param("tracker_finest_stride", t.dense.finest_stride, t.dense.finest_stride);
+  pnh.param("tracker_photometric_weight", t.dense.photometric_weight, t.dense.photometric_weight);
   t.dense.depth = r.depth;
   auto& k = o.keyframes;
   pnh.param("keyframe_check_max_translation", k.max_disagreement_m, k.max_disagreement_m);
@@ -102,6 +103,8 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   if (!(t.dense.min_inlier_fraction > 0.0 && t.dense.min_inlier_fraction < 1.0))
     throw cmhanet::InputError("tracker_min_inlier_fraction", "must be in (0, 1)");
   if (!(t.dense.max_rmse > 0.0)) throw cmhanet::InputError("tracker_max_rmse", "must be > 0");
+  if (!(t.dense.photometric_weight >= 0.0 && t.dense.photometric_weight < 1.0))
+    throw cmhanet::InputError("tracker_photometric_weight", "must be in [0, 1)");
   if (t.dense.finest_stride < 1 || t.dense.finest_stride > 8)
     throw cmhanet::InputError("tracker_finest_stride", "must be in [1, 8]");
   if (o.topic_queue_size < 1 || o.sync_queue_size < 1)
