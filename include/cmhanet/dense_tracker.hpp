@@ -30,10 +30,14 @@ struct DenseTrackerOptions {
   /// Share of the photometric term in the normal equations (as Open3D's 1 -
   /// lambda_hybrid_depth); 0 = geometry alone. Intensities are in [0, 1]. Chosen
   /// with cmhanet_track on training frames only (redkitchen 0-699, four runs):
-  /// RMSE 0 -> 0.5: 4.6 -> 3.3 cm (100-179), 6.7 -> 2.5 (0-299), 5.4 -> 6.0
-  /// (300-599), 9.1 -> 7.3 (400-699); 0.3 and 0.9 within a few mm of 0.5.
+  /// RMSE 0 -> 0.5 on the finest level: 4.6 -> 3.4 cm (100-179), 6.7 -> 3.9
+  /// (0-299), 5.4 -> 6.1 (300-599), 9.1 -> 7.5 (400-699); 0.3 and 0.9 within a
+  /// few mm of 0.5.
   double photometric_weight = 0.5;
-  int photometric_levels = 2;  ///< the finest levels that use it; the coarsest, geometry alone, keeps the wide basin
+  /// The finest levels that use it; the coarser ones, depth alone, keep the wide
+  /// basin. 1: the finest level only. 2 was no nearer the truth over the four runs
+  /// above (3.0 / 5.5 / 6.0 / 7.3 cm) and took 1.7x the time.
+  int photometric_levels = 1;
   double photometric_huber = 0.05;  ///< intensity difference beyond which a pair's weight falls off
   /// Source pixels used while iterating at the finest level: every `finest_stride`-th
   /// in each direction (the coarser levels have already converged near the

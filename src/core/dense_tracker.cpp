@@ -1,10 +1,10 @@
 #include "cmhanet/dense_tracker.hpp"
 
 #include <Eigen/Geometry>
-#include <opencv2/imgproc.hpp>
 #include <algorithm>
 #include <cmath>
 #include <limits>
+#include <opencv2/imgproc.hpp>
 
 #include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
@@ -255,8 +255,8 @@ DenseTrackResult trackOnce(const std::vector<DepthLevel>& source, const std::vec
       const Association a = associate(source[level], target[level], result.T_target_source, distance, min_cos, stride,
                                       with_colour ? options.photometric_huber : -1.0, offset);
       if (a.photo.count > 0) offset = a.sum_difference / a.photo.count;
-      const detail::Vector6d xi = a.photo.count > 0 ? detail::solveStep(a.eq, a.photo, options.photometric_weight)
-                                                    : detail::solveStep(a.eq);
+      const detail::Vector6d xi =
+          a.photo.count > 0 ? detail::solveStep(a.eq, a.photo, options.photometric_weight) : detail::solveStep(a.eq);
       ++result.iterations;
       if (!xi.allFinite()) break;
       result.T_target_source = detail::exponential(xi) * result.T_target_source;

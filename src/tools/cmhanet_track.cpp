@@ -26,7 +26,10 @@ int main(int argc, char** argv) {
       "       [--photometric W]\n"
       "Tracks frames N..M (numbers; every S-th) with the node's dense odometry and prints the trajectory\n"
       "error (both trajectories from the first frame, as the replay report) and the tracker's time.\n";
-  const tools::Arguments args(argc, argv, usage, {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle", "keyframe-inliers", "photometric", "photometric-levels", "json"}, {});
+  const tools::Arguments args(argc, argv, usage,
+                              {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
+                               "keyframe-inliers", "photometric", "photometric-levels", "json"},
+                              {});
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
@@ -36,7 +39,8 @@ int main(int argc, char** argv) {
     options.dense.photometric_levels = args.integer("photometric-levels", options.dense.photometric_levels, 0, 8);
     options.keyframe_delta_trans = args.number("keyframe-trans", options.keyframe_delta_trans, 0.0);
     options.keyframe_delta_angle_deg = args.number("keyframe-angle", options.keyframe_delta_angle_deg, 0.0);
-    options.keyframe_min_inlier_fraction = args.number("keyframe-inliers", options.keyframe_min_inlier_fraction, 0.0, 1.0);
+    options.keyframe_min_inlier_fraction =
+        args.number("keyframe-inliers", options.keyframe_min_inlier_fraction, 0.0, 1.0);
     cmhanet_ros::KeyframeStore store;
     cmhanet_ros::FrameOdometry odometry(options, store);
     std::optional<Eigen::Matrix4d> truth0, origin;
@@ -63,8 +67,8 @@ int main(int argc, char** argv) {
       errors.push_back(translationErrorM(estimate, truth));
       worst_deg = std::max(worst_deg, rotationErrorDeg(estimate, truth));
     }
-    if (errors.empty()) throw InputError("frames", "no frame in " + std::to_string(first) + ".." +
-                                                       std::to_string(last) + " was tracked");
+    if (errors.empty())
+      throw InputError("frames", "no frame in " + std::to_string(first) + ".." + std::to_string(last) + " was tracked");
     double sum_sq = 0.0;
     for (double e : errors) sum_sq += e * e;
     std::vector<double> sorted = times;

@@ -47,7 +47,7 @@ TEST(DenseTracker, TracksConsecutiveAndFifthFramesFromIdentity) {
     const DenseTrackResult r = denseTrack(buildDepthPyramid(b), target, Eigen::Matrix4d::Identity());
     const Eigen::Matrix4d T = truth(b, a);
     EXPECT_TRUE(r.success) << n << ": " << r.message;
-    // 0.5 deg with depth alone; the colour term lands 0.63 deg from the ground truth
+    // 0.5 deg with depth alone; the colour term lands 0.66 deg from the ground truth
     // on frame 105 (7-Scenes' colour is not registered to its depth), while it
     // brings the trajectory over whole runs nearer the truth (cmhanet_track).
     EXPECT_LT(rotationErrorDeg(r.T_target_source, T), 0.75) << n;
