@@ -53,8 +53,8 @@ struct DenseTrackerOptions {
 
 /// One level: vertices and normals (CV_32FC3, camera frame; NaN where invalid),
 /// the intensity seen at each depth pixel and its gradient per pixel (CV_32F,
-/// [0, 1]; empty without colour, NaN where the colour camera does not see the
-/// point) and the intrinsics of that resolution.
+/// [0, 1]; empty without colour and on levels without the colour term, NaN where
+/// the colour camera does not see the point) and the intrinsics of that resolution.
 struct DepthLevel {
   CameraIntrinsics K;
   cv::Mat vertices, normals;

@@ -211,9 +211,15 @@ std::vector<DepthLevel> buildDepthPyramid(const RgbdFrame& frame, const DenseTra
   cv::Mat grey = options.photometric_weight > 0.0 ? intensityOnDepthGrid(frame, z) : cv::Mat();
   CameraIntrinsics K = frame.depth_intrinsics;
   std::vector<DepthLevel> pyramid;
+  const bool registered_grey = frame.depth_registered_to_color;  // no NaN: OpenCV's area halving will do
   for (int level = 0; level < options.levels; ++level) {
     z = halve(z);  // 640x480 -> 320x240 first: the finest level is half the sensor's
-    if (!grey.empty()) grey = halveIntensity(grey);
+    // Grey levels only where the colour term runs (the finest levels).
+    if (level >= options.photometric_levels) grey.release();
+    if (!grey.empty() && registered_grey)
+      cv::resize(grey, grey, cv::Size(grey.cols / 2, grey.rows / 2), 0, 0, cv::INTER_AREA);
+    else if (!grey.empty())
+      grey = halveIntensity(grey);
     K = halve(K);
     pyramid.push_back(makeLevel(z, grey, K, options.depth_jump));
   }

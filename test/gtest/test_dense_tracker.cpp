@@ -108,7 +108,10 @@ TEST(DenseTracker, FollowsTwoSecondsOfFramesAgainstKeyframes) {
 // without colour or with the term off.
 TEST(DenseTracker, IntensityOnTheDepthGridRegisteredOrThroughTheExtrinsic) {
   const RgbdFrame registered = test::shippedFrame(100);
-  const auto full = buildDepthPyramid(registered);
+  DenseTrackerOptions two_levels;  // grey levels on the two finest, to compare with the half-size camera's finest
+  two_levels.photometric_levels = 2;
+  const auto full = buildDepthPyramid(registered, two_levels);
+  EXPECT_TRUE(full[2].intensity.empty());  // none where the colour term does not run
   ASSERT_EQ(full[0].intensity.size(), full[0].vertices.size());
   EXPECT_EQ(full[0].gradient_x.size(), full[0].vertices.size());
   RgbdFrame unregistered = registered;
