@@ -5,16 +5,19 @@
 # to Open3D's RGB-D odometry on the same frames (those the node tracked live,
 # and every frame offline).
 #   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress"]
-#                         [--no-peers]
+#                         [--no-peers] [--config FILE]
 # Bags: shipped = test/data (redkitchen 100-179); val = redkitchen 700-999 and
 # stress = the same with the lens covered for 20 frames, then 40 frames on (both
 # built here from ../shared/data by scripts/make_bag.py, not shipped).
 # --load N runs N busy processes beside the node (a loaded robot computer).
+# --config FILE: the node's parameters (default config/cmhanet.yaml), e.g. to
+# compare a setting against the default in the same session.
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 out="$root/bench/results"
 json="" load=0 methods="cmhanet classical" bags="shipped val stress" peers_too=1
+config="$root/config/cmhanet.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
     --json) json=$2; shift 2 ;;
@@ -22,6 +25,7 @@ while [ $# -gt 0 ]; do
     --methods) methods=$2; shift 2 ;;
     --bags) bags=$2; shift 2 ;;
     --no-peers) peers_too=0; shift ;;
+    --config) config=$(realpath "$2"); shift 2 ;;
     *) echo "unknown argument $1" >&2; exit 2 ;;
   esac
 done
@@ -63,7 +67,7 @@ for b in $bags; do
     model=none
     [ "$m" = cmhanet ] && model="$root/models/cmhanet.pt"
     name="replay-$b-$m"
-    roslaunch cmhanet_ros replay.launch bag:="$(bag_path "$b")" output:=log report:=true model:="$model" \
+    roslaunch cmhanet_ros replay.launch bag:="$(bag_path "$b")" output:=log report:=true model:="$model" config:="$config" \
       report_json:="$out/$name.json" >"$out/$name.log" 2>&1 || true
     runs+=("$out/$name.json")
   done
