@@ -88,8 +88,12 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void acceptFrame(const std_msgs::Header& rgb_header, double depth_stamp, const std::string& depth_frame,
                    const std::string& points_frame, Convert&& convert);
   /// depth/camera_info and colour <- depth from tf, for depth in a frame of its
-  /// own; nullopt (and a warning saying what is missing) when either is not there.
-  std::optional<DepthCamera> depthCamera(const std::string& rgb_frame, const std::string& depth_frame);
+  /// own; nullopt when either is not there. `waiting` then says why the frame
+  /// must wait (skipped, not refused): depth/camera_info is published but has not
+  /// come yet, or it has and tf cannot relate the two frames yet. Left empty when
+  /// nothing publishes depth/camera_info (depth is then taken as registered).
+  std::optional<DepthCamera> depthCamera(const std::string& rgb_frame, const std::string& depth_frame,
+                                         std::string& waiting);
 
   void workerLoop();
   void process(const Pending& pending);

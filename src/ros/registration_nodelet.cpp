@@ -224,22 +224,33 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input
 void RegistrationNodelet::onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
                                    const sensor_msgs::ImageConstPtr& depth) {
   std::optional<DepthCamera> depth_camera;
-  if (!depth->header.frame_id.empty() && depth->header.frame_id != rgb->header.frame_id)
-    depth_camera = depthCamera(rgb->header.frame_id, depth->header.frame_id);
+  if (!depth->header.frame_id.empty() && depth->header.frame_id != rgb->header.frame_id) {
+    std::string waiting;
+    depth_camera = depthCamera(rgb->header.frame_id, depth->header.frame_id, waiting);
+    if (!waiting.empty()) {
+      // Not bad input: the depth camera's model or place is on its way (start-up).
+      NODELET_WARN_THROTTLE(5.0, "%s", waiting.c_str());
+      publishFailure(rgb->header.stamp, waiting, false);
+      return;
+    }
+  }
   const std::string& points_frame = depth_camera ? depth->header.frame_id : rgb->header.frame_id;
   acceptFrame(rgb->header, depth->header.stamp.toSec(), depth->header.frame_id, points_frame,
               [&] { return toRgbdFrame(*rgb, *info, *depth, depth_camera ? &*depth_camera : nullptr); });
 }
 
 std::optional<DepthCamera> RegistrationNodelet::depthCamera(const std::string& rgb_frame,
-                                                            const std::string& depth_frame) {
+                                                            const std::string& depth_frame, std::string& waiting) {
   DepthCamera camera;
   {
     std::lock_guard<std::mutex> lock(depth_info_mutex_);
     if (!depth_info_) {
-      NODELET_WARN_THROTTLE(30.0, "depth is in '%s', colour in '%s', and no depth/camera_info has come (%s)",
-                            depth_frame.c_str(), rgb_frame.c_str(),
-                            getNodeHandle().resolveName("depth/camera_info").c_str());
+      const std::string topic = getNodeHandle().resolveName("depth/camera_info");
+      if (depth_info_sub_.getNumPublishers() > 0)
+        waiting = "depth is in '" + depth_frame + "', colour in '" + rgb_frame + "': waiting for the first " + topic;
+      else
+        NODELET_WARN_THROTTLE(30.0, "depth is in '%s', colour in '%s', and nothing publishes %s", depth_frame.c_str(),
+                              rgb_frame.c_str(), topic.c_str());
       return std::nullopt;
     }
     camera.info = *depth_info_;
@@ -250,8 +261,10 @@ std::optional<DepthCamera> RegistrationNodelet::depthCamera(const std::string& r
     // not wait here.
     camera.T_color_depth = tf2::transformToEigen(tf_buffer_->lookupTransform(rgb_frame, depth_frame, ros::Time(0)));
   } catch (const tf2::TransformException& e) {
-    NODELET_WARN_THROTTLE(30.0, "depth is in '%s', colour in '%s', and tf cannot relate them: %s", depth_frame.c_str(),
-                          rgb_frame.c_str(), e.what());
+    // depth/camera_info says the depth is a camera of its own: never use it as
+    // registered; wait for the driver's (static) transform instead.
+    waiting = "depth is in '" + depth_frame + "', colour in '" + rgb_frame +
+              "', and tf cannot relate them yet (publish the driver's static transforms): " + e.what();
     return std::nullopt;
   }
   return camera;

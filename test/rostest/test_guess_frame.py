@@ -55,15 +55,17 @@ class GuessFrame(unittest.TestCase):
         run = TrackRecorder(GUESS, on_truth=publish_wheels)
         base = TrackRecorder(BASE)
         run.wait_until_quiet()
-        self.assertEqual(run.statuses[-1].frames_rejected, 0)
-        tracked = [s for s in run.statuses if s.success]
-        self.assertGreaterEqual(len(tracked), 70, [s.message for s in run.statuses if not s.success][:3])
+        last = run.statuses[-1]
+        self.assertEqual(last.frames_rejected, 0)
+        # Every frame the worker took is tracked (a loaded machine may still drop a few).
+        self.assertEqual(last.frames_lost, 0, [s.message for s in run.statuses if not s.success][:3])
+        self.assertGreaterEqual(last.frames_processed, 60)
         self.assertEqual(run.parents, {"odom"})
         self.assertEqual(base.parents, {GUESS}, "base_link got a second parent")
         composed = {s: run.odom[s] @ guessed[s] for s in run.odom if s in guessed}
         truth_base = {s: T @ np.linalg.inv(T_BASE_CAMERA) for s, T in run.truth.items()}
         errors = errors_against_truth(composed, truth_base)
-        self.assertGreaterEqual(len(errors), 70)
+        self.assertGreaterEqual(len(errors), 60)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
 
 

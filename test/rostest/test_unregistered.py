@@ -25,12 +25,15 @@ class Unregistered(unittest.TestCase):
         run = TrackRecorder(CAMERA)
         run.wait_until_quiet()
         self.assertTrue(run.statuses, "no status: the unregistered inputs were not synchronised")
-        refused = [s.message for s in run.statuses if s.state != s.TRACKING][:3]
-        self.assertEqual(run.statuses[-1].frames_rejected, 0, refused)
-        tracked = [s for s in run.statuses if s.success]
-        self.assertGreaterEqual(len(tracked), 70, refused)
+        last = run.statuses[-1]
+        problems = [s.message for s in run.statuses if not s.success][:3]
+        # None refused: before the depth camera_info or the static transform has
+        # come, a frame waits (skipped), it is not bad input.
+        self.assertEqual(last.frames_rejected, 0, problems)
+        self.assertEqual(last.frames_lost, 0, problems)
+        self.assertGreaterEqual(last.frames_processed, 60, problems)
         errors = errors_against_truth(run.odom, run.truth)
-        self.assertGreaterEqual(len(errors), 70)
+        self.assertGreaterEqual(len(errors), 60)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
         self.assertGreaterEqual(run.statuses[-1].keyframe_checks, 1)
         self.assertEqual(run.statuses[-1].keyframe_disagreements, 0)
