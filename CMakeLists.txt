@@ -110,6 +110,8 @@ install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINAT
 install(FILES models/cmhanet.pt models/README.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
 catkin_install_python(PROGRAMS scripts/replay_report.py scripts/play_when_subscribed.py
                       DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
+# The module replay_report.py imports from beside itself.
+install(FILES scripts/trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 install(DIRECTORY include/cmhanet_ros/ DESTINATION ${CATKIN_PACKAGE_INCLUDE_DESTINATION})
 
 # ---- python binding of the core, for training ------------------------------
