@@ -111,6 +111,10 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool resetToPose(ResetPose::Request& req, ResetPose::Response& res);
   bool pause(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool resume(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
+  /// parent <- child from tf at `stamp` (ros::Time(0): the latest), waiting up to
+  /// `wait` seconds; nullopt with tf's reason in `why` when it has none.
+  std::optional<Eigen::Matrix4d> lookup(const std::string& parent, const std::string& child, const ros::Time& stamp,
+                                        double wait, std::string& why) const;
   /// base <- camera at the frame's stamp from tf; nullopt (and a status) when tf has none.
   std::optional<Eigen::Matrix4d> baseFromCamera(const Pending& pending);
   /// guess_frame_id <- frame_id at the frame's stamp; nullopt (and a warning) when tf has none.

@@ -255,18 +255,19 @@ std::optional<DepthCamera> RegistrationNodelet::depthCamera(const std::string& r
     }
     camera.info = *depth_info_;
   }
-  try {
-    // The latest transform, not the one at the stamp: the two lenses sit on one
-    // rigid body (drivers publish it on /tf_static), and the manager thread must
-    // not wait here.
-    camera.T_color_depth = tf2::transformToEigen(tf_buffer_->lookupTransform(rgb_frame, depth_frame, ros::Time(0)));
-  } catch (const tf2::TransformException& e) {
+  // The latest transform, not the one at the stamp: the two lenses sit on one
+  // rigid body (drivers publish it on /tf_static), and the manager thread must
+  // not wait here.
+  std::string why;
+  const std::optional<Eigen::Matrix4d> T = lookup(rgb_frame, depth_frame, ros::Time(0), 0.0, why);
+  if (!T) {
     // depth/camera_info says the depth is a camera of its own: never use it as
     // registered; wait for the driver's (static) transform instead.
     waiting = "depth is in '" + depth_frame + "', colour in '" + rgb_frame +
-              "', and tf cannot relate them yet (publish the driver's static transforms): " + e.what();
+              "', and tf cannot relate them yet (publish the driver's static transforms): " + why;
     return std::nullopt;
   }
+  camera.T_color_depth = Eigen::Isometry3d(*T);
   return camera;
 }
 
@@ -361,36 +362,43 @@ void RegistrationNodelet::workerLoop() {
   }
 }
 
-std::optional<Eigen::Matrix4d> RegistrationNodelet::baseFromCamera(const Pending& pending) {
-  if (pending.frame_id == pending.camera_frame) return Eigen::Matrix4d::Identity();
+std::optional<Eigen::Matrix4d> RegistrationNodelet::lookup(const std::string& parent, const std::string& child,
+                                                           const ros::Time& stamp, double wait,
+                                                           std::string& why) const {
   try {
-    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
-        pending.frame_id, pending.camera_frame, pending.stamp, ros::Duration(options_.wait_for_transform_duration));
-    return tf2::transformToEigen(t).matrix();
+    return tf2::transformToEigen(tf_buffer_->lookupTransform(parent, child, stamp, ros::Duration(wait))).matrix();
   } catch (const tf2::TransformException& e) {
-    const std::string why = "cannot place the camera '" + pending.camera_frame + "' on frame_id '" + pending.frame_id +
-                            "' (" + e.what() +
-                            "): publish that transform on tf (robot_state_publisher, static_transform_publisher) "
-                            "or set frame_id to the camera's frame, or to \"\" for a bare camera";
-    NODELET_WARN_THROTTLE(5.0, "%s", why.c_str());
-    publishFailure(pending.stamp, why, false);
+    why = e.what();
     return std::nullopt;
   }
 }
 
+std::optional<Eigen::Matrix4d> RegistrationNodelet::baseFromCamera(const Pending& pending) {
+  if (pending.frame_id == pending.camera_frame) return Eigen::Matrix4d::Identity();
+  std::string reason;
+  const std::optional<Eigen::Matrix4d> T =
+      lookup(pending.frame_id, pending.camera_frame, pending.stamp, options_.wait_for_transform_duration, reason);
+  if (T) return T;
+  const std::string why = "cannot place the camera '" + pending.camera_frame + "' on frame_id '" + pending.frame_id +
+                          "' (" + reason +
+                          "): publish that transform on tf (robot_state_publisher, static_transform_publisher) "
+                          "or set frame_id to the camera's frame, or to \"\" for a bare camera";
+  NODELET_WARN_THROTTLE(5.0, "%s", why.c_str());
+  publishFailure(pending.stamp, why, false);
+  return std::nullopt;
+}
+
 std::optional<Eigen::Matrix4d> RegistrationNodelet::guessedBase(const Pending& pending) {
   if (options_.guess_frame_id.empty()) return std::nullopt;
-  try {
-    const geometry_msgs::TransformStamped t = tf_buffer_->lookupTransform(
-        options_.guess_frame_id, pending.frame_id, pending.stamp, ros::Duration(options_.wait_for_transform_duration));
-    return tf2::transformToEigen(t).matrix();
-  } catch (const tf2::TransformException& e) {
+  std::string why;
+  const std::optional<Eigen::Matrix4d> T =
+      lookup(options_.guess_frame_id, pending.frame_id, pending.stamp, options_.wait_for_transform_duration, why);
+  if (!T)
     NODELET_WARN_THROTTLE(5.0,
                           "no guess for this frame: %s; tracked from constant velocity, and no tf published "
                           "(odom -> %s needs the guess at the frame's stamp)",
-                          e.what(), options_.guess_frame_id.c_str());
-    return std::nullopt;
-  }
+                          why.c_str(), options_.guess_frame_id.c_str());
+  return T;
 }
 
 void RegistrationNodelet::process(const Pending& pending) {
