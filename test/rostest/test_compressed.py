@@ -1,16 +1,12 @@
 #!/usr/bin/python3
 """rostest (compressed.test): a bag with only compressed / compressedDepth image
 topics is decoded by the node and tracked like the raw one."""
-import os
-import sys
 import unittest
 
 import rospy
 import rostest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
-from trajectory import errors_against_truth  # noqa: E402
-from track_recorder import TrackRecorder  # noqa: E402
+from track_recorder import TrackRecorder
 
 CAMERA = "camera_rgb_optical_frame"
 MAX_TRANSLATION_M = 0.08  # as test_replay.py: the ground truth's own offset on these frames
@@ -24,7 +20,7 @@ class Compressed(unittest.TestCase):
         self.assertTrue(run.statuses, "no status: the compressed topics were not decoded")
         self.assertEqual(run.statuses[-1].frames_rejected, 0, [s.message for s in run.statuses if not s.success][:3])
         self.assertGreaterEqual(len([s for s in run.statuses if s.success]), 30)
-        errors = errors_against_truth(run.odom, run.truth)
+        errors = run.errors()
         self.assertGreaterEqual(len(errors), 30)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
 

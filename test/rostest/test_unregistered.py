@@ -4,16 +4,12 @@
 tf: no frame is refused (as registered depth its size would be), every frame is
 tracked, and the colour camera's trajectory matches the ground truth as the
 registered bag's does. The network checks the keyframes and agrees."""
-import os
-import sys
 import unittest
 
 import rospy
 import rostest
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
-from trajectory import errors_against_truth  # noqa: E402
-from track_recorder import TrackRecorder  # noqa: E402
+from track_recorder import TrackRecorder
 
 CAMERA = "camera_rgb_optical_frame"  # frame_id: the colour camera, placed on the depth camera by tf
 MAX_TRANSLATION_M = 0.08  # as test_replay.py: the ground truth's own offset on these frames
@@ -32,7 +28,7 @@ class Unregistered(unittest.TestCase):
         self.assertEqual(last.frames_rejected, 0, problems)
         self.assertEqual(last.frames_lost, 0, problems)
         self.assertGreaterEqual(last.frames_processed, 60, problems)
-        errors = errors_against_truth(run.odom, run.truth)
+        errors = run.errors()
         self.assertGreaterEqual(len(errors), 60)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
         self.assertGreaterEqual(run.statuses[-1].keyframe_checks, 1)

@@ -11,7 +11,7 @@ from cmhanet_ros.msg import RegistrationStatus
 from tf2_msgs.msg import TFMessage
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
-from trajectory import matrix  # noqa: E402
+from trajectory import errors_against_truth, matrix  # noqa: E402
 
 
 class TrackRecorder:
@@ -38,6 +38,11 @@ class TrackRecorder:
                     self.truth[stamp] = matrix(t.transform)
                     if self.on_truth:
                         self.on_truth(t.header.stamp, self.truth[stamp])
+
+    def errors(self):
+        """[(stamp, rotation deg, translation m)] of odom -> child against the ground truth."""
+        with self.lock:
+            return errors_against_truth(dict(self.odom), dict(self.truth))
 
     def wait_until_quiet(self, timeout_s=120.0, quiet_s=5.0):
         """Returns once tf has been silent for quiet_s after the first message, or at the timeout."""
