@@ -4,6 +4,9 @@ project(cmhanet_ros LANGUAGES CXX)
 # bench/ and training/ are developer tools run from the source tree (build, test,
 # benchmark, train); what a robot runs is installed below.
 #catkin_lint: ignore uninstalled_script
+# RViz is optional (the launch files' rviz:=true; make setup installs it): a
+# robot that runs the node need not carry Qt and OGRE, so it is no exec_depend.
+#catkin_lint: ignore launch_depend
 
 set(CMAKE_CXX_STANDARD 17)
 set(CMAKE_CXX_STANDARD_REQUIRED ON)
@@ -83,6 +86,7 @@ add_library(cmhanet_ros_layer
   src/ros/compressed_image.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
+  src/ros/display_publisher.cpp
   src/ros/input_monitor.cpp
   src/ros/node_options.cpp
   src/ros/stamp_policy.cpp

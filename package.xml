@@ -39,14 +39,17 @@
   <depend>libnanoflann-dev</depend>
   <build_depend>nlohmann-json-dev</build_depend>
   <build_depend>pybind11-dev</build_depend>
-  <!-- libtorch (Debian libtorch-dev) has no rosdep key; `make setup` (scripts/setup.sh)
-       installs it, and libopenblas0-pthread, without which libtorch's matrix work is
-       about 7x slower. Training (python3-torch, python3-tqdm) and plotting
-       (python3-matplotlib, for replay_report.py png:=) and RViz are tools of the
-       developer or optional: not run dependencies of the robot package. -->
+  <!-- Every system key here is a rosdep key of ros/rosdistro (rosdep/base.yaml and
+       python.yaml; test/python/test_packaging.py holds the list it was checked
+       against). libtorch (Debian libtorch-dev), libopenblas0-pthread (without it
+       libtorch's matrix work is about 7x slower), python3-torch (training, the
+       model's tests) and python3-open3d (the peer baselines) have no rosdep key:
+       `make setup` (scripts/setup.sh) installs them with apt. Training, plotting
+       (python3-matplotlib, for replay_report.py png:=), RViz and its screenshot
+       (rviz, xvfb, imagemagick) are tools of the developer or optional: not run
+       dependencies of the robot package. -->
 
   <test_depend>rostest</test_depend>
-  <test_depend>python3-torch</test_depend>
   <test_depend>python3-yaml</test_depend>
   <test_depend>python3-tqdm</test_depend>
   <test_depend>python3-matplotlib</test_depend>
@@ -54,7 +57,6 @@
   <test_depend>gtest</test_depend>
   <test_depend>python3-pytest</test_depend>
   <test_depend>python3-numpy</test_depend>
-  <test_depend>python3-open3d</test_depend>
   <export>
     <nodelet plugin="${prefix}/nodelet_plugins.xml"/>
   </export>

@@ -61,4 +61,4 @@ keyframe_check_correct: true          # on disagreement, move the keyframe to th
 relocalise_candidates: 10             # when LOST: keyframes tried, nearest to the last pose first; 0 = all
 
 # --- visualisation ---
-marker_target_offset: [0.0, 0.0, 0.0]  # m, shift of the target ends of correspondence lines
+marker_target_offset: [0.0, 0.0, 0.3]  # m in odom, shift of the target ends of correspondence lines (up for a z-up base): good matches then show as parallel lines, bad ones cross

@@ -14,6 +14,7 @@
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
   <arg name="frame_id" default="base_link" doc="the moving frame (REP 105); base_link needs base_link -> camera on tf; a camera frame (e.g. camera_link) for a hand-held camera"/>
   <arg name="rviz" default="false"/>
+  <arg name="rviz_config" default="$(find cmhanet_ros)/rviz/cmhanet.rviz" doc="the view assumes a z-up odom (a base frame); rviz/replay.rviz for a bare camera"/>
   <arg name="node_name" default="cmhanet"/>
   <arg name="output" default="screen" doc="screen or log"/>
 
@@ -38,5 +39,5 @@
   </node>
 
   <node if="$(arg rviz)" pkg="rviz" type="rviz" name="cmhanet_rviz"
-        args="-d $(find cmhanet_ros)/rviz/cmhanet.rviz"/>
+        args="-d $(arg rviz_config)"/>
 </launch>

@@ -166,6 +166,9 @@ def main():
     parser.add_argument("--bag", default="")
     parser.add_argument("--model", default="", help="the node's model argument (none or empty = classical)")
     parser.add_argument("--timeout", type=float, default=600.0)
+    parser.add_argument("--hold", type=float, default=0.0,
+                        help="seconds to stay up after the report is written (the launch ends with this node): "
+                             "time for a screenshot of RViz")
     args = parser.parse_args(rospy.myargv()[1:])
     rospy.init_node("replay_report")
     report = Report(args)
@@ -193,6 +196,8 @@ def main():
     if args.json:
         with open(args.json, "w") as out:
             json.dump(result, out, indent=1)
+    if args.hold > 0:
+        time.sleep(args.hold)
 
 
 if __name__ == "__main__":

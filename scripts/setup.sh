@@ -14,6 +14,7 @@ PACKAGES=(
   python3-std-srvs python3-visualization-msgs python3-diagnostic-msgs python3-pil python3-matplotlib
   python3-torch libtorch-dev pybind11-dev python3-dev python3-yaml python3-tqdm
   libgtest-dev googletest python3-pytest python3-numpy python3-open3d catkin-lint
+  rviz xvfb imagemagick libgl1-mesa-dri  # RViz, and make demo's screenshot of it on a virtual display
 )
 # `setup.sh fuzz`: what `make fuzz` needs beside (clang with libFuzzer and the sanitizer runtimes).
 [ "${1:-}" = "fuzz" ] && PACKAGES+=(clang libclang-rt-14-dev)

@@ -38,6 +38,7 @@
 
 #include "cmhanet/registration.hpp"
 #include "cmhanet_ros/base_frame.hpp"
+#include "cmhanet_ros/display_publisher.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
@@ -183,6 +184,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
 
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;
+  std::unique_ptr<DisplayPublisher> display_;  // ~path and ~keyframe_cloud, for RViz
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;
   std::unique_ptr<tf2_ros::TransformListener> tf_listener_;

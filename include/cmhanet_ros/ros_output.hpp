@@ -2,6 +2,7 @@
 // Builders for everything the node publishes or returns, from core results.
 #include <geometry_msgs/Transform.h>
 #include <sensor_msgs/PointCloud2.h>
+#include <std_msgs/ColorRGBA.h>
 #include <visualization_msgs/MarkerArray.h>
 
 #include <Eigen/Core>
@@ -22,14 +23,21 @@ void fillTimings(const std::vector<cmhanet::StageTiming>& timings, std::vector<s
 CorrespondenceArray toCorrespondenceArray(const cmhanet::RegistrationResult& result, const std_msgs::Header& header,
                                           const std::string& source_frame_id);
 
+/// Red (0) through yellow (0.5) to green (1); green for a non-finite value.
+std_msgs::ColorRGBA weightColour(float t);
+
 /// LINE_LIST markers in `frame_id` (the odometry frame): one line per match from the
 /// source point (placed with T_odom_source) to the target point (T_odom_target, shifted
-/// by `target_offset` so that lines of good matches stay visible); inliers green, outliers red.
+/// by `target_offset` so that lines of good matches stay visible). Inliers are wide
+/// lines coloured by the rank of their weight among the inliers (weightColour: red the
+/// weakest, green the strongest), outliers thin and faint grey. At most `max_lines`
+/// of each, evenly over the weight ranks, so that thousands of matches do not bury
+/// the cloud.
 visualization_msgs::MarkerArray toCorrespondenceMarkers(const cmhanet::RegistrationResult& result,
                                                         const Eigen::Matrix4d& T_odom_source,
                                                         const Eigen::Matrix4d& T_odom_target,
                                                         const std::string& frame_id, const ros::Time& stamp,
-                                                        const Eigen::Vector3d& target_offset);
+                                                        const Eigen::Vector3d& target_offset, size_t max_lines = 400);
 
 /// XYZRGB cloud of `cloud` moved by T into `frame_id`.
 sensor_msgs::PointCloud2 toCloudMsg(const cmhanet::PointCloud& cloud, const Eigen::Matrix4d& T,

@@ -95,8 +95,9 @@ void RegistrationNodelet::onInit() {
   odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
   status_pub_ = pnh.advertise<RegistrationStatus>("status", 10);
   correspondences_pub_ = pnh.advertise<CorrespondenceArray>("correspondences", 2);
-  markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("correspondence_markers", 2);
+  markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("correspondence_markers", 2, true);  // latched
   cloud_pub_ = pnh.advertise<sensor_msgs::PointCloud2>("aligned_cloud", 2);
+  display_ = std::make_unique<DisplayPublisher>(pnh, options_.odom_frame_id);
   tf_broadcaster_ = std::make_unique<tf2_ros::TransformBroadcaster>();
   tf_buffer_ = std::make_unique<tf2_ros::Buffer>();
   tf_listener_ = std::make_unique<tf2_ros::TransformListener>(*tf_buffer_);
@@ -481,6 +482,8 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
       odom.twist.covariance[0] = -1.0;  // first frame after a start or a loss: no motion known yet
     }
     odom_pub_.publish(odom);
+    if (update.origin) display_->reset();  // a start, ~reset or a restarted clock: a new trajectory
+    display_->addPose(pending.stamp, base.T_odom_base);
   }
   TrackingState previous;
   {
@@ -556,8 +559,14 @@ void RegistrationNodelet::globalLoop() {
 }
 
 void RegistrationNodelet::publishCheck(const GlobalRequest& request, const KeyframeCheck& check) {
-  if (check.previous_id < 0) return;  // the first keyframe: nothing to check against
   const ros::Time stamp(request.stamp);
+  Eigen::Matrix4d T_odom_first_camera;
+  {
+    std::lock_guard<std::mutex> lock(tracker_mutex_);
+    T_odom_first_camera = base_odometry_.odomFromFirstCamera();
+  }
+  if (request.frame) display_->publishKeyframe(*request.frame, T_odom_first_camera * check.T_odom_keyframe, stamp);
+  if (check.previous_id < 0) return;  // the first keyframe: nothing to check against
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++checks_;
@@ -583,14 +592,9 @@ void RegistrationNodelet::publishCheck(const GlobalRequest& request, const Keyfr
   header.frame_id = "keyframe_" + std::to_string(check.previous_id);
   if (correspondences_pub_.getNumSubscribers() > 0)
     correspondences_pub_.publish(toCorrespondenceArray(r, header, "keyframe_" + std::to_string(check.keyframe_id)));
-  if (check.registered && markers_pub_.getNumSubscribers() > 0) {
+  if (check.registered) {  // latched, built whether or not RViz listens yet
     const Eigen::Vector3d offset(options_.marker_target_offset[0], options_.marker_target_offset[1],
                                  options_.marker_target_offset[2]);
-    Eigen::Matrix4d T_odom_first_camera;
-    {
-      std::lock_guard<std::mutex> lock(tracker_mutex_);
-      T_odom_first_camera = base_odometry_.odomFromFirstCamera();
-    }
     markers_pub_.publish(toCorrespondenceMarkers(r, T_odom_first_camera * check.T_odom_keyframe,
                                                  T_odom_first_camera * check.T_odom_previous, options_.odom_frame_id,
                                                  stamp, offset));

@@ -78,14 +78,34 @@ CorrespondenceArray toCorrespondenceArray(const cmhanet::RegistrationResult& res
   return msg;
 }
 
+std_msgs::ColorRGBA weightColour(float t) {
+  t = std::isfinite(t) ? std::clamp(t, 0.f, 1.f) : 1.f;
+  std_msgs::ColorRGBA c;
+  c.r = t < 0.5f ? 1.f : 2.f * (1.f - t);
+  c.g = t < 0.5f ? 2.f * t : 1.f;
+  c.b = 0.f;
+  c.a = 1.f;
+  return c;
+}
+
 visualization_msgs::MarkerArray toCorrespondenceMarkers(const cmhanet::RegistrationResult& result,
                                                         const Eigen::Matrix4d& T_odom_source,
                                                         const Eigen::Matrix4d& T_odom_target,
                                                         const std::string& frame_id, const ros::Time& stamp,
-                                                        const Eigen::Vector3d& target_offset) {
+                                                        const Eigen::Vector3d& target_offset, size_t max_lines) {
   visualization_msgs::MarkerArray markers;
   const auto inlier = inlierMask(result);
   for (const bool inliers : {true, false}) {
+    std::vector<size_t> shown;
+    for (size_t k = 0; k < result.correspondences.size(); ++k)
+      if (inlier[k] == inliers) shown.push_back(k);
+    // Weakest first: the colour is the weight's rank (network scores bunch up
+    // near their floor, so a linear scale would paint nearly all of them red).
+    std::stable_sort(shown.begin(), shown.end(), [&](size_t a, size_t b) {
+      return result.correspondences[a].weight < result.correspondences[b].weight;
+    });
+    const size_t n = shown.size();
+    const size_t drawn = std::min(n, std::max<size_t>(max_lines, 1));
     visualization_msgs::Marker m;
     m.header.frame_id = frame_id;
     m.header.stamp = stamp;
@@ -94,18 +114,20 @@ visualization_msgs::MarkerArray toCorrespondenceMarkers(const cmhanet::Registrat
     m.type = visualization_msgs::Marker::LINE_LIST;
     m.action = visualization_msgs::Marker::ADD;
     m.pose.orientation.w = 1.0;
-    m.scale.x = 0.003;
-    m.color.r = inliers ? 0.1f : 0.9f;
-    m.color.g = inliers ? 0.9f : 0.1f;
-    m.color.b = 0.1f;
-    m.color.a = 0.8f;
-    for (size_t k = 0; k < result.correspondences.size(); ++k) {
-      if (inlier[k] != inliers) continue;
-      const auto& c = result.correspondences[k];
+    // Inliers wide and coloured by weight (per vertex); outliers thin, grey and
+    // faint, so that the matches the estimate rests on stand out.
+    m.scale.x = inliers ? 0.006 : 0.003;
+    m.color.r = m.color.g = m.color.b = 0.6f;
+    m.color.a = inliers ? 1.0f : 0.35f;
+    for (size_t j = 0; j < drawn; ++j) {
+      // Evenly over the ranks, so that a thinned set keeps the whole range.
+      const size_t rank = drawn > 1 ? j * (n - 1) / (drawn - 1) : n - 1;
+      const auto& c = result.correspondences[shown[rank]];
       const Eigen::Vector3d s = (T_odom_source * c.source.cast<double>().homogeneous()).head<3>();
       const Eigen::Vector3d t = (T_odom_target * c.target.cast<double>().homogeneous()).head<3>() + target_offset;
       m.points.push_back(toPoint(s));
       m.points.push_back(toPoint(t));
+      if (inliers) m.colors.insert(m.colors.end(), 2, weightColour(n > 1 ? float(rank) / float(n - 1) : 1.f));
     }
     // An empty LINE_LIST makes RViz complain; DELETE clears the old one instead.
     if (m.points.empty()) m.action = visualization_msgs::Marker::DELETE;

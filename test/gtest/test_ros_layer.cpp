@@ -232,6 +232,37 @@ TEST(RosOutput, TransformRoundTripAndMarkers) {
   EXPECT_FALSE(array.correspondences[1].inlier);
 }
 
+TEST(RosOutput, MarkersAreColouredByWeightRankAndThinned) {
+  cmhanet::RegistrationResult r;
+  r.correspondences.resize(101);
+  for (int k = 0; k < 100; ++k) {
+    r.correspondences[k].weight = 0.05f + 0.001f * float((k * 37) % 100);  // shuffled weights
+    r.correspondences[k].source = Eigen::Vector3f(float(k), 0, 0);
+    r.inlier_indices.push_back(k);
+  }
+  const auto all = toCorrespondenceMarkers(r, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Identity(), "odom",
+                                           ros::Time(1), {0, 0, 0}, 1000);
+  const auto& inliers = all.markers[0];
+  ASSERT_EQ(inliers.points.size(), 200u);
+  ASSERT_EQ(inliers.colors.size(), inliers.points.size());  // per vertex
+  // The weakest match (k = 0, weight 0.05) is drawn first and red, the strongest
+  // (weight 0.149: k with k * 37 % 100 = 99, i.e. k = 27) last and green.
+  EXPECT_FLOAT_EQ(inliers.points.front().x, 0.f);
+  EXPECT_FLOAT_EQ(inliers.points[inliers.points.size() - 2].x, 27.f);  // the last line's source end
+  EXPECT_FLOAT_EQ(inliers.colors.front().r, 1.f);
+  EXPECT_FLOAT_EQ(inliers.colors.front().g, 0.f);
+  EXPECT_FLOAT_EQ(inliers.colors.back().r, 0.f);
+  EXPECT_FLOAT_EQ(inliers.colors.back().g, 1.f);
+  EXPECT_EQ(all.markers[1].points.size(), 2u);  // the one outlier
+  EXPECT_TRUE(all.markers[1].colors.empty());   // one faint colour for all
+
+  const auto thinned = toCorrespondenceMarkers(r, Eigen::Matrix4d::Identity(), Eigen::Matrix4d::Identity(), "odom",
+                                               ros::Time(1), {0, 0, 0}, 10);
+  ASSERT_EQ(thinned.markers[0].points.size(), 20u);
+  EXPECT_FLOAT_EQ(thinned.markers[0].points.front().x, 0.f);  // still the whole range
+  EXPECT_FLOAT_EQ(thinned.markers[0].points[18].x, 27.f);
+}
+
 TEST(StampPolicy, RefusesZeroRepeatedAndOlderStampsAndRestartsWhenTheClockJumpsBack) {
   using V = StampPolicy::Verdict;
   StampPolicy policy(1.0);

@@ -2,7 +2,8 @@
 """rostest on the shipped bag: (a) tf odom -> camera for the replayed frames,
 (b) trajectory error against the ground truth in the bag, (c) ~register between
 two keyframes, (d) the nodelet in a manager shared with another nodelet, fed by it,
-(e) status counts and timings, (f) every display of rviz/cmhanet.rviz gets data."""
+(e) status counts and timings, (f) every display of rviz/cmhanet.rviz gets data,
+(g) the trajectory (~path) follows the odometry and the keyframe cloud is coloured."""
 import os
 import sys
 import threading
@@ -17,8 +18,8 @@ from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
 import tf2_ros
 from geometry_msgs.msg import Transform, TransformStamped
-from nav_msgs.msg import Odometry
-from sensor_msgs.msg import Image
+from nav_msgs.msg import Odometry, Path
+from sensor_msgs.msg import Image, PointCloud2
 from tf2_msgs.msg import TFMessage
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
@@ -40,7 +41,9 @@ BAG_START, BAG_RATE = 1000.0, 30.0
 # 0.1-0.3 deg (frames 120-135 carry a 1.5 deg ground-truth offset, see above).
 KEYFRAME_INDICES = (60, 68)
 MAX_ROTATION_DEG = 4.0
-RVIZ_CONFIG = os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "rviz", "cmhanet.rviz")
+# cmhanet.rviz for a robot (z-up odom), replay.rviz for a bare camera: the same displays, other views.
+RVIZ_CONFIGS = [os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "rviz", name)
+                for name in ("cmhanet.rviz", "replay.rviz")]
 
 
 def static_base_to_camera():
@@ -83,7 +86,12 @@ class Replay(unittest.TestCase):
         rospy.Subscriber("/cmhanet_cloud/status", RegistrationStatus, lambda m: cls.status_cloud.append(m),
                          queue_size=100)
         rospy.Subscriber("/camera/rgb/image_raw", Image, cls.on_image, queue_size=1)
-        cls.fixed_frame, cls.rviz_topics = rviz_displays(RVIZ_CONFIG)
+        cls.path, cls.keyframe_cloud = None, None
+        rospy.Subscriber("/cmhanet/path", Path, lambda m: setattr(cls, "path", m), queue_size=1)
+        rospy.Subscriber("/cmhanet/keyframe_cloud", PointCloud2, lambda m: setattr(cls, "keyframe_cloud", m),
+                         queue_size=1)
+        cls.rviz_configs = [rviz_displays(path) for path in RVIZ_CONFIGS]
+        cls.fixed_frame, cls.rviz_topics = cls.rviz_configs[0]
         cls.rviz_seen = set()
         for topic in cls.rviz_topics:
             rospy.Subscriber(topic, rospy.AnyMsg, lambda _, t=topic: cls.rviz_seen.add(t), queue_size=1)
@@ -222,9 +230,29 @@ class Replay(unittest.TestCase):
     def test_f_every_rviz_display_gets_data(self):
         self.assertGreaterEqual(len(self.rviz_topics), 4, self.rviz_topics)
         silent = {t: c for t, c in self.rviz_topics.items() if t not in self.rviz_seen}
-        self.assertEqual(silent, {}, "RViz displays (rviz/cmhanet.rviz) with no messages in the replay")
+        self.assertEqual(silent, {}, "RViz displays (rviz/*.rviz) with no messages in the replay")
         self.assertEqual(self.fixed_frame, "odom")
+        self.assertEqual(self.rviz_configs[1], self.rviz_configs[0], "replay.rviz shows other topics than cmhanet.rviz")
         self.assertTrue(self.odom, "no tf from the fixed frame 'odom'")
+
+    def test_g_path_follows_the_odometry_and_the_keyframe_cloud_is_coloured(self):
+        self.assertIsNotNone(self.path, "no ~path")
+        self.assertEqual(self.path.header.frame_id, "odom")
+        odom = {round(m.header.stamp.to_sec(), 4): m for m in self.odom_msgs if m.header.stamp.to_sec() > 0}
+        # Every pose of the path is a published odometry pose (of base_link, in odom),
+        # and the path is out every 5th pose (latched): all but the last few are in it.
+        self.assertGreaterEqual(len(self.path.poses), len(odom) - 5)
+        for pose in self.path.poses:
+            stamp = round(pose.header.stamp.to_sec(), 4)
+            self.assertIn(stamp, odom)
+            p, q = pose.pose.position, odom[stamp].pose.pose.position
+            self.assertAlmostEqual(p.x, q.x, places=6)
+            self.assertAlmostEqual(p.z, q.z, places=6)
+        cloud = self.keyframe_cloud
+        self.assertIsNotNone(cloud, "no ~keyframe_cloud")
+        self.assertEqual(cloud.header.frame_id, "odom")
+        self.assertIn("rgb", [f.name for f in cloud.fields])
+        self.assertGreater(cloud.width * cloud.height, 20000)  # half resolution of 640x480, valid depth
 
 
 if __name__ == "__main__":
