@@ -38,6 +38,9 @@ struct FrameOdometryOptions {
   /// is not tracked: it cannot start the odometry (refused) and, while tracking,
   /// it is a loss (a covered lens) but not worth relocalising.
   double min_valid_fraction = 0.05;
+  /// Added to the tracker's covariance of every step before it is composed along
+  /// the keyframe chain (pose) or differenced (twist).
+  StepNoiseModel step_noise;
 };
 
 /// Work for the global front end, done in its own thread.

@@ -17,6 +17,26 @@ Covariance6 adjoint(const Eigen::Matrix4d& T_a_b);
 /// the two independent: cov_a_b + Ad(T_a_b) cov_b_c Ad(T_a_b)^T.
 Covariance6 composeCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& cov_a_b, const Covariance6& cov_b_c);
 
+/// What a tracked step (frame to keyframe) is really off by, beyond what the
+/// tracker's normal equations say: sigma^2 (J^T J)^-1 over thousands of
+/// neighbouring pixels treats their residuals as independent, and comes out 50
+/// to 400 times too small against the ground truth. Per axis, sigma grows with
+/// the step. Fitted (maximum likelihood, per-axis Gaussian) on the steps of the
+/// two training rooms, 1001 steps of redkitchen 0-699 and TUM fr1/rpy 30-344
+/// (`cmhanet_track --steps`, then bench/fit_step_noise.py); on those steps 96 %
+/// (redkitchen) and 94 % (fr1/rpy) of the per-axis errors are within 2 sigma.
+/// 7-Scenes' own ground truth is off by millimetres, so the floor is partly its.
+struct StepNoiseModel {
+  double trans_m = 0.003;        ///< translation sigma of a zero step, metres per axis
+  double trans_per_m = 0.045;    ///< ... plus this share of the step's length
+  double trans_per_rad = 0.024;  ///< ... plus metres per radian the step turns
+  double rot_rad = 0.0017;       ///< rotation sigma of a zero step, radians per axis (0.1 deg)
+  double rot_per_rad = 0.10;     ///< ... plus this share of the step's angle
+};
+
+/// Diagonal covariance (ROS order) of a step T from the model.
+Covariance6 stepNoise(const Eigen::Matrix4d& T_step, const StepNoiseModel& model);
+
 /// (vx, vy, vz, wx, wy, wz) in the frame of `T_odom_now` (nav_msgs/Odometry's
 /// child frame) from the motion between two poses `dt` seconds apart.
 Eigen::Matrix<double, 6, 1> twistBetween(const Eigen::Matrix4d& T_odom_before, const Eigen::Matrix4d& T_odom_now,

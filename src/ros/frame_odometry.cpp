@@ -201,14 +201,19 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
   update.success = true;
   update.message = update.recovered ? "tracking again against keyframe " + std::to_string(keyframe_.id) : "tracked";
   update.T_odom_frame = keyframe_.T_odom * T_kf_frame;
-  update.covariance = composeCovariance(keyframe_.T_odom, keyframe_.covariance, update.dense.covariance);
+  const Covariance6 step_covariance = update.dense.covariance + stepNoise(T_kf_frame, options_.step_noise);
+  update.covariance = composeCovariance(keyframe_.T_odom, keyframe_.covariance, step_covariance);
   if (last_tracked_ && stamp > last_tracked_->first && !update.recovered) {
     const double dt = stamp - last_tracked_->first;
     update.twist = twistBetween(last_tracked_->second, update.T_odom_frame, dt);
-    // The frame's own tracking uncertainty, moved into its axes, over dt^2: the
-    // keyframe's error is common to consecutive frames and cancels in their difference.
+    // The keyframe's error is common to consecutive frames and cancels in their
+    // difference; what is left is the tracker's noise on this frame (its normal
+    // equations, moved into its axes) and the model's noise of the motion since
+    // the last frame, over dt^2.
     const Covariance6 Ad = adjoint(T_kf_frame.inverse());
-    update.twist_covariance = Ad * update.dense.covariance * Ad.transpose() / (dt * dt);
+    const Eigen::Matrix4d T_last_now = last_tracked_->second.inverse() * update.T_odom_frame;
+    update.twist_covariance =
+        (Ad * update.dense.covariance * Ad.transpose() + stepNoise(T_last_now, options_.step_noise)) / (dt * dt);
   }
   last_tracked_ = std::make_pair(stamp, update.T_odom_frame);
 

@@ -1,5 +1,6 @@
 #include "cmhanet_ros/node_options.hpp"
 
+#include <algorithm>
 #include <cmath>
 #include <sstream>
 
@@ -90,6 +91,12 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("tracker_min_conditioning", t.dense.min_conditioning, t.dense.min_conditioning);
   pnh.param("tracker_finest_stride", t.dense.finest_stride, t.dense.finest_stride);
   pnh.param("tracker_photometric_weight", t.dense.photometric_weight, t.dense.photometric_weight);
+  auto& n = t.step_noise;
+  std::vector<double> noise{n.trans_m, n.trans_per_m, n.trans_per_rad, n.rot_rad, n.rot_per_rad};
+  pnh.param("tracker_step_noise", noise, noise);
+  if (noise.size() != 5 || std::any_of(noise.begin(), noise.end(), [](double v) { return !(v >= 0.0); }))
+    throw cmhanet::InputError("tracker_step_noise", "needs 5 values >= 0: [m, m per m, m per rad, rad, rad per rad]");
+  n = {noise[0], noise[1], noise[2], noise[3], noise[4]};
   t.dense.depth = r.depth;
   auto& k = o.keyframes;
   pnh.param("keyframe_check_max_translation", k.max_disagreement_m, k.max_disagreement_m);

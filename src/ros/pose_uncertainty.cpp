@@ -31,6 +31,17 @@ Covariance6 composeCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& c
   return cov_a_b + Ad * cov_b_c * Ad.transpose();
 }
 
+Covariance6 stepNoise(const Eigen::Matrix4d& T_step, const StepNoiseModel& model) {
+  const double length = T_step.topRightCorner<3, 1>().norm();
+  const double angle = Eigen::AngleAxisd(Eigen::Matrix3d(T_step.topLeftCorner<3, 3>())).angle();
+  const double sigma_t = model.trans_m + model.trans_per_m * length + model.trans_per_rad * angle;
+  const double sigma_r = model.rot_rad + model.rot_per_rad * angle;
+  Covariance6 cov = Covariance6::Zero();
+  cov.diagonal() << sigma_t * sigma_t, sigma_t * sigma_t, sigma_t * sigma_t, sigma_r * sigma_r, sigma_r * sigma_r,
+      sigma_r * sigma_r;
+  return cov;
+}
+
 Eigen::Matrix<double, 6, 1> twistBetween(const Eigen::Matrix4d& T_odom_before, const Eigen::Matrix4d& T_odom_now,
                                          double dt) {
   Eigen::Matrix<double, 6, 1> twist = Eigen::Matrix<double, 6, 1>::Zero();

@@ -2,12 +2,14 @@
 // keyframes, constant velocity) over a dataset's frames, offline and without the
 // global front end, with the trajectory error against the ground truth. What
 // the tracker is tuned with, on training scenes, before any replay.
+#include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
+#include <map>
 #include <nlohmann/json.hpp>
 
 #include "arguments.hpp"
@@ -23,13 +25,18 @@ int main(int argc, char** argv) {
   const std::string usage =
       "usage: cmhanet_track --frames DIR [--first N] [--last M] [--step S] [--json FILE]\n"
       "       [--finest-stride K] [--keyframe-trans M] [--keyframe-angle DEG] [--keyframe-inliers F]\n"
-      "       [--photometric W]\n"
+      "       [--photometric W] [--steps CSV] [--step-noise-scale S]\n"
       "Tracks frames N..M (numbers; every S-th) with the node's dense odometry and prints the trajectory\n"
-      "error (both trajectories from the first frame, as the replay report) and the tracker's time.\n";
-  const tools::Arguments args(argc, argv, usage,
-                              {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
-                               "keyframe-inliers", "photometric", "photometric-levels", "json"},
-                              {});
+      "error (both trajectories from the first frame, as the replay report) and the tracker's time.\n"
+      "--steps: per tracked frame, its step from its keyframe against the ground truth's (the error\n"
+      "as a left perturbation in the keyframe's axes, ROS order) beside the step's size and the\n"
+      "tracker's covariance diagonal: what the odometry noise model is fitted on. --step-noise-scale:\n"
+      "the model's sigmas times S (0: the tracker's covariance alone).\n";
+  const tools::Arguments args(
+      argc, argv, usage,
+      {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle", "keyframe-inliers",
+       "photometric", "photometric-levels", "json", "steps", "step-noise-scale"},
+      {});
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
@@ -41,12 +48,23 @@ int main(int argc, char** argv) {
     options.keyframe_delta_angle_deg = args.number("keyframe-angle", options.keyframe_delta_angle_deg, 0.0);
     options.keyframe_min_inlier_fraction =
         args.number("keyframe-inliers", options.keyframe_min_inlier_fraction, 0.0, 1.0);
+    const double noise_scale = args.number("step-noise-scale", 1.0, 0.0);
+    for (double* v : {&options.step_noise.trans_m, &options.step_noise.trans_per_m, &options.step_noise.trans_per_rad,
+                      &options.step_noise.rot_rad, &options.step_noise.rot_per_rad})
+      *v *= noise_scale;
     cmhanet_ros::KeyframeStore store;
     cmhanet_ros::FrameOdometry odometry(options, store);
     std::optional<Eigen::Matrix4d> truth0, origin;
-    std::vector<double> errors, times;
+    std::vector<double> errors, times, nees;
+    int within_2_sigma = 0;
     int frames = 0, lost = 0, keyframes = 0;
     double worst_deg = 0.0;
+    std::map<int, Eigen::Matrix4d> keyframe_truth;  // keyframe id -> its frame's ground-truth pose
+    std::ofstream steps;
+    if (args.has("steps")) {
+      steps.open(args.text("steps", ""));
+      steps << "frame,keyframe,step_m,step_deg,ex,ey,ez,eroll,epitch,eyaw,cxx,cyy,czz,croll,cpitch,cyaw\n";
+    }
     for (size_t index = 0; index < dataset->size(); ++index) {
       const int number = dataset->frameNumber(index);
       if (number < first || number > last || (number - first) % step != 0) continue;
@@ -62,9 +80,32 @@ int main(int argc, char** argv) {
         continue;
       }
       if (!truth0) truth0 = *frame->pose, origin = u.T_odom_frame;
+      if (u.origin) keyframe_truth[u.keyframe_id] = *frame->pose;
+      const auto kf = keyframe_truth.find(u.keyframe_id);
+      if (steps.is_open() && !u.origin && kf != keyframe_truth.end()) {
+        const Eigen::Matrix4d true_step = kf->second.inverse() * *frame->pose;
+        const Eigen::Matrix4d D = u.dense.T_target_source * true_step.inverse();  // exp(xi) = estimate * truth^-1
+        const Eigen::AngleAxisd r(Eigen::Matrix3d(D.topLeftCorner<3, 3>()));
+        const Eigen::Vector3d w = r.angle() * r.axis();
+        const Eigen::AngleAxisd step_r(Eigen::Matrix3d(true_step.topLeftCorner<3, 3>()));
+        steps << number << "," << u.keyframe_id << "," << true_step.topRightCorner<3, 1>().norm() << ","
+              << step_r.angle() * 180.0 / M_PI << "," << D(0, 3) << "," << D(1, 3) << "," << D(2, 3) << "," << w.x()
+              << "," << w.y() << "," << w.z();
+        for (int k = 0; k < 6; ++k) steps << "," << u.dense.covariance(k, k);
+        steps << "\n";
+      }
+      if (u.new_keyframe && u.request) keyframe_truth[u.request->keyframe_id] = *frame->pose;
       const Eigen::Matrix4d truth = truth0->inverse() * *frame->pose;
       const Eigen::Matrix4d estimate = origin->inverse() * u.T_odom_frame;
       errors.push_back(translationErrorM(estimate, truth));
+      // The published covariance against the error it should describe: position
+      // error in odom axes (odom is the first frame), per axis and as NEES.
+      const Eigen::Vector3d e = (estimate * truth.inverse()).topRightCorner<3, 1>();
+      const Eigen::Matrix3d C = u.covariance.topLeftCorner<3, 3>();
+      if (C.determinant() > 0.0) {
+        nees.push_back(e.dot(C.ldlt().solve(e)));
+        for (int k = 0; k < 3; ++k) within_2_sigma += std::abs(e(k)) < 2.0 * std::sqrt(C(k, k));
+      }
       worst_deg = std::max(worst_deg, rotationErrorDeg(estimate, truth));
     }
     if (errors.empty())
@@ -81,10 +122,20 @@ int main(int argc, char** argv) {
                           {"worst_m", *std::max_element(errors.begin(), errors.end())},
                           {"worst_deg", worst_deg},
                           {"tracker_ms_median", 1000.0 * sorted[sorted.size() / 2]}};
+    if (!nees.empty()) {
+      double sum = 0.0;
+      for (double v : nees) sum += v;
+      out["position_nees_mean"] = sum / nees.size();  // 3 when the covariance describes the error
+      out["position_within_2_sigma"] = within_2_sigma / (3.0 * nees.size());  // 0.95 for a Gaussian
+    }
     std::cout << "tracked " << out["tracked"] << " of " << frames << " frames (" << lost << " lost, " << keyframes
               << " keyframes): RMSE " << out["rmse_m"].get<double>() << " m, worst " << out["worst_m"].get<double>()
               << " m / " << worst_deg << " deg, tracker median " << out["tracker_ms_median"].get<double>()
               << " ms per frame\n";
+    if (out.contains("position_nees_mean"))
+      std::cout << "covariance: " << 100.0 * out["position_within_2_sigma"].get<double>()
+                << " % of the position errors (per axis, odom) within 2 sigma (95 if calibrated), mean NEES "
+                << out["position_nees_mean"].get<double>() << " (3 if calibrated)\n";
     if (args.has("json")) std::ofstream(args.text("json", "")) << out.dump(1) << "\n";
     return 0;
   });

@@ -75,6 +75,49 @@ TEST(FrameOdometry, TracksEveryFrameAndAsksForKeyframeChecks) {
   EXPECT_EQ(twists, 59);
 }
 
+namespace {
+
+// Share of the per-axis position errors (odom = the first frame) within 2 sigma of
+// the published covariance, over the shipped frames 100-179.
+double positionWithin2Sigma(const FrameOdometryOptions& options) {
+  KeyframeStore store;
+  FrameOdometry odometry(options, store);
+  int within = 0, axes = 0;
+  for (int number = 100; number <= 179; ++number) {
+    const OdometryUpdate u = odometry.track(frame(number), number / 30.0, "camera");
+    if (!u.success || number == 100) continue;
+    const Eigen::Vector3d e = (u.T_odom_frame * truth(100, number).inverse()).topRightCorner<3, 1>();
+    for (int k = 0; k < 3; ++k, ++axes) within += std::abs(e(k)) < 2.0 * std::sqrt(u.covariance(k, k));
+  }
+  return axes ? double(within) / axes : 0.0;
+}
+
+}  // namespace
+
+TEST(PoseUncertainty, StepNoiseGrowsWithTheStep) {
+  const StepNoiseModel model;
+  const Covariance6 still = stepNoise(Eigen::Matrix4d::Identity(), model);
+  EXPECT_NEAR(std::sqrt(still(0, 0)), model.trans_m, 1e-12);
+  EXPECT_NEAR(std::sqrt(still(5, 5)), model.rot_rad, 1e-12);
+  EXPECT_EQ(still(0, 1), 0.0);
+  const Eigen::Matrix4d step = test::makeTransform(10, {0, 0, 1}, {0.1, 0, 0});
+  const Covariance6 moved = stepNoise(step, model);
+  const double angle = 10.0 * M_PI / 180.0;
+  EXPECT_NEAR(std::sqrt(moved(1, 1)), model.trans_m + 0.1 * model.trans_per_m + angle * model.trans_per_rad, 1e-9);
+  EXPECT_NEAR(std::sqrt(moved(3, 3)), model.rot_rad + angle * model.rot_per_rad, 1e-9);
+}
+
+TEST(FrameOdometry, CovarianceIsOfTheSizeOfTheError) {
+  // With the step noise model (fitted on the training rooms, pose_uncertainty.hpp)
+  // most errors fall within 2 sigma (83 % here; 97.6 % over redkitchen 0-699). The
+  // tracker's normal equations alone put sigma at a fraction of a millimetre,
+  // and almost no error within it: what a filter fusing odom would be misled by.
+  FrameOdometryOptions options;
+  EXPECT_GT(positionWithin2Sigma(options), 0.7);
+  options.step_noise = {0, 0, 0, 0, 0};
+  EXPECT_LT(positionWithin2Sigma(options), 0.3);
+}
+
 TEST(FrameOdometry, LostOnCoveredLensAsksOnceToRelocaliseAndAppliesTheAnswer) {
   KeyframeStore store;
   FrameOdometry odometry(FrameOdometryOptions{}, store);
