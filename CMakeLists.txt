@@ -5,7 +5,8 @@ project(cmhanet_ros LANGUAGES CXX)
 # benchmark, train); what a robot runs is installed below.
 #catkin_lint: ignore uninstalled_script
 # RViz is optional (the launch files' rviz:=true; make setup installs it): a
-# robot that runs the node need not carry Qt and OGRE, so it is no exec_depend.
+# robot that runs the node need not carry Qt and OGRE, so it is no exec_depend;
+# depth_image_proc is only compared against (bench/depth_image_proc/), never run.
 #catkin_lint: ignore launch_depend
 
 set(CMAKE_CXX_STANDARD 17)
