@@ -47,6 +47,10 @@ struct RelocalisationAttempt {
   Eigen::Matrix4d T_odom_frame = Eigen::Matrix4d::Identity(), T_odom_matched = Eigen::Matrix4d::Identity();
   cmhanet::RegistrationResult result;  ///< the successful one, or the last tried
   std::string message;
+  /// Wall time per stage: the frame's preparation, then every candidate's
+  /// registration summed by stage (what a slow relocalisation spent its time on).
+  std::vector<cmhanet::StageTiming> timings;
+  double seconds() const;
 };
 
 class KeyframeRegistration {

@@ -65,6 +65,25 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
   return check;
 }
 
+namespace {
+
+void addTiming(std::vector<cmhanet::StageTiming>& timings, const cmhanet::StageTiming& t) {
+  for (auto& existing : timings)
+    if (existing.stage == t.stage) {
+      existing.seconds += t.seconds;
+      return;
+    }
+  timings.push_back(t);
+}
+
+}  // namespace
+
+double RelocalisationAttempt::seconds() const {
+  double total = 0.0;
+  for (const auto& t : timings) total += t.seconds;
+  return total;
+}
+
 RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& request) const {
   RelocalisationAttempt attempt;
   std::shared_ptr<const cmhanet::PreparedFrame> frame;
@@ -74,10 +93,12 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     attempt.message = std::string("frame cannot be relocalised: ") + e.what();
     return attempt;
   }
+  attempt.timings = frame->timings;
   for (const Keyframe& candidate : store_.nearestWithPose(request.T_odom_frame, options_.relocalise_candidates)) {
     ++attempt.tried;
     attempt.result = registrar_.align(*frame, *candidate.frame);
     attempt.matched_id = candidate.id;
+    for (const auto& t : attempt.result.timings) addTiming(attempt.timings, t);
     if (!attempt.result.success) continue;
     attempt.success = true;
     attempt.T_odom_matched = *candidate.T_odom_keyframe;
