@@ -165,7 +165,8 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_datasets.cpp
     test/gtest/test_registrar.cpp
   )
-  target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
+  target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}"
+    CMHANET_SOURCE_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")
   target_link_libraries(test_core cmhanet_registration gtest_main)
 
   catkin_add_gtest(test_model_output test/gtest/test_match_output.cpp)

@@ -4,6 +4,7 @@
 // and refinement, and reports honestly whether it succeeded.
 #include <Eigen/Core>
 #include <memory>
+#include <mutex>
 #include <string>
 #include <vector>
 
@@ -96,6 +97,15 @@ struct PreparedFrame {
   Descriptors descriptors;  ///< classical front end
   std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
   std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
+
+  /// The classical fallback's own preparation of `fine` (its grid, normals, FPFH),
+  /// made the first time a fallback needs it and then kept, shared by copies: a
+  /// keyframe, or a frame being relocalised, meets the fallback again and again.
+  struct FallbackCache {
+    std::mutex mutex;
+    std::shared_ptr<const PreparedFrame> frame;
+  };
+  std::shared_ptr<FallbackCache> fallback_cache = std::make_shared<FallbackCache>();
 
   double prepareSeconds() const;
 };

@@ -298,17 +298,24 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
                                                 const Eigen::Matrix4d* initial_guess,
                                                 RegistrationResult rejected) const {
   if (source.fine.empty() || target.fine.empty()) return rejected;
-  // The ICP clouds (2.5 cm) hold everything the classical front end needs:
-  // its 5 cm grid, normals and FPFH are built from them, only now.
-  const PreparedFrame s = fallback_->prepare(source.fine);
-  const PreparedFrame t = fallback_->prepare(target.fine);
-  RegistrationResult classical = fallback_->align(s, t, initial_guess);
   std::vector<StageTiming> timings = rejected.timings;
   const auto append = [&](const std::vector<StageTiming>& from) {
     for (const auto& timing : from) timings.push_back({"fallback " + timing.stage, timing.seconds});
   };
-  append(s.timings);
-  append(t.timings);
+  // The ICP clouds (2.5 cm) hold everything the classical front end needs: its
+  // 5 cm grid, normals and FPFH are built from them the first time they are
+  // needed (and timed then), and kept with the frame.
+  const auto classicalOf = [&](const PreparedFrame& frame) {
+    std::lock_guard<std::mutex> lock(frame.fallback_cache->mutex);
+    if (!frame.fallback_cache->frame) {
+      frame.fallback_cache->frame = std::make_shared<const PreparedFrame>(fallback_->prepare(frame.fine));
+      append(frame.fallback_cache->frame->timings);
+    }
+    return frame.fallback_cache->frame;
+  };
+  const std::shared_ptr<const PreparedFrame> s = classicalOf(source);
+  const std::shared_ptr<const PreparedFrame> t = classicalOf(target);
+  RegistrationResult classical = fallback_->align(*s, *t, initial_guess);
   append(classical.timings);
   if (!classical.success) {
     // Both rejected: keep the transform that explains the larger share of its own

@@ -65,19 +65,6 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
   return check;
 }
 
-namespace {
-
-void addTiming(std::vector<cmhanet::StageTiming>& timings, const cmhanet::StageTiming& t) {
-  for (auto& existing : timings)
-    if (existing.stage == t.stage) {
-      existing.seconds += t.seconds;
-      return;
-    }
-  timings.push_back(t);
-}
-
-}  // namespace
-
 double RelocalisationAttempt::seconds() const {
   double total = 0.0;
   for (const auto& t : timings) total += t.seconds;
@@ -98,7 +85,7 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     ++attempt.tried;
     attempt.result = registrar_.align(*frame, *candidate.frame);
     attempt.matched_id = candidate.id;
-    for (const auto& t : attempt.result.timings) addTiming(attempt.timings, t);
+    cmhanet::accumulateTimings(attempt.timings, attempt.result.timings);
     if (!attempt.result.success) continue;
     attempt.success = true;
     attempt.T_odom_matched = *candidate.T_odom_keyframe;

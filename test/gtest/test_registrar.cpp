@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "cmhanet/errors.hpp"
@@ -65,4 +66,27 @@ TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
   EXPECT_FALSE(far.success);
   EXPECT_NE(far.message.find("structure overlap"), std::string::npos) << far.message;
   EXPECT_NE(far.message.find("free-space violation"), std::string::npos) << far.message;
+}
+
+TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  options.min_overlap = 2.0;  // no result can pass: both front ends reject, the fallback runs every time
+  const Registrar registrar(options);
+  const PreparedFrame s = registrar.prepare(test::shippedFrame(100)), t = registrar.prepare(test::shippedFrame(120));
+  const auto count = [](const RegistrationResult& r, const std::string& stage) {
+    return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
+  };
+  const RegistrationResult first = registrar.align(s, t);
+  EXPECT_FALSE(first.success);
+  EXPECT_EQ(count(first, "fallback fpfh"), 2);  // source and target, built now
+  EXPECT_EQ(count(first, "fallback match"), 1);
+  // A keyframe met again (as relocalisation does): its FPFH is kept, not rebuilt.
+  const RegistrationResult again = registrar.align(s, t);
+  EXPECT_EQ(count(again, "fallback fpfh"), 0);
+  EXPECT_EQ(count(again, "fallback match"), 1);
+  EXPECT_TRUE(again.T_target_source.isApprox(first.T_target_source, 1e-9));
+  EXPECT_EQ(again.front_end, first.front_end);
 }
