@@ -90,6 +90,9 @@ struct StageTiming {
 /// Adds each stage of `from` to the same-named stage of `into` (appends new ones).
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from);
 
+/// The stages' seconds, summed.
+double totalSeconds(const std::vector<StageTiming>& timings);
+
 struct PreparedFrame {
   PointCloud coarse;        ///< features live here (points + normals)
   PointCloud fine;          ///< ICP cloud (points + normals)

@@ -33,16 +33,13 @@ class DisplayPublisher {
   /// After ~reset: the old trajectory no longer belongs to this odom frame.
   void reset();
 
-  /// The path as it stands (what the next publish sends).
-  nav_msgs::Path path() const;
-
   static constexpr size_t kPathEvery = 5;
   static constexpr int kKeyframeStride = 2;
 
  private:
   std::string odom_frame_id_;
   size_t max_poses_;
-  mutable std::mutex mutex_;
+  std::mutex mutex_;
   nav_msgs::Path path_;
   size_t added_ = 0;
   ros::Publisher path_pub_, keyframe_cloud_pub_;

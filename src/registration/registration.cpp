@@ -62,11 +62,13 @@ void setVoxelSizes(RegistrationOptions& options, float voxel, float icp_voxel) {
   options.icp_distances = {2.0 * icp_voxel, 0.8 * icp_voxel};
 }
 
-double RegistrationResult::totalSeconds() const {
+double totalSeconds(const std::vector<StageTiming>& timings) {
   double total = 0.0;
   for (const auto& t : timings) total += t.seconds;
   return total;
 }
+
+double RegistrationResult::totalSeconds() const { return cmhanet::totalSeconds(timings); }
 
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
   if (options_.method != "classical" && options_.method != "cmhanet")
@@ -149,11 +151,7 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
   return prepared;
 }
 
-double PreparedFrame::prepareSeconds() const {
-  double total = 0.0;
-  for (const auto& t : timings) total += t.seconds;
-  return total;
-}
+double PreparedFrame::prepareSeconds() const { return totalSeconds(timings); }
 
 Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFrame& target) const {
   if (model_) return model_->match(*source.encoding, *target.encoding);

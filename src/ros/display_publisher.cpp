@@ -45,9 +45,4 @@ void DisplayPublisher::reset() {
   added_ = 0;
 }
 
-nav_msgs::Path DisplayPublisher::path() const {
-  std::lock_guard<std::mutex> lock(mutex_);
-  return path_;
-}
-
 }  // namespace cmhanet_ros

@@ -65,11 +65,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
   return check;
 }
 
-double RelocalisationAttempt::seconds() const {
-  double total = 0.0;
-  for (const auto& t : timings) total += t.seconds;
-  return total;
-}
+double RelocalisationAttempt::seconds() const { return cmhanet::totalSeconds(timings); }
 
 RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& request) const {
   RelocalisationAttempt attempt;
