@@ -121,12 +121,35 @@ class FrameOdometry {
     Covariance6 covariance = Covariance6::Zero();
     std::shared_ptr<const DepthPyramid> pyramid;
   };
+  /// While a relocalisation is out the camera moves on (the global front end takes
+  /// a second or two), so the frames that follow are tracked from the frame sent
+  /// (the anchor) and then from one another: the answer, the anchor's pose, places
+  /// the newest frame at once instead of leaving the tracker a gap it cannot bridge
+  /// (which would ask again, round after round). Broken by a frame it cannot track.
+  struct LostChain {
+    std::shared_ptr<const DepthPyramid> anchor;                       ///< the frame sent to be relocalised
+    int frames = 0;                                                   ///< tracked along it
+    Eigen::Matrix4d T_anchor_keyframe = Eigen::Matrix4d::Identity();  ///< its current keyframe
+    Covariance6 covariance = Covariance6::Zero();                     ///< of T_anchor_keyframe, in the anchor
+    Eigen::Matrix4d last_relative = Eigen::Matrix4d::Identity();      ///< its keyframe <- its last frame
+    std::shared_ptr<const cmhanet::RgbdFrame> keyframe_frame;
+    std::shared_ptr<const DepthPyramid> keyframe_pyramid;
+    double keyframe_stamp = 0.0;
+    std::string keyframe_frame_id;
+  };
   struct Inbox {
     std::vector<std::pair<int, Eigen::Matrix4d>> corrections;  ///< keyframe id, T_keyframe_old_new (right factor)
     std::optional<std::optional<Relocalisation>> relocalisation;
   };
 
+  OdometryUpdate trackFrame(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp, const std::string& frame_id,
+                            const std::optional<Eigen::Matrix4d>& motion_prior);
   void applyInbox();
+  /// Tracks a lost frame along lost_chain_ (or breaks it).
+  void extendLostChain(const std::shared_ptr<const cmhanet::RgbdFrame>& frame,
+                       const std::shared_ptr<const DepthPyramid>& pyramid, double stamp, const std::string& frame_id);
+  /// The relocalisation's answer placed the chain's anchor: its newest frame follows.
+  void resumeFromLostChain(const Relocalisation& found);
   /// Makes `keyframe` current and remembers its pose for corrections (the last kRecentKeyframes).
   void setKeyframe(TrackedKeyframe keyframe);
   void startAt(const std::shared_ptr<const DepthPyramid>& pyramid, int valid_pixels, double stamp,
@@ -145,6 +168,9 @@ class FrameOdometry {
   Eigen::Matrix4d velocity_ = Eigen::Matrix4d::Identity();          ///< last tracked frame <- the one before
   std::optional<std::pair<double, Eigen::Matrix4d>> last_tracked_;  ///< stamp and odom pose
   bool relocalising_ = false;                                       ///< a Relocalise request is out
+  std::optional<LostChain> lost_chain_;                             ///< while relocalising
+  /// The check of a keyframe taken along the lost chain, sent with the next frame that sends nothing else.
+  std::optional<GlobalRequest> deferred_check_;
 
   mutable std::mutex inbox_mutex_;  // the global thread posts, the worker reads
   uint64_t generation_ = 0;         // guarded by inbox_mutex_

@@ -51,6 +51,8 @@ void FrameOdometry::reset() {
   velocity_.setIdentity();
   last_tracked_.reset();
   relocalising_ = false;
+  lost_chain_.reset();
+  deferred_check_.reset();
 }
 
 void FrameOdometry::correctKeyframe(uint64_t generation, int id, const Eigen::Matrix4d& T_previous_keyframe_tracked,
@@ -90,8 +92,54 @@ void FrameOdometry::applyInbox() {
       setKeyframe(TrackedKeyframe{found->keyframe_id, found->T_odom_keyframe, found->covariance, found->pyramid});
       last_relative_.setIdentity();  // the next frame is tracked from where that frame was
       velocity_.setIdentity();
+      if (lost_chain_) resumeFromLostChain(*found);
     }
+    lost_chain_.reset();
   }
+}
+
+void FrameOdometry::resumeFromLostChain(const Relocalisation& found) {
+  const LostChain& chain = *lost_chain_;
+  if (chain.anchor != found.pyramid) return;  // an answer for another frame: from there
+  last_relative_ = chain.last_relative;
+  if (chain.keyframe_pyramid == chain.anchor) return;  // still on the anchor
+  // The chain moved to a keyframe of its own: it becomes the current keyframe,
+  // placed from the anchor's answer, and goes to the global thread to be checked
+  // against the anchor and stored like any other.
+  const Eigen::Matrix4d T_odom_keyframe = found.T_odom_keyframe * chain.T_anchor_keyframe;
+  const Covariance6 covariance = composeCovariance(found.T_odom_keyframe, found.covariance, chain.covariance);
+  setKeyframe(TrackedKeyframe{store_.reserveId(), T_odom_keyframe, covariance, chain.keyframe_pyramid});
+  GlobalRequest check = makeRequest(GlobalRequest::Kind::CheckKeyframe, chain.keyframe_frame, chain.keyframe_pyramid,
+                                    chain.keyframe_stamp, chain.keyframe_frame_id);
+  check.keyframe_id = keyframe_.id;
+  check.previous_id = found.keyframe_id;
+  check.T_odom_previous = found.T_odom_keyframe;
+  check.T_odom_frame = T_odom_keyframe;
+  check.covariance = covariance;
+  deferred_check_ = std::move(check);
+}
+
+void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFrame>& frame,
+                                    const std::shared_ptr<const DepthPyramid>& pyramid, double stamp,
+                                    const std::string& frame_id) {
+  LostChain& chain = *lost_chain_;
+  const cmhanet::DenseTrackResult step =
+      cmhanet::denseTrack(*pyramid, *chain.keyframe_pyramid, chain.last_relative, options_.dense);
+  if (!step.success) {
+    lost_chain_.reset();  // the answer will place the anchor alone, as without a chain
+    return;
+  }
+  ++chain.frames;
+  chain.last_relative = step.T_target_source;
+  if (!needsNewKeyframe(step.T_target_source, step.inlier_fraction)) return;
+  const Covariance6 step_covariance = step.covariance + stepNoise(step.T_target_source, options_.step_noise);
+  chain.covariance = composeCovariance(chain.T_anchor_keyframe, chain.covariance, step_covariance);
+  chain.T_anchor_keyframe = chain.T_anchor_keyframe * step.T_target_source;
+  chain.last_relative.setIdentity();
+  chain.keyframe_frame = frame;
+  chain.keyframe_pyramid = pyramid;
+  chain.keyframe_stamp = stamp;
+  chain.keyframe_frame_id = frame_id;
 }
 
 void FrameOdometry::setKeyframe(TrackedKeyframe keyframe) {
@@ -138,6 +186,17 @@ void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, 
 
 OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp,
                                     const std::string& frame_id, const std::optional<Eigen::Matrix4d>& motion_prior) {
+  OdometryUpdate update = trackFrame(std::move(frame), stamp, frame_id, motion_prior);
+  if (!update.request && deferred_check_) {
+    update.request = std::move(deferred_check_);
+    deferred_check_.reset();
+  }
+  return update;
+}
+
+OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp,
+                                         const std::string& frame_id,
+                                         const std::optional<Eigen::Matrix4d>& motion_prior) {
   OdometryUpdate update;
   auto start = std::chrono::steady_clock::now();
   auto pyramid = std::make_shared<const DepthPyramid>(cmhanet::buildDepthPyramid(*frame, options_.dense));
@@ -167,6 +226,7 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
   update.keyframe_id = keyframe_.id;
   update.T_odom_keyframe = keyframe_.T_odom;
   if (too_little_depth) {
+    lost_chain_.reset();
     state_ = TrackingState::Lost;
     update.state = state_;
     update.message = "tracker lost: " + depth_problem;
@@ -188,6 +248,17 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
       relocalising_ = true;
       update.request = makeRequest(GlobalRequest::Kind::Relocalise, frame, pyramid, stamp, frame_id);
       update.request->T_odom_frame = last_tracked_ ? last_tracked_->second : keyframe_.T_odom;
+      lost_chain_ = LostChain{pyramid,
+                              0,
+                              Eigen::Matrix4d::Identity(),
+                              Covariance6::Zero(),
+                              Eigen::Matrix4d::Identity(),
+                              frame,
+                              pyramid,
+                              stamp,
+                              frame_id};
+    } else if (lost_chain_) {
+      extendLostChain(frame, pyramid, stamp, frame_id);
     }
     return update;
   }
@@ -217,7 +288,9 @@ OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> fr
   }
   last_tracked_ = std::make_pair(stamp, update.T_odom_frame);
 
-  if (needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
+  // Not while a keyframe taken along a lost chain waits to be checked: its check goes
+  // first, and this one a frame later (one request per frame, checked in order).
+  if (!deferred_check_ && needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
     GlobalRequest request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
     request.previous_id = keyframe_.id;
     request.T_odom_previous = keyframe_.T_odom;

@@ -154,6 +154,68 @@ TEST(FrameOdometry, LostOnCoveredLensAsksOnceToRelocaliseAndAppliesTheAnswer) {
   EXPECT_LT(translationErrorM(back.T_odom_frame, truth(100, 141)), 0.03);
 }
 
+namespace {
+
+// Shipped frame `number` seen by a camera rolled 180 degrees about its axis (depth and
+// colour turned): the tracker cannot follow from an upright keyframe to it.
+std::shared_ptr<const RgbdFrame> upsideDown(int number) {
+  RgbdFrame f = test::shippedFrame(number);
+  cv::rotate(f.depth, f.depth, cv::ROTATE_180);
+  cv::rotate(f.color, f.color, cv::ROTATE_180);
+  return std::make_shared<const RgbdFrame>(f);
+}
+
+// Pose in the first frame's axes of the rolled camera at `number` (principal point
+// at the centre to a pixel: the roll is about the optical axis).
+Eigen::Matrix4d upsideDownTruth(int first, int number) {
+  return truth(first, number) * test::makeTransform(180.0, {0, 0, 1}, {0, 0, 0});
+}
+
+}  // namespace
+
+TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
+  for (const double keyframe_step : {1.0, 0.02}) {  // the chain on its anchor / taking keyframes of its own
+    SCOPED_TRACE(keyframe_step);
+    KeyframeStore store;
+    FrameOdometryOptions options;
+    options.keyframe_delta_trans = keyframe_step;
+    options.keyframe_delta_angle_deg = keyframe_step > 0.5 ? 90.0 : 10.0;
+    options.keyframe_min_inlier_fraction = 0.0;
+    FrameOdometry odometry(options, store);
+    ASSERT_TRUE(odometry.track(frame(100), 0.0, "camera").success);
+    ASSERT_TRUE(odometry.track(frame(101), 0.033, "camera").success);
+    const OdometryUpdate lost = odometry.track(upsideDown(150), 0.066, "camera");
+    ASSERT_FALSE(lost.success);
+    ASSERT_TRUE(lost.request && lost.request->kind == GlobalRequest::Kind::Relocalise) << lost.message;
+    // The camera moves on while the global thread works: lost, no pose, nothing asked.
+    for (int number = 151; number <= 162; ++number) {
+      const OdometryUpdate u = odometry.track(upsideDown(number), 0.066 + (number - 150) / 30.0, "camera");
+      EXPECT_FALSE(u.success) << number;
+      EXPECT_FALSE(u.request) << number;
+    }
+    // The answer places frame 150; frame 163 follows from the frames tracked since.
+    odometry.relocalised(odometry.generation(),
+                         FrameOdometry::Relocalisation{7, upsideDownTruth(100, 150), {}, lost.request->pyramid});
+    const OdometryUpdate back = odometry.track(upsideDown(163), 0.5, "camera");
+    ASSERT_TRUE(back.success) << back.message;
+    EXPECT_TRUE(back.recovered);
+    EXPECT_LT(translationErrorM(back.T_odom_frame, upsideDownTruth(100, 163)), 0.03);
+    EXPECT_LT(rotationErrorDeg(back.T_odom_frame, upsideDownTruth(100, 163)), 2.0);
+    if (keyframe_step > 0.5) {
+      EXPECT_EQ(back.keyframe_id, 7);
+      EXPECT_FALSE(back.request);
+    } else {
+      // A keyframe of the chain's own, sent to be checked against the relocalised one.
+      EXPECT_NE(back.keyframe_id, 7);
+      ASSERT_TRUE(back.request);
+      EXPECT_EQ(back.request->kind, GlobalRequest::Kind::CheckKeyframe);
+      EXPECT_EQ(back.request->previous_id, 7);
+      EXPECT_EQ(back.request->keyframe_id, back.keyframe_id);
+      EXPECT_GT(back.covariance(0, 0), 0.0);
+    }
+  }
+}
+
 TEST(FrameOdometry, RefusesToStartWithoutDepth) {
   KeyframeStore store;
   FrameOdometry odometry(FrameOdometryOptions{}, store);
