@@ -1,23 +1,19 @@
 #include "cmhanet/registration.hpp"
 
 #include <algorithm>
-#include <chrono>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/planes.hpp"
+#include "cmhanet/stopwatch.hpp"
 #include "cmhanet/visibility.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
 namespace cmhanet {
 
 namespace {
-
-using Clock = std::chrono::steady_clock;
-
-double secondsSince(Clock::time_point start) { return std::chrono::duration<double>(Clock::now() - start).count(); }
 
 PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);

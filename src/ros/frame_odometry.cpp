@@ -1,18 +1,14 @@
 #include "cmhanet_ros/frame_odometry.hpp"
 
-#include <chrono>
 #include <opencv2/core.hpp>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/stopwatch.hpp"
 
 namespace cmhanet_ros {
 
 namespace {
-
-double secondsSince(std::chrono::steady_clock::time_point start) {
-  return std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
-}
 
 constexpr size_t kRecentKeyframes = 64;  // corrections further back than this are not applied
 
@@ -198,9 +194,9 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
                                          const std::string& frame_id,
                                          const std::optional<Eigen::Matrix4d>& motion_prior) {
   OdometryUpdate update;
-  auto start = std::chrono::steady_clock::now();
+  auto start = cmhanet::Clock::now();
   auto pyramid = std::make_shared<const DepthPyramid>(cmhanet::buildDepthPyramid(*frame, options_.dense));
-  update.pyramid_seconds = secondsSince(start);
+  update.pyramid_seconds = cmhanet::secondsSince(start);
   update.pyramid = pyramid;
   applyInbox();
 
@@ -236,9 +232,9 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
   const Eigen::Matrix4d prediction = state_ == TrackingState::Tracking
                                          ? Eigen::Matrix4d(last_relative_ * (motion_prior ? *motion_prior : velocity_))
                                          : last_relative_;
-  start = std::chrono::steady_clock::now();
+  start = cmhanet::Clock::now();
   update.dense = cmhanet::denseTrack(*pyramid, *keyframe_.pyramid, prediction, options_.dense);
-  update.track_seconds = secondsSince(start);
+  update.track_seconds = cmhanet::secondsSince(start);
 
   if (!update.dense.success) {
     state_ = TrackingState::Lost;

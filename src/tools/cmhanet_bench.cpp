@@ -1,7 +1,6 @@
 // cmhanet_bench: registers every pair of a pairs file (or a 3DMatch gt.log)
 // and prints RR, tight RR, median errors and time per overlap band.
 #include <Eigen/Geometry>
-#include <chrono>
 #include <fstream>
 #include <iomanip>
 #include <iostream>
@@ -15,6 +14,7 @@
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/planes.hpp"
+#include "cmhanet/stopwatch.hpp"
 #include "cmhanet/voxel_grid.hpp"
 #include "frame_source.hpp"
 #include "stage_medians.hpp"
@@ -62,19 +62,16 @@ RegistrationResult denseRegistration(const RgbdFrame* source, const RgbdFrame* t
                                      std::vector<StageTiming>& source_timings,
                                      std::vector<StageTiming>& target_timings) {
   if (!source || !target) throw InputError("dense", "needs RGB-D frames, not fragments");
-  const auto seconds = [](auto since) {
-    return std::chrono::duration<double>(std::chrono::steady_clock::now() - since).count();
-  };
-  auto start = std::chrono::steady_clock::now();
+  auto start = Clock::now();
   const auto s = buildDepthPyramid(*source);
-  source_timings.push_back({"pyramid", seconds(start)});
-  start = std::chrono::steady_clock::now();
+  source_timings.push_back({"pyramid", secondsSince(start)});
+  start = Clock::now();
   const auto t = buildDepthPyramid(*target);
-  target_timings.push_back({"pyramid", seconds(start)});
-  start = std::chrono::steady_clock::now();
+  target_timings.push_back({"pyramid", secondsSince(start)});
+  start = Clock::now();
   const DenseTrackResult d = denseTrack(s, t, Eigen::Matrix4d::Identity());
   RegistrationResult r;
-  r.timings.push_back({"track", seconds(start)});
+  r.timings.push_back({"track", secondsSince(start)});
   r.T_target_source = d.T_target_source;
   r.success = d.success;
   r.message = d.message;
@@ -148,7 +145,7 @@ int main(int argc, char** argv) {
       record.overlap = pair.overlap >= 0.0 ? pair.overlap
                                            : overlapRatio(gridSubsample(source->points(pair.i), 0.05f),
                                                           gridSubsample(source->points(pair.j), 0.05f), pair.T_j_i);
-      const auto start = std::chrono::steady_clock::now();
+      const auto start = Clock::now();
       PreparedFrame s, t;
       RegistrationResult result;
       if (dense) {
@@ -165,7 +162,7 @@ int main(int argc, char** argv) {
           result = registrar.align(s, t);
         }
       }
-      record.time_s = std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count();
+      record.time_s = secondsSince(start);
       stages.addFrame(s.timings);
       stages.addFrame(t.timings);
       stages.addPair(result.timings);

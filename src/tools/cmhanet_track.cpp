@@ -5,7 +5,6 @@
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
-#include <chrono>
 #include <cmath>
 #include <fstream>
 #include <iostream>
@@ -16,6 +15,7 @@
 #include "cmhanet/datasets.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/stopwatch.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
 
@@ -70,9 +70,9 @@ int main(int argc, char** argv) {
       if (number < first || number > last || (number - first) % step != 0) continue;
       auto frame = std::make_shared<const RgbdFrame>(dataset->load(index));
       if (!frame->pose) throw InputError("pose", "frame " + std::to_string(number) + " has no ground-truth pose");
-      const auto start = std::chrono::steady_clock::now();
+      const auto start = Clock::now();
       const cmhanet_ros::OdometryUpdate u = odometry.track(frame, frame->stamp, "camera");
-      times.push_back(std::chrono::duration<double>(std::chrono::steady_clock::now() - start).count());
+      times.push_back(secondsSince(start));
       ++frames;
       keyframes += u.new_keyframe;
       if (!u.success) {
