@@ -3,6 +3,7 @@
 // of the registration covariance.
 #include <Eigen/Core>
 
+#include "cmhanet/kdtree.hpp"
 #include "cmhanet/point_cloud.hpp"
 
 namespace cmhanet {
@@ -40,5 +41,9 @@ struct IcpResult {
 /// cloud is empty.
 IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const Eigen::Matrix4d& initial,
                           const IcpOptions& options = {});
+/// Same with the target's k-d tree built by the caller (over target.points), for
+/// several passes against one target.
+IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const PointKdTree& target_tree,
+                          const Eigen::Matrix4d& initial, const IcpOptions& options = {});
 
 }  // namespace cmhanet

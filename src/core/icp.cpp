@@ -35,10 +35,15 @@ NormalEquations linearise(const Points& source, const PointCloud& target, const 
 
 IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const Eigen::Matrix4d& initial,
                           const IcpOptions& options) {
+  if (target.empty()) throw InputError("target", "cloud is empty");
+  return pointToPlaneIcp(source, target, PointKdTree(target.points), initial, options);
+}
+
+IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const PointKdTree& tree,
+                          const Eigen::Matrix4d& initial, const IcpOptions& options) {
   if (source.rows() == 0) throw InputError("source", "cloud is empty");
   if (target.empty()) throw InputError("target", "cloud is empty");
   if (!target.hasNormals()) throw InputError("target.normals", "point-to-plane ICP needs target normals");
-  const PointKdTree tree(target.points);
   const float max_sq = static_cast<float>(options.max_correspondence_distance * options.max_correspondence_distance);
 
   IcpResult result;

@@ -236,9 +236,10 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
     const auto start = Clock::now();
     IcpOptions pass = options_.icp;
+    const PointKdTree target_tree(target.fine.points);  // one for every pass
     for (double distance : options_.icp_distances) {
       pass.max_correspondence_distance = distance;
-      const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, result.T_target_source, pass);
+      const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, target_tree, result.T_target_source, pass);
       result.T_target_source = icp.T_target_source;
       result.covariance = icp.covariance;
       result.fitness = icp.fitness;
