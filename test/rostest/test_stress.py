@@ -3,20 +3,14 @@
 lens is covered and no tf, then relocalised by the network against the keyframe
 store once the view is back (40 frames on from where it was covered), with the
 poses after it near the ground truth; the keyframes were checked by the network."""
-import os
-import sys
 import threading
-import time
 import unittest
 
 import rospy
 import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from diagnostic_msgs.msg import DiagnosticArray
-from tf2_msgs.msg import TFMessage
-
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", "..", "scripts"))
-from trajectory import errors_against_truth, matrix  # noqa: E402
+from track_recorder import TrackRecorder
 
 CAMERA = "camera_rgb_optical_frame"
 # As in test_replay.py: the ground truth's own offset on these frames is up to a few
@@ -29,34 +23,12 @@ class Stress(unittest.TestCase):
     def setUpClass(cls):
         rospy.init_node("test_stress")
         cls.lock = threading.Lock()
-        cls.odom, cls.truth, cls.status, cls.diagnostics = {}, {}, [], {}
-        cls.last_message = None
-        rospy.Subscriber("/tf", TFMessage, cls.on_tf, queue_size=200)
-        rospy.Subscriber("/cmhanet/status", RegistrationStatus, cls.on_status, queue_size=200)
+        cls.diagnostics = {}
         rospy.Subscriber("/diagnostics", DiagnosticArray, cls.on_diagnostics, queue_size=20)
-        deadline = time.time() + 200
-        while time.time() < deadline:
-            with cls.lock:
-                if cls.last_message is not None and time.time() - cls.last_message > 6.0 and cls.status:
-                    break
-            time.sleep(0.2)
-
-    @classmethod
-    def on_tf(cls, msg):
-        with cls.lock:
-            for t in msg.transforms:
-                stamp = round(t.header.stamp.to_sec(), 4)
-                if t.header.frame_id == "odom" and t.child_frame_id == CAMERA:
-                    cls.odom[stamp] = matrix(t.transform)
-                elif t.header.frame_id == "gt_world":
-                    cls.truth[stamp] = matrix(t.transform)
-                    cls.last_message = time.time()
-
-    @classmethod
-    def on_status(cls, msg):
-        with cls.lock:
-            cls.status.append(msg)
-            cls.last_message = time.time()
+        cls.recorder = TrackRecorder(CAMERA)
+        # The bag's ground truth keeps /tf busy while the node is LOST: quiet = the bag is over.
+        cls.recorder.wait_until_quiet(timeout_s=200.0, quiet_s=6.0)
+        cls.status = list(cls.recorder.statuses)
 
     @classmethod
     def on_diagnostics(cls, msg):
@@ -80,10 +52,10 @@ class Stress(unittest.TestCase):
     def test_no_tf_while_lost(self):
         lost = {round(s.header.stamp.to_sec(), 4) for s in self.status if s.stage_names and not s.success}
         self.assertTrue(lost)
-        self.assertEqual(lost & set(self.odom), set())
+        self.assertEqual(lost & set(self.recorder.odom), set())
 
     def test_poses_after_relocalisation_near_the_truth(self):
-        errors = errors_against_truth(self.odom, self.truth)
+        errors = self.recorder.errors()
         self.assertGreaterEqual(len(errors), 30)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M, [round(e[2], 3) for e in errors][-12:])
 
