@@ -48,10 +48,11 @@ def split_held_in(pairs, every: int):
     return train, held
 
 
-def random_rotation(max_deg: float, rng: random.Random) -> np.ndarray:
+def random_rotation(max_deg: float, rng: random.Random, exact: bool = False) -> np.ndarray:
+    """A rotation about a random axis by up to max_deg (exactly max_deg when exact)."""
     axis = np.array([rng.gauss(0, 1) for _ in range(3)])
     axis /= np.linalg.norm(axis) + 1e-12
-    angle = math.radians(rng.uniform(-max_deg, max_deg))
+    angle = math.radians(max_deg if exact else rng.uniform(-max_deg, max_deg))
     K = np.array([[0, -axis[2], axis[1]], [axis[2], 0, -axis[0]], [-axis[1], axis[0], 0]])
     R = np.eye(3) + math.sin(angle) * K + (1 - math.cos(angle)) * K @ K
     T = np.eye(4)
@@ -112,11 +113,15 @@ def frame_inputs(depth: np.ndarray, color: np.ndarray, K: np.ndarray, T_points_c
 class PairDataset:
     """pairs: (loader, i, j, overlap, T_j_i) as training_pairs returns them."""
 
-    def __init__(self, pairs, cfg: Dict, augment: bool, seed: int = 0):
+    def __init__(self, pairs, cfg: Dict, augment: bool, seed: int = 0, probe_rotation_deg: float = 0.0):
+        """probe_rotation_deg (without augment): each pair's source turned by exactly this
+        angle about an axis fixed by the pair's index, a large motion the recorded pairs
+        rarely hold, to see whether the network has learnt to expect small ones."""
         self.pairs = pairs
         self.cfg = cfg
         self.augment = augment
         self.rng = random.Random(seed)
+        self.probe_rotation_deg = float(probe_rotation_deg)
 
     def __len__(self):
         return len(self.pairs)
@@ -148,6 +153,8 @@ class PairDataset:
             T_aug = random_rotation(float(aug["source_rotation_deg"]), self.rng)
         else:
             dj, cj = loader.load(j)
+            if self.probe_rotation_deg > 0:
+                T_aug = random_rotation(self.probe_rotation_deg, random.Random(index), exact=True)
         source = frame_inputs(di, ci, Ki, T_aug, self.cfg)
         target = frame_inputs(dj, cj, Kj, np.eye(4), self.cfg)
         T = torch.from_numpy((T_j_i @ np.linalg.inv(T_aug)).astype(np.float32))

@@ -129,6 +129,8 @@ def main():
     train_pairs, held_pairs = split_held_in(pairs, cfg["data"]["held_in_every"])
     train_set = PairDataset(train_pairs, cfg, augment=True, seed=t["seed"])
     held_set = PairDataset(held_pairs, cfg, augment=False)
+    turned_deg = float(t.get("probe_rotation_deg", 0.0))
+    turned_set = PairDataset(held_pairs, cfg, augment=False, probe_rotation_deg=turned_deg)
 
     model = CMHANet(cfg).to(device)
     optimizer = torch.optim.Adam(model.parameters(), lr=t["learning_rate"], weight_decay=t["weight_decay"])
@@ -178,11 +180,17 @@ def main():
                 log.write(json.dumps({"kind": "train", "step": step, **running}) + "\n")
             if step % t["validate_every"] == 0 or step == total_steps:
                 val_loss, rr = validate(model, held_set, cfg, args.val_pairs, device)
-                log.write(json.dumps({"kind": "val", "step": step, "loss": val_loss, "rr": rr,
-                                      "wall_s": time.time() - started}) + "\n")
-                tqdm.write(f"step {step}: held-in loss {val_loss:.3f}, RR {100 * rr:.0f} % ({args.val_pairs} pairs)")
-                if val_loss < best:
-                    best = val_loss
+                row = {"kind": "val", "step": step, "loss": val_loss, "rr": rr}
+                if turned_deg > 0:
+                    row["loss_turned"], row["rr_turned"] = validate(model, turned_set, cfg, args.val_pairs, device)
+                log.write(json.dumps({**row, "wall_s": time.time() - started}) + "\n")
+                tqdm.write(f"step {step}: held-in loss {val_loss:.3f}, RR {100 * rr:.0f} % ({args.val_pairs} pairs)"
+                           + (f"; source turned {turned_deg:g} deg: loss {row['loss_turned']:.3f}, "
+                              f"RR {100 * row['rr_turned']:.0f} %" if turned_deg > 0 else ""))
+                # The best checkpoint is the one that does both: pairs as recorded and turned.
+                score = (val_loss + row["loss_turned"]) / 2 if turned_deg > 0 else val_loss
+                if score < best:
+                    best = score
                     torch.save({"model": model.state_dict(), "step": step, "config": cfg}, best_path)
         if step % t["checkpoint_every"] == 0 or step == total_steps:
             torch.save({"model": model.state_dict(), "optimizer": optimizer.state_dict(), "step": step,

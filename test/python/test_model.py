@@ -57,6 +57,21 @@ def test_one_training_step_lowers_nothing_to_nan_and_moves_weights(cfg, data):
     assert moved > len(before) // 2
 
 
+def test_probe_turns_the_source_by_exactly_its_angle(cfg, data):
+    """training/probe.py and the turned held-in validation: the same pair, its source
+    turned by 60 degrees about the camera, the ground truth turned with it."""
+    pairs = [shipped_pair(data, 100, 110)]
+    plain = PairDataset(pairs, cfg, augment=False).sample(0)
+    turned = PairDataset(pairs, cfg, augment=False, probe_rotation_deg=60.0).sample(0)
+    T_aug = torch.linalg.inv(turned["source"]["T_cam_points"])  # points <- camera
+    rotation = T_aug[:3, :3]
+    angle = torch.rad2deg(torch.arccos(torch.clamp((torch.trace(rotation) - 1) / 2, -1, 1)))
+    assert abs(float(angle) - 60.0) < 1e-3
+    torch.testing.assert_close(turned["T"] @ T_aug, plain["T"], atol=1e-5, rtol=1e-5)
+    # About the camera's origin: the same points, turned.
+    assert torch.allclose(turned["source"]["points"][0], plain["source"]["points"][0] @ rotation.T, atol=1e-4)
+
+
 def test_ablation_switches_change_the_model(cfg, data):
     off = json.loads(json.dumps(cfg))
     off["model"]["image_branch"] = False
