@@ -8,6 +8,7 @@
 // ROS-free: the nodelet feeds it frames and publishes what it returns.
 #include <Eigen/Core>
 #include <cstdint>
+#include <deque>
 #include <map>
 #include <memory>
 #include <mutex>
@@ -127,15 +128,25 @@ class FrameOdometry {
   /// the newest frame at once instead of leaving the tracker a gap it cannot bridge
   /// (which would ask again, round after round). Broken by a frame it cannot track.
   struct LostChain {
-    std::shared_ptr<const DepthPyramid> anchor;                       ///< the frame sent to be relocalised
-    int frames = 0;                                                   ///< tracked along it
-    Eigen::Matrix4d T_anchor_keyframe = Eigen::Matrix4d::Identity();  ///< its current keyframe
-    Covariance6 covariance = Covariance6::Zero();                     ///< of T_anchor_keyframe, in the anchor
-    Eigen::Matrix4d last_relative = Eigen::Matrix4d::Identity();      ///< its keyframe <- its last frame
-    std::shared_ptr<const cmhanet::RgbdFrame> keyframe_frame;
-    std::shared_ptr<const DepthPyramid> keyframe_pyramid;
-    double keyframe_stamp = 0.0;
-    std::string keyframe_frame_id;
+    /// A keyframe taken along the chain, as the tracker takes them: each is checked
+    /// against the one before it once the chain is placed (neighbours overlap; the
+    /// anchor and the chain's last keyframe, seconds apart, may not).
+    struct Keyframe {
+      std::shared_ptr<const cmhanet::RgbdFrame> frame;
+      std::shared_ptr<const DepthPyramid> pyramid;
+      double stamp = 0.0;
+      std::string frame_id;
+      Eigen::Matrix4d T_previous_keyframe = Eigen::Matrix4d::Identity();  ///< the one before (or the anchor) <- it
+      Covariance6 covariance = Covariance6::Zero();                       ///< of that step, in the one before
+    };
+    std::shared_ptr<const DepthPyramid> anchor;                   ///< the frame sent to be relocalised
+    std::vector<Keyframe> keyframes;                              ///< taken after the anchor, in order
+    Eigen::Matrix4d last_relative = Eigen::Matrix4d::Identity();  ///< its newest keyframe <- its last frame
+    int frames = 0;                                               ///< tracked along it
+
+    const std::shared_ptr<const DepthPyramid>& newest() const {
+      return keyframes.empty() ? anchor : keyframes.back().pyramid;
+    }
   };
   struct Inbox {
     std::vector<std::pair<int, Eigen::Matrix4d>> corrections;  ///< keyframe id, T_keyframe_old_new (right factor)
@@ -169,8 +180,8 @@ class FrameOdometry {
   std::optional<std::pair<double, Eigen::Matrix4d>> last_tracked_;  ///< stamp and odom pose
   bool relocalising_ = false;                                       ///< a Relocalise request is out
   std::optional<LostChain> lost_chain_;                             ///< while relocalising
-  /// The check of a keyframe taken along the lost chain, sent with the next frame that sends nothing else.
-  std::optional<GlobalRequest> deferred_check_;
+  /// Checks of the keyframes taken along the lost chain, one sent with each next frame that sends nothing else.
+  std::deque<GlobalRequest> deferred_checks_;
 
   mutable std::mutex inbox_mutex_;  // the global thread posts, the worker reads
   uint64_t generation_ = 0;         // guarded by inbox_mutex_

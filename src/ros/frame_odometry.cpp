@@ -11,6 +11,9 @@ namespace cmhanet_ros {
 namespace {
 
 constexpr size_t kRecentKeyframes = 64;  // corrections further back than this are not applied
+// A lost chain longer than this (a relocalisation that takes very long) is given
+// up: each of its keyframes holds a frame and a pyramid until the answer comes.
+constexpr size_t kMaxLostChainKeyframes = 32;
 
 }  // namespace
 
@@ -48,7 +51,7 @@ void FrameOdometry::reset() {
   last_tracked_.reset();
   relocalising_ = false;
   lost_chain_.reset();
-  deferred_check_.reset();
+  deferred_checks_.clear();
 }
 
 void FrameOdometry::correctKeyframe(uint64_t generation, int id, const Eigen::Matrix4d& T_previous_keyframe_tracked,
@@ -98,21 +101,23 @@ void FrameOdometry::resumeFromLostChain(const Relocalisation& found) {
   const LostChain& chain = *lost_chain_;
   if (chain.anchor != found.pyramid) return;  // an answer for another frame: from there
   last_relative_ = chain.last_relative;
-  if (chain.keyframe_pyramid == chain.anchor) return;  // still on the anchor
-  // The chain moved to a keyframe of its own: it becomes the current keyframe,
-  // placed from the anchor's answer, and goes to the global thread to be checked
-  // against the anchor and stored like any other.
-  const Eigen::Matrix4d T_odom_keyframe = found.T_odom_keyframe * chain.T_anchor_keyframe;
-  const Covariance6 covariance = composeCovariance(found.T_odom_keyframe, found.covariance, chain.covariance);
-  setKeyframe(TrackedKeyframe{store_.reserveId(), T_odom_keyframe, covariance, chain.keyframe_pyramid});
-  GlobalRequest check = makeRequest(GlobalRequest::Kind::CheckKeyframe, chain.keyframe_frame, chain.keyframe_pyramid,
-                                    chain.keyframe_stamp, chain.keyframe_frame_id);
-  check.keyframe_id = keyframe_.id;
-  check.previous_id = found.keyframe_id;
-  check.T_odom_previous = found.T_odom_keyframe;
-  check.T_odom_frame = T_odom_keyframe;
-  check.covariance = covariance;
-  deferred_check_ = std::move(check);
+  // Each keyframe the chain took becomes a keyframe in turn, placed from the
+  // anchor's answer, and goes to the global thread to be checked against the one
+  // before it and stored like any other.
+  for (const LostChain::Keyframe& taken : chain.keyframes) {
+    const TrackedKeyframe previous = keyframe_;
+    setKeyframe(TrackedKeyframe{store_.reserveId(), previous.T_odom * taken.T_previous_keyframe,
+                                composeCovariance(previous.T_odom, previous.covariance, taken.covariance),
+                                taken.pyramid});
+    GlobalRequest check =
+        makeRequest(GlobalRequest::Kind::CheckKeyframe, taken.frame, taken.pyramid, taken.stamp, taken.frame_id);
+    check.keyframe_id = keyframe_.id;
+    check.previous_id = previous.id;
+    check.T_odom_previous = previous.T_odom;
+    check.T_odom_frame = keyframe_.T_odom;
+    check.covariance = keyframe_.covariance;
+    deferred_checks_.push_back(std::move(check));
+  }
 }
 
 void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFrame>& frame,
@@ -120,7 +125,7 @@ void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFra
                                     const std::string& frame_id) {
   LostChain& chain = *lost_chain_;
   const cmhanet::DenseTrackResult step =
-      cmhanet::denseTrack(*pyramid, *chain.keyframe_pyramid, chain.last_relative, options_.dense);
+      cmhanet::denseTrack(*pyramid, *chain.newest(), chain.last_relative, options_.dense);
   if (!step.success) {
     lost_chain_.reset();  // the answer will place the anchor alone, as without a chain
     return;
@@ -128,14 +133,13 @@ void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFra
   ++chain.frames;
   chain.last_relative = step.T_target_source;
   if (!needsNewKeyframe(step.T_target_source, step.inlier_fraction)) return;
-  const Covariance6 step_covariance = step.covariance + stepNoise(step.T_target_source, options_.step_noise);
-  chain.covariance = composeCovariance(chain.T_anchor_keyframe, chain.covariance, step_covariance);
-  chain.T_anchor_keyframe = chain.T_anchor_keyframe * step.T_target_source;
+  if (chain.keyframes.size() >= kMaxLostChainKeyframes) {
+    lost_chain_.reset();
+    return;
+  }
+  chain.keyframes.push_back({frame, pyramid, stamp, frame_id, step.T_target_source,
+                             step.covariance + stepNoise(step.T_target_source, options_.step_noise)});
   chain.last_relative.setIdentity();
-  chain.keyframe_frame = frame;
-  chain.keyframe_pyramid = pyramid;
-  chain.keyframe_stamp = stamp;
-  chain.keyframe_frame_id = frame_id;
 }
 
 void FrameOdometry::setKeyframe(TrackedKeyframe keyframe) {
@@ -183,9 +187,9 @@ void FrameOdometry::startAt(const std::shared_ptr<const DepthPyramid>& pyramid, 
 OdometryUpdate FrameOdometry::track(std::shared_ptr<const cmhanet::RgbdFrame> frame, double stamp,
                                     const std::string& frame_id, const std::optional<Eigen::Matrix4d>& motion_prior) {
   OdometryUpdate update = trackFrame(std::move(frame), stamp, frame_id, motion_prior);
-  if (!update.request && deferred_check_) {
-    update.request = std::move(deferred_check_);
-    deferred_check_.reset();
+  if (!update.request && !deferred_checks_.empty()) {
+    update.request = std::move(deferred_checks_.front());
+    deferred_checks_.pop_front();
   }
   return update;
 }
@@ -244,15 +248,7 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
       relocalising_ = true;
       update.request = makeRequest(GlobalRequest::Kind::Relocalise, frame, pyramid, stamp, frame_id);
       update.request->T_odom_frame = last_tracked_ ? last_tracked_->second : keyframe_.T_odom;
-      lost_chain_ = LostChain{pyramid,
-                              0,
-                              Eigen::Matrix4d::Identity(),
-                              Covariance6::Zero(),
-                              Eigen::Matrix4d::Identity(),
-                              frame,
-                              pyramid,
-                              stamp,
-                              frame_id};
+      lost_chain_ = LostChain{pyramid, {}, Eigen::Matrix4d::Identity(), 0};
     } else if (lost_chain_) {
       extendLostChain(frame, pyramid, stamp, frame_id);
     }
@@ -286,7 +282,7 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
 
   // Not while a keyframe taken along a lost chain waits to be checked: its check goes
   // first, and this one a frame later (one request per frame, checked in order).
-  if (!deferred_check_ && needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
+  if (deferred_checks_.empty() && needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
     GlobalRequest request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
     request.previous_id = keyframe_.id;
     request.T_odom_previous = keyframe_.T_odom;

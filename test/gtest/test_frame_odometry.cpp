@@ -205,13 +205,29 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
       EXPECT_EQ(back.keyframe_id, 7);
       EXPECT_FALSE(back.request);
     } else {
-      // A keyframe of the chain's own, sent to be checked against the relocalised one.
+      // Keyframes of the chain's own, each sent to be checked against the one
+      // before it (the first against the relocalised one), one per frame.
       EXPECT_NE(back.keyframe_id, 7);
-      ASSERT_TRUE(back.request);
-      EXPECT_EQ(back.request->kind, GlobalRequest::Kind::CheckKeyframe);
-      EXPECT_EQ(back.request->previous_id, 7);
-      EXPECT_EQ(back.request->keyframe_id, back.keyframe_id);
       EXPECT_GT(back.covariance(0, 0), 0.0);
+      std::vector<GlobalRequest> checks;
+      if (back.request) checks.push_back(*back.request);
+      for (int number = 164; number <= 179 && checks.size() < 20; ++number) {
+        const OdometryUpdate u = odometry.track(upsideDown(number), 0.5 + (number - 163) / 30.0, "camera");
+        ASSERT_TRUE(u.success) << number << ": " << u.message;
+        if (!u.request) break;
+        checks.push_back(*u.request);
+      }
+      ASSERT_GE(checks.size(), 2u);
+      // The chain's keyframes in order, from the relocalised one up to the one frame 163 was tracked against.
+      int previous = 7;
+      bool reached = false;
+      for (const GlobalRequest& check : checks) {
+        EXPECT_EQ(check.kind, GlobalRequest::Kind::CheckKeyframe);
+        EXPECT_EQ(check.previous_id, previous);
+        previous = check.keyframe_id;
+        if ((reached = previous == back.keyframe_id)) break;
+      }
+      EXPECT_TRUE(reached);
     }
   }
 }
