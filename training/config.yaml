@@ -10,7 +10,7 @@ data:
   depth_min: 0.1
   depth_max: 4.0
 augmentation:
-  source_rotation_deg: 15.0  # random rotation of the source about its camera origin
+  source_rotation_deg: 60.0  # random rotation of the source about its camera origin (15 before session 10: the network came to expect small turns)
   camera:                    # another lens and resolution (sensors.resample_camera)
     probability: 0.7
     fx: [450.0, 650.0]       # at 640 px width
@@ -18,9 +18,9 @@ augmentation:
     half_resolution: 0.3     # share of 320x240 frames
   sensors: [kinect, realsense, tof]  # depth noise family, one drawn per frame (sensors.sensor_noise)
   synthetic_view:            # the target re-rendered from the source's own depth (exact T)
-    probability: 0.25
-    max_angle_deg: 40.0
-    max_translation: 0.3     # m
+    probability: 0.5
+    max_angle_deg: 60.0
+    max_translation: 0.5     # m
     min_overlap: 0.2         # share of source pixels the new view must see
   color_jitter: 0.2          # brightness / contrast
   drop_patches: 3            # random rectangles of depth set to 0
@@ -73,7 +73,8 @@ train:
   weight_decay: 0.000001
   lr_decay: 0.95             # per 1000 steps
   steps: 100000
-  validate_every: 250
+  validate_every: 500
   checkpoint_every: 250
+  probe_rotation_deg: 60.0  # held-in pairs are also validated with the source turned by this much (training/probe.py)
   threads: 2
   seed: 1

@@ -87,7 +87,13 @@ def plot(log_path, png_path):
                 ax[0].plot(steps, [r[key] for r in train], label=key)
     if val:
         ax[0].plot([r["step"] for r in val], [r["loss"] for r in val], "k.-", label="held-in total")
-        ax[1].plot([r["step"] for r in val], [r["rr"] for r in val], "g.-")
+        ax[1].plot([r["step"] for r in val], [r["rr"] for r in val], "g.-", label="as recorded")
+        turned = [r for r in val if "loss_turned" in r]
+        if turned:
+            ax[0].plot([r["step"] for r in turned], [r["loss_turned"] for r in turned], "m.-",
+                       label="held-in total, source turned")
+            ax[1].plot([r["step"] for r in turned], [r["rr_turned"] for r in turned], "m.-", label="source turned")
+            ax[1].legend()
     ax[0].set_xlabel("step"); ax[0].set_ylabel("loss (running mean)"); ax[0].legend(); ax[0].grid(True)
     ax[1].set_xlabel("step"); ax[1].set_ylabel("held-in RR"); ax[1].grid(True)
     fig.tight_layout()

@@ -235,8 +235,11 @@ def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path
     cpp_pairs = set(zip(cpp_match["superpoint_rows"].tolist(), cpp_match["superpoint_cols"].tolist()))
     assert python_pairs == cpp_pairs
     T_python = local_to_global(match, cfg["matching"]["acceptance_radius"])
-    rre, rte = errors(torch.tensor(cpp["T_target_source"], dtype=torch.float32), T_python)
-    assert rre < 0.01 and rte < 1e-3
+    # Element by element: the rotation angle between two float32 matrices an ulp apart
+    # is about 0.02 deg (acos near 1 cannot resolve less), so an angle threshold of
+    # 0.01 deg only held when the two sides happened to round alike.
+    T_cpp = torch.tensor(cpp["T_target_source"], dtype=torch.float32)
+    assert float((T_cpp - T_python).abs().max()) < 1e-5
     truth = shipped_pair(data, 100, 110)[4]
     assert errors(T_python, torch.tensor(truth, dtype=torch.float32))[0] < 5  # a trained model: a right answer
 
