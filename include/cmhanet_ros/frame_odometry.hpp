@@ -142,7 +142,6 @@ class FrameOdometry {
     std::shared_ptr<const DepthPyramid> anchor;                   ///< the frame sent to be relocalised
     std::vector<Keyframe> keyframes;                              ///< taken after the anchor, in order
     Eigen::Matrix4d last_relative = Eigen::Matrix4d::Identity();  ///< its newest keyframe <- its last frame
-    int frames = 0;                                               ///< tracked along it
 
     const std::shared_ptr<const DepthPyramid>& newest() const {
       return keyframes.empty() ? anchor : keyframes.back().pyramid;
@@ -161,6 +160,11 @@ class FrameOdometry {
                        const std::shared_ptr<const DepthPyramid>& pyramid, double stamp, const std::string& frame_id);
   /// The relocalisation's answer placed the chain's anchor: its newest frame follows.
   void resumeFromLostChain(const Relocalisation& found);
+  /// Makes the frame the current keyframe at T_odom (a new id, after the current
+  /// one) and returns the request to check it against the one before.
+  GlobalRequest takeKeyframe(std::shared_ptr<const cmhanet::RgbdFrame> frame,
+                             std::shared_ptr<const DepthPyramid> pyramid, double stamp, const std::string& frame_id,
+                             const Eigen::Matrix4d& T_odom, const Covariance6& covariance);
   /// Makes `keyframe` current and remembers its pose for corrections (the last kRecentKeyframes).
   void setKeyframe(TrackedKeyframe keyframe);
   void startAt(const std::shared_ptr<const DepthPyramid>& pyramid, int valid_pixels, double stamp,

@@ -104,20 +104,24 @@ void FrameOdometry::resumeFromLostChain(const Relocalisation& found) {
   // Each keyframe the chain took becomes a keyframe in turn, placed from the
   // anchor's answer, and goes to the global thread to be checked against the one
   // before it and stored like any other.
-  for (const LostChain::Keyframe& taken : chain.keyframes) {
-    const TrackedKeyframe previous = keyframe_;
-    setKeyframe(TrackedKeyframe{store_.reserveId(), previous.T_odom * taken.T_previous_keyframe,
-                                composeCovariance(previous.T_odom, previous.covariance, taken.covariance),
-                                taken.pyramid});
-    GlobalRequest check =
-        makeRequest(GlobalRequest::Kind::CheckKeyframe, taken.frame, taken.pyramid, taken.stamp, taken.frame_id);
-    check.keyframe_id = keyframe_.id;
-    check.previous_id = previous.id;
-    check.T_odom_previous = previous.T_odom;
-    check.T_odom_frame = keyframe_.T_odom;
-    check.covariance = keyframe_.covariance;
-    deferred_checks_.push_back(std::move(check));
-  }
+  for (const LostChain::Keyframe& taken : chain.keyframes)
+    deferred_checks_.push_back(takeKeyframe(
+        taken.frame, taken.pyramid, taken.stamp, taken.frame_id, keyframe_.T_odom * taken.T_previous_keyframe,
+        composeCovariance(keyframe_.T_odom, keyframe_.covariance, taken.covariance)));
+}
+
+GlobalRequest FrameOdometry::takeKeyframe(std::shared_ptr<const cmhanet::RgbdFrame> frame,
+                                          std::shared_ptr<const DepthPyramid> pyramid, double stamp,
+                                          const std::string& frame_id, const Eigen::Matrix4d& T_odom,
+                                          const Covariance6& covariance) {
+  GlobalRequest check = makeRequest(GlobalRequest::Kind::CheckKeyframe, std::move(frame), pyramid, stamp, frame_id);
+  check.previous_id = keyframe_.id;
+  check.T_odom_previous = keyframe_.T_odom;
+  setKeyframe(TrackedKeyframe{store_.reserveId(), T_odom, covariance, std::move(pyramid)});
+  check.keyframe_id = keyframe_.id;
+  check.T_odom_frame = keyframe_.T_odom;
+  check.covariance = keyframe_.covariance;
+  return check;
 }
 
 void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFrame>& frame,
@@ -130,7 +134,6 @@ void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFra
     lost_chain_.reset();  // the answer will place the anchor alone, as without a chain
     return;
   }
-  ++chain.frames;
   chain.last_relative = step.T_target_source;
   if (!needsNewKeyframe(step.T_target_source, step.inlier_fraction)) return;
   if (chain.keyframes.size() >= kMaxLostChainKeyframes) {
@@ -248,7 +251,7 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
       relocalising_ = true;
       update.request = makeRequest(GlobalRequest::Kind::Relocalise, frame, pyramid, stamp, frame_id);
       update.request->T_odom_frame = last_tracked_ ? last_tracked_->second : keyframe_.T_odom;
-      lost_chain_ = LostChain{pyramid, {}, Eigen::Matrix4d::Identity(), 0};
+      lost_chain_ = LostChain{pyramid, {}, Eigen::Matrix4d::Identity()};
     } else if (lost_chain_) {
       extendLostChain(frame, pyramid, stamp, frame_id);
     }
@@ -283,15 +286,8 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
   // Not while a keyframe taken along a lost chain waits to be checked: its check goes
   // first, and this one a frame later (one request per frame, checked in order).
   if (deferred_checks_.empty() && needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
-    GlobalRequest request = makeRequest(GlobalRequest::Kind::CheckKeyframe, frame, pyramid, stamp, frame_id);
-    request.previous_id = keyframe_.id;
-    request.T_odom_previous = keyframe_.T_odom;
-    setKeyframe(TrackedKeyframe{store_.reserveId(), update.T_odom_frame, update.covariance, pyramid});
+    update.request = takeKeyframe(frame, pyramid, stamp, frame_id, update.T_odom_frame, update.covariance);
     last_relative_.setIdentity();
-    request.keyframe_id = keyframe_.id;
-    request.T_odom_frame = keyframe_.T_odom;
-    request.covariance = keyframe_.covariance;
-    update.request = std::move(request);
     update.new_keyframe = true;
   }
   return update;
