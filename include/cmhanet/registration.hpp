@@ -67,7 +67,7 @@ struct RegistrationOptions {
   /// camera saw through (freeSpaceViolation, both ways): a wrong alignment of
   /// plane-rich scenes can fit its ICP residual and still put a wall in front of
   /// what the other camera saw. Physics, not appearance: the same for every sensor ...
-  double max_free_space = 0.03;
+  double max_free_space = 0.02;
   /// ... and at least this structure overlap (RegistrationResult::structure_overlap).
   double min_structure_overlap = 0.05;
   /// Network path: when its own result is rejected, register the frames again
