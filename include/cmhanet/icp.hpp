@@ -17,6 +17,9 @@ struct IcpOptions {
   /// 200-170, 450-420, 600-560: ICP 43-149 ms against 69-278).
   double convergence_translation = 1e-4;  ///< metres per step
   double convergence_rotation = 1e-4;     ///< radians per step
+  /// OpenMP threads of the nearest-neighbour searches (given: a std::thread has
+  /// the process default, every core, not its creator's setting).
+  int threads = 1;
 };
 
 struct IcpResult {

@@ -15,6 +15,10 @@ struct PyramidOptions {
   float voxel = 0.025f;                              ///< stage-0 voxel; stage s uses voxel * 2^s
   float radius_factor = 2.5f;                        ///< neighbour radius = factor * voxel at each stage
   std::vector<int> neighbor_limits{38, 36, 36, 38};  ///< one per stage
+  /// OpenMP threads of the neighbour searches. Given, not left to OpenMP: a thread
+  /// started with std::thread (the node's global thread) has the process default,
+  /// every core, whatever the thread that loaded the model set.
+  int threads = 1;
 };
 
 /// One stage per level. Index lists are padded with the size of the support

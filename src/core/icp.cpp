@@ -13,10 +13,10 @@ using detail::NormalEquations;
 // Point-to-plane normal equations about the current pose: r = n . (p - q),
 // J = [ (p x n)^T, n^T ] for a left-multiplied small motion (omega, tau).
 NormalEquations linearise(const Points& source, const PointCloud& target, const PointKdTree& tree,
-                          const Eigen::Matrix4d& T, float max_sq) {
+                          const Eigen::Matrix4d& T, float max_sq, int threads) {
   const Points moved = transformPoints(source, T);
   std::vector<int> match(moved.rows(), -1);
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static)
   for (Eigen::Index i = 0; i < moved.rows(); ++i) {
     float d2 = 0.f;
     const int j = tree.nearest(moved.row(i).data(), d2);
@@ -50,7 +50,7 @@ IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const 
   result.T_target_source = initial;
   NormalEquations eq;
   for (int it = 0; it < options.max_iterations; ++it) {
-    eq = linearise(source, target, tree, result.T_target_source, max_sq);
+    eq = linearise(source, target, tree, result.T_target_source, max_sq, options.threads);
     result.iterations = it + 1;
     if (eq.count < 6) break;
     const detail::Vector6d xi = detail::solveStep(eq);
@@ -62,7 +62,7 @@ IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const 
     }
   }
   // Statistics and covariance at the final pose.
-  eq = linearise(source, target, tree, result.T_target_source, max_sq);
+  eq = linearise(source, target, tree, result.T_target_source, max_sq, options.threads);
   result.correspondences = eq.count;
   result.fitness = static_cast<double>(eq.count) / static_cast<double>(source.rows());
   if (eq.count > 6) {

@@ -10,15 +10,16 @@ namespace cmhanet {
 
 namespace {
 
-NeighborIndices radiusNeighbors(const Points& queries, const PointKdTree& support, float radius, int limit) {
+NeighborIndices radiusNeighbors(const Points& queries, const PointKdTree& support, float radius, int limit,
+                                int threads) {
   if (limit < 1) throw InputError("neighbor_limit", "must be >= 1");
   const int pad = static_cast<int>(support.size());
   NeighborIndices out = NeighborIndices::Constant(queries.rows(), limit, pad);
   if (support.size() == 0) return out;
-#pragma omp parallel
+#pragma omp parallel num_threads(threads)
   {
     // Queries are independent and write their own row: the same result on any
-    // number of threads (OpenMP's, which libtorch sets for the network path).
+    // number of threads.
     std::vector<int> found;
 #pragma omp for schedule(static)
     for (Eigen::Index q = 0; q < queries.rows(); ++q) {
@@ -31,11 +32,11 @@ NeighborIndices radiusNeighbors(const Points& queries, const PointKdTree& suppor
 }
 
 /// Nearest support point within `radius`, else the padding index: one column.
-NeighborIndices nearestWithin(const Points& queries, const PointKdTree& support, float radius) {
+NeighborIndices nearestWithin(const Points& queries, const PointKdTree& support, float radius, int threads) {
   const int pad = static_cast<int>(support.size());
   NeighborIndices out = NeighborIndices::Constant(queries.rows(), 1, pad);
   if (support.size() == 0) return out;
-#pragma omp parallel for schedule(static)
+#pragma omp parallel for num_threads(threads) schedule(static)
   for (Eigen::Index q = 0; q < queries.rows(); ++q) {
     float sq = 0.f;
     const int idx = support.nearest(queries.row(q).data(), sq);
@@ -49,7 +50,7 @@ NeighborIndices nearestWithin(const Points& queries, const PointKdTree& support,
 NeighborIndices radiusNeighbors(const Points& queries, const Points& support, float radius, int limit) {
   if (limit < 1) throw InputError("neighbor_limit", "must be >= 1");
   if (support.rows() == 0) return NeighborIndices::Constant(queries.rows(), limit, 0);
-  return radiusNeighbors(queries, PointKdTree(support), radius, limit);
+  return radiusNeighbors(queries, PointKdTree(support), radius, limit, 1);
 }
 
 KpconvPyramid buildKpconvPyramid(const Points& points, const PyramidOptions& options) {
@@ -59,6 +60,8 @@ KpconvPyramid buildKpconvPyramid(const Points& points, const PyramidOptions& opt
     throw InputError("neighbor_limits", "need one limit per stage (" + std::to_string(options.num_stages) + "), got " +
                                             std::to_string(options.neighbor_limits.size()));
   if (!(options.voxel > 0.f)) throw InputError("voxel", "must be > 0");
+  if (options.threads < 1) throw InputError("threads", "must be >= 1");
+  const int threads = options.threads;
 
   KpconvPyramid pyramid;
   float voxel = options.voxel;
@@ -72,11 +75,11 @@ KpconvPyramid buildKpconvPyramid(const Points& points, const PyramidOptions& opt
   float radius = options.radius_factor * options.voxel;
   for (int s = 0; s < options.num_stages; ++s) {
     const auto& current = pyramid.points[s];
-    pyramid.neighbors.push_back(radiusNeighbors(current, *trees[s], radius, options.neighbor_limits[s]));
+    pyramid.neighbors.push_back(radiusNeighbors(current, *trees[s], radius, options.neighbor_limits[s], threads));
     if (s + 1 < options.num_stages) {
       const auto& coarser = pyramid.points[s + 1];
-      pyramid.subsampling.push_back(radiusNeighbors(coarser, *trees[s], radius, options.neighbor_limits[s]));
-      pyramid.upsampling.push_back(nearestWithin(current, *trees[s + 1], 2.f * radius));
+      pyramid.subsampling.push_back(radiusNeighbors(coarser, *trees[s], radius, options.neighbor_limits[s], threads));
+      pyramid.upsampling.push_back(nearestWithin(current, *trees[s + 1], 2.f * radius, threads));
     }
     radius *= 2.f;
   }

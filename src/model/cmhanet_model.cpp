@@ -11,6 +11,7 @@
 #include <torch/serialize.h>
 #include <torch/version.h>
 
+#include <algorithm>
 #include <fstream>
 #include <iomanip>
 #include <nlohmann/json.hpp>
@@ -194,6 +195,7 @@ TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Imp
   }
   if (extra["config.json"].empty()) throw ModelError(path + ": no config.json inside (export with training/export.py)");
   impl_->config = parseConfig(extra["config.json"], path);
+  impl_->config.pyramid.threads = std::max(1, options.threads);
   for (const char* method : {"encode", "match"})
     if (!impl_->module.find_method(method)) throw ModelError(path + ": the model has no '" + method + "' method");
   impl_->module.eval();

@@ -236,6 +236,7 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
     const auto start = Clock::now();
     IcpOptions pass = options_.icp;
+    pass.threads = options_.threads;
     const PointKdTree target_tree(target.fine.points);  // one for every pass
     for (double distance : options_.icp_distances) {
       pass.max_correspondence_distance = distance;

@@ -1,5 +1,4 @@
 #include <gtest/gtest.h>
-#include <omp.h>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/kpconv_pyramid.hpp"
@@ -79,12 +78,11 @@ TEST(Pyramid, RealFrameIndicesAreValid) {
 TEST(Pyramid, SameIndicesOnOneOrTwoThreads) {
   // The searches run in parallel over queries; the result must not depend on it.
   const Points points = test::shippedPoints(120, 0.025f);
-  const int threads = omp_get_max_threads();
-  omp_set_num_threads(1);
-  const KpconvPyramid one = buildKpconvPyramid(points, PyramidOptions());
-  omp_set_num_threads(2);
-  const KpconvPyramid two = buildKpconvPyramid(points, PyramidOptions());
-  omp_set_num_threads(threads);
+  PyramidOptions options;
+  options.threads = 1;
+  const KpconvPyramid one = buildKpconvPyramid(points, options);
+  options.threads = 2;
+  const KpconvPyramid two = buildKpconvPyramid(points, options);
   ASSERT_EQ(one.neighbors.size(), two.neighbors.size());
   for (size_t s = 0; s < one.neighbors.size(); ++s) EXPECT_TRUE(one.neighbors[s] == two.neighbors[s]) << s;
   for (size_t s = 0; s < one.subsampling.size(); ++s) {
