@@ -39,6 +39,14 @@ struct FrameOdometryOptions {
   /// is not tracked: it cannot start the odometry (refused) and, while tracking,
   /// it is a loss (a covered lens) but not worth relocalising.
   double min_valid_fraction = 0.05;
+  /// While lost with a relocalisation out, each frame is tried against the last
+  /// keyframe (a brief glitch recovers at once) and tracked along the lost chain,
+  /// for this long after the loss (s); after that along the chain only.
+  double lost_retry_seconds = 0.5;
+  /// After that, a frame is tracked along the chain only when this long (s) has
+  /// passed since the chain's last one (constant velocity bridges the gap); the
+  /// cores go to the relocalisation. 0: every frame.
+  double lost_chain_interval = 0.1;
   /// Added to the tracker's covariance of every step before it is composed along
   /// the keyframe chain (pose) or differenced (twist).
   StepNoiseModel step_noise;
@@ -140,8 +148,11 @@ class FrameOdometry {
       Covariance6 covariance = Covariance6::Zero();                       ///< of that step, in the one before
     };
     std::shared_ptr<const DepthPyramid> anchor;                   ///< the frame sent to be relocalised
+    double since = 0.0;                                           ///< the anchor's stamp
+    double last_stamp = 0.0;                                      ///< of its last frame
     std::vector<Keyframe> keyframes;                              ///< taken after the anchor, in order
     Eigen::Matrix4d last_relative = Eigen::Matrix4d::Identity();  ///< its newest keyframe <- its last frame
+    Eigen::Matrix4d velocity = Eigen::Matrix4d::Identity();       ///< its last frame <- the one before
 
     const std::shared_ptr<const DepthPyramid>& newest() const {
       return keyframes.empty() ? anchor : keyframes.back().pyramid;

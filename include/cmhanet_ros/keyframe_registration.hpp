@@ -5,6 +5,7 @@
 // tracked step; (b) relocalise a frame the tracker lost against the keyframe
 // store, nearest keyframes first. ROS-free.
 #include <Eigen/Core>
+#include <map>
 #include <string>
 
 #include "cmhanet/registration.hpp"
@@ -58,15 +59,23 @@ class KeyframeRegistration {
   KeyframeRegistration(const cmhanet::Registrar& registrar, KeyframeStore& store,
                        KeyframeRegistrationOptions options = {});
 
-  KeyframeCheck check(const GlobalRequest& request) const;
-  RelocalisationAttempt relocalise(const GlobalRequest& request) const;
+  KeyframeCheck check(const GlobalRequest& request);
+  /// Tries `unchecked` first when given: the tracker's newest keyframe, whose check
+  /// still waits in the queue (on a loaded machine checks fall seconds behind, and
+  /// the stored keyframes end where the camera was well before the loss). It is
+  /// tried at its tracked pose, and its preparation is kept for its check.
+  RelocalisationAttempt relocalise(const GlobalRequest& request, const GlobalRequest* unchecked = nullptr);
 
  private:
+  /// A keyframe's preparation, made early (by relocalise) or now.
+  std::shared_ptr<const cmhanet::PreparedFrame> prepared(const GlobalRequest& keyframe);
   /// Two steps farther apart than the disagreement limits.
   bool farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const;
   const cmhanet::Registrar& registrar_;
   KeyframeStore& store_;
   KeyframeRegistrationOptions options_;
+  /// Unchecked keyframes prepared by relocalise(), by id, until their check.
+  std::map<int, std::shared_ptr<const cmhanet::PreparedFrame>> prepared_early_;
 };
 
 }  // namespace cmhanet_ros

@@ -128,13 +128,17 @@ void FrameOdometry::extendLostChain(const std::shared_ptr<const cmhanet::RgbdFra
                                     const std::shared_ptr<const DepthPyramid>& pyramid, double stamp,
                                     const std::string& frame_id) {
   LostChain& chain = *lost_chain_;
+  // Constant velocity, as the tracker predicts: frames dropped while lost (the
+  // tracker's time is the chain's) make each step longer than a frame's.
   const cmhanet::DenseTrackResult step =
-      cmhanet::denseTrack(*pyramid, *chain.newest(), chain.last_relative, options_.dense);
+      cmhanet::denseTrack(*pyramid, *chain.newest(), chain.last_relative * chain.velocity, options_.dense);
   if (!step.success) {
     lost_chain_.reset();  // the answer will place the anchor alone, as without a chain
     return;
   }
+  chain.velocity = chain.last_relative.inverse() * step.T_target_source;
   chain.last_relative = step.T_target_source;
+  chain.last_stamp = stamp;
   if (!needsNewKeyframe(step.T_target_source, step.inlier_fraction)) return;
   if (chain.keyframes.size() >= kMaxLostChainKeyframes) {
     lost_chain_.reset();
@@ -236,6 +240,26 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
     return update;
   }
 
+  // Long after a loss, with a relocalisation out, the old keyframe is not tried
+  // again: the chain is what the answer will place, and tracking each frame twice
+  // halves the rate at which the chain can follow the camera.
+  if (state_ == TrackingState::Lost && relocalising_ && lost_chain_ &&
+      stamp - lost_chain_->since > options_.lost_retry_seconds) {
+    update.state = state_;
+    // Nor is every frame tracked along the chain: what the tracker leaves of the
+    // cores goes to the relocalisation (on a loaded machine it took 10 s, with the
+    // chain at the camera's rate).
+    if (stamp - lost_chain_->last_stamp < options_.lost_chain_interval) {
+      update.message = "tracker lost: relocalising; frame skipped (lost_chain_interval)";
+      return update;
+    }
+    update.message = "tracker lost: relocalising; frame tracked along the lost chain";
+    start = cmhanet::Clock::now();
+    extendLostChain(frame, pyramid, stamp, frame_id);
+    update.track_seconds = cmhanet::secondsSince(start);
+    return update;
+  }
+
   const Eigen::Matrix4d prediction = state_ == TrackingState::Tracking
                                          ? Eigen::Matrix4d(last_relative_ * (motion_prior ? *motion_prior : velocity_))
                                          : last_relative_;
@@ -251,7 +275,7 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
       relocalising_ = true;
       update.request = makeRequest(GlobalRequest::Kind::Relocalise, frame, pyramid, stamp, frame_id);
       update.request->T_odom_frame = last_tracked_ ? last_tracked_->second : keyframe_.T_odom;
-      lost_chain_ = LostChain{pyramid, {}, Eigen::Matrix4d::Identity()};
+      lost_chain_ = LostChain{pyramid, stamp, stamp};
     } else if (lost_chain_) {
       extendLostChain(frame, pyramid, stamp, frame_id);
     }
@@ -283,10 +307,16 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
   }
   last_tracked_ = std::make_pair(stamp, update.T_odom_frame);
 
-  // Not while a keyframe taken along a lost chain waits to be checked: its check goes
-  // first, and this one a frame later (one request per frame, checked in order).
-  if (deferred_checks_.empty() && needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
-    update.request = takeKeyframe(frame, pyramid, stamp, frame_id, update.T_odom_frame, update.covariance);
+  if (needsNewKeyframe(T_kf_frame, update.dense.inlier_fraction)) {
+    GlobalRequest check = takeKeyframe(frame, pyramid, stamp, frame_id, update.T_odom_frame, update.covariance);
+    // While the keyframes of a placed lost chain wait to be checked (one request per
+    // frame), this check queues behind them: checked in order, each against the one
+    // before. Holding the keyframe back instead lost the track under load, the view
+    // leaving the last keyframe before the queue had drained.
+    if (deferred_checks_.empty())
+      update.request = std::move(check);
+    else
+      deferred_checks_.push_back(std::move(check));
     last_relative_.setIdentity();
     update.new_keyframe = true;
   }

@@ -14,7 +14,16 @@ bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matri
          cmhanet::rotationErrorDeg(a, b) > options_.max_disagreement_deg;
 }
 
-KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
+std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe) {
+  const auto early = prepared_early_.find(keyframe.keyframe_id);
+  if (early == prepared_early_.end())
+    return std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
+  auto frame = early->second;
+  prepared_early_.erase(early);
+  return frame;
+}
+
+KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
   KeyframeCheck check;
   check.keyframe_id = request.keyframe_id;
   check.previous_id = request.previous_id;
@@ -23,7 +32,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
   check.T_odom_keyframe = request.T_odom_frame;
   Keyframe keyframe{request.keyframe_id, request.stamp, request.frame_id, nullptr, std::nullopt};
   try {
-    keyframe.frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*request.frame));
+    keyframe.frame = prepared(request);
   } catch (const cmhanet::InputError& e) {
     check.message = std::string("keyframe cannot be prepared for global registration: ") + e.what();
     return check;
@@ -67,7 +76,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) const {
 
 double RelocalisationAttempt::seconds() const { return cmhanet::totalSeconds(timings); }
 
-RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& request) const {
+RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& request, const GlobalRequest* unchecked) {
   RelocalisationAttempt attempt;
   std::shared_ptr<const cmhanet::PreparedFrame> frame;
   try {
@@ -77,7 +86,22 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     return attempt;
   }
   attempt.timings = frame->timings;
-  for (const Keyframe& candidate : store_.nearestWithPose(request.T_odom_frame, options_.relocalise_candidates)) {
+  std::vector<Keyframe> candidates;
+  if (unchecked && !store_.get(unchecked->keyframe_id)) {
+    try {
+      auto early = prepared(*unchecked);
+      cmhanet::accumulateTimings(attempt.timings, early->timings);
+      prepared_early_.clear();  // at most one waits: older ones were never checked (a reset)
+      prepared_early_[unchecked->keyframe_id] = early;
+      candidates.push_back(
+          {unchecked->keyframe_id, unchecked->stamp, unchecked->frame_id, early, unchecked->T_odom_frame});
+    } catch (const cmhanet::InputError&) {
+      // its check will say why; the stored keyframes are tried
+    }
+  }
+  for (Keyframe& stored : store_.nearestWithPose(request.T_odom_frame, options_.relocalise_candidates))
+    candidates.push_back(std::move(stored));
+  for (const Keyframe& candidate : candidates) {
     ++attempt.tried;
     attempt.result = registrar_.align(*frame, *candidate.frame);
     attempt.matched_id = candidate.id;

@@ -86,6 +86,10 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);
   pnh.param("keyframe_delta_angle", t.keyframe_delta_angle_deg, t.keyframe_delta_angle_deg);
   pnh.param("keyframe_min_inlier_fraction", t.keyframe_min_inlier_fraction, t.keyframe_min_inlier_fraction);
+  pnh.param("lost_retry_seconds", t.lost_retry_seconds, t.lost_retry_seconds);
+  pnh.param("lost_chain_interval", t.lost_chain_interval, t.lost_chain_interval);
+  if (!(t.lost_retry_seconds >= 0.0)) throw cmhanet::InputError("lost_retry_seconds", "needs a value >= 0 (seconds)");
+  if (!(t.lost_chain_interval >= 0.0)) throw cmhanet::InputError("lost_chain_interval", "needs a value >= 0 (seconds)");
   pnh.param("tracker_min_inlier_fraction", t.dense.min_inlier_fraction, t.dense.min_inlier_fraction);
   pnh.param("tracker_max_rmse", t.dense.max_rmse, t.dense.max_rmse);
   pnh.param("tracker_min_conditioning", t.dense.min_conditioning, t.dense.min_conditioning);

@@ -543,7 +543,18 @@ void RegistrationNodelet::globalLoop() {
                                      check.T_previous_keyframe);
         publishCheck(request, check);
       } else {
-        const RelocalisationAttempt attempt = keyframe_registration_->relocalise(request);
+        // The tracker's newest keyframe may still wait for its check (behind on a
+        // loaded machine): the relocalisation tries it first.
+        std::optional<GlobalRequest> unchecked;
+        {
+          std::lock_guard<std::mutex> lock(global_mutex_);
+          for (const GlobalRequest& waiting : global_queue_)
+            if (waiting.kind == GlobalRequest::Kind::CheckKeyframe && waiting.generation == request.generation &&
+                (!unchecked || waiting.keyframe_id > unchecked->keyframe_id))
+              unchecked = waiting;
+        }
+        const RelocalisationAttempt attempt =
+            keyframe_registration_->relocalise(request, unchecked ? &*unchecked : nullptr);
         std::optional<FrameOdometry::Relocalisation> found;
         if (attempt.success)
           found = FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame, attempt.result.covariance,

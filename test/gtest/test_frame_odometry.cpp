@@ -174,10 +174,19 @@ Eigen::Matrix4d upsideDownTruth(int first, int number) {
 }  // namespace
 
 TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
-  for (const double keyframe_step : {1.0, 0.02}) {  // the chain on its anchor / taking keyframes of its own
-    SCOPED_TRACE(keyframe_step);
+  struct Variant {
+    double keyframe_step;  // 1 m: the chain on its anchor; 2 cm: taking keyframes of its own; 5 mm: many
+    double retry_seconds;  // each lost frame also tried against the old keyframe for this long
+    double chain_interval;
+  };
+  for (const Variant variant :
+       {Variant{1.0, 0.5, 0.1}, Variant{0.02, 0.5, 0.1}, Variant{0.02, 0.0, 0.05}, Variant{0.005, 0.5, 0.1}}) {
+    const double keyframe_step = variant.keyframe_step;
+    SCOPED_TRACE(testing::Message() << keyframe_step << " m, retry " << variant.retry_seconds << " s");
     KeyframeStore store;
     FrameOdometryOptions options;
+    options.lost_retry_seconds = variant.retry_seconds;
+    options.lost_chain_interval = variant.chain_interval;
     options.keyframe_delta_trans = keyframe_step;
     options.keyframe_delta_angle_deg = keyframe_step > 0.5 ? 90.0 : 10.0;
     options.keyframe_min_inlier_fraction = 0.0;
@@ -188,11 +197,16 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
     ASSERT_FALSE(lost.success);
     ASSERT_TRUE(lost.request && lost.request->kind == GlobalRequest::Kind::Relocalise) << lost.message;
     // The camera moves on while the global thread works: lost, no pose, nothing asked.
+    int skipped = 0;
     for (int number = 151; number <= 162; ++number) {
       const OdometryUpdate u = odometry.track(upsideDown(number), 0.066 + (number - 150) / 30.0, "camera");
       EXPECT_FALSE(u.success) << number;
       EXPECT_FALSE(u.request) << number;
+      skipped += u.message.find("skipped") != std::string::npos;
     }
+    // Past the retry window, a frame within chain_interval of the chain's last is
+    // skipped (every other one at 30 Hz and 0.05 s); within it, none is.
+    EXPECT_EQ(skipped, variant.retry_seconds > 0.0 ? 0 : 6);
     // The answer places frame 150; frame 163 follows from the frames tracked since.
     odometry.relocalised(odometry.generation(),
                          FrameOdometry::Relocalisation{7, upsideDownTruth(100, 150), {}, lost.request->pyramid});
@@ -211,21 +225,30 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
       EXPECT_GT(back.covariance(0, 0), 0.0);
       std::vector<GlobalRequest> checks;
       if (back.request) checks.push_back(*back.request);
-      for (int number = 164; number <= 179 && checks.size() < 20; ++number) {
+      int taken_while_checks_wait = 0;
+      for (int number = 164; number <= 179; ++number) {
         const OdometryUpdate u = odometry.track(upsideDown(number), 0.5 + (number - 163) / 30.0, "camera");
         ASSERT_TRUE(u.success) << number << ": " << u.message;
-        if (!u.request) break;
+        if (!u.request) continue;
+        // The tracker takes keyframes as usual while the chain's checks drain
+        // (their ids are at most frame 163's keyframe); its own queue behind
+        // them (holding them back lost the track under load).
+        taken_while_checks_wait += u.new_keyframe && u.request->keyframe_id <= back.keyframe_id;
         checks.push_back(*u.request);
       }
       ASSERT_GE(checks.size(), 2u);
-      // The chain's keyframes in order, from the relocalised one up to the one frame 163 was tracked against.
+      // With a keyframe every frame or two, the chain's checks take longer to drain
+      // than the tracker takes to need a keyframe.
+      if (keyframe_step < 0.01) EXPECT_GT(taken_while_checks_wait, 0);
+      // Every keyframe in order, each against the one before it: the chain's from
+      // the relocalised one, then those the tracker took since.
       int previous = 7;
       bool reached = false;
       for (const GlobalRequest& check : checks) {
         EXPECT_EQ(check.kind, GlobalRequest::Kind::CheckKeyframe);
         EXPECT_EQ(check.previous_id, previous);
         previous = check.keyframe_id;
-        if ((reached = previous == back.keyframe_id)) break;
+        reached = reached || previous == back.keyframe_id;
       }
       EXPECT_TRUE(reached);
     }
@@ -270,17 +293,24 @@ TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
   FrameOdometry odometry(options, store);
   KeyframeRegistration global(registrar, store);
   int checked = 0;
+  std::vector<GlobalRequest> requests;
   for (int number = 100; number <= 150; ++number) {
     const OdometryUpdate u = odometry.track(frame(number), number / 30.0, "camera");
     ASSERT_TRUE(u.success) << number;
-    if (!u.request) continue;
-    const KeyframeCheck check = global.check(*u.request);
+    if (u.request) requests.push_back(*u.request);
+  }
+  ASSERT_GE(requests.size(), 4u);
+  // The newest keyframe's check still waits (as on a loaded machine).
+  const GlobalRequest unchecked = requests.back();
+  requests.pop_back();
+  for (const GlobalRequest& request : requests) {
+    const KeyframeCheck check = global.check(request);
     EXPECT_TRUE(check.stored) << check.message;
     if (check.previous_id < 0) continue;
     ++checked;
     // The shipped frames are easy: FPFH + RANSAC + ICP finds the same step as the tracker.
-    EXPECT_TRUE(check.registered) << number << ": " << check.message;
-    EXPECT_FALSE(check.disagrees) << number << ": " << check.disagreement_m << " m";
+    EXPECT_TRUE(check.registered) << request.keyframe_id << ": " << check.message;
+    EXPECT_FALSE(check.disagrees) << request.keyframe_id << ": " << check.disagreement_m << " m";
   }
   EXPECT_GE(checked, 2);
   EXPECT_EQ(static_cast<int>(store.size()), checked + 1);
@@ -293,6 +323,17 @@ TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
   ASSERT_TRUE(found.success) << found.message;
   EXPECT_LT(translationErrorM(found.T_odom_frame, truth(100, 152)), 0.08);
   EXPECT_EQ(static_cast<int>(store.size()), checked + 2);  // the relocalised frame is a keyframe now
+
+  // Given the waiting keyframe, the relocalisation tries it first, at its tracked pose...
+  const RelocalisationAttempt first = global.relocalise(lost, &unchecked);
+  ASSERT_TRUE(first.success) << first.message;
+  EXPECT_EQ(first.matched_id, unchecked.keyframe_id);
+  EXPECT_EQ(first.tried, 1);
+  EXPECT_LT(translationErrorM(first.T_odom_frame, truth(100, 152)), 0.08);
+  // ... and its check, when it comes, stores it as usual.
+  const KeyframeCheck late = global.check(unchecked);
+  EXPECT_TRUE(late.stored && late.registered) << late.message;
+  EXPECT_EQ(static_cast<int>(store.size()), checked + 4);
 
   lost.frame = covered(152);
   const RelocalisationAttempt refused = global.relocalise(lost);
