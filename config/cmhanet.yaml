@@ -65,6 +65,7 @@ keyframe_check_max_translation: 0.05  # m; a keyframe registered farther from it
 keyframe_check_max_rotation: 5.0      # deg
 keyframe_check_correct: true          # on disagreement, move the keyframe to the global result
 relocalise_candidates: 10             # when LOST: keyframes tried, nearest to the last pose first; 0 = all
+keyframe_check_nice: 5                # the keyframe-check thread's nice value above the node's (Linux): on a busy computer checks give way to the tracker and to relocalisation (0 = off)
 
 # --- visualisation ---
 marker_target_offset: [0.0, 0.0, 0.3]  # m in odom, shift of the target ends of correspondence lines (up for a z-up base): good matches then show as parallel lines, bad ones cross

@@ -6,6 +6,7 @@
 // store, nearest keyframes first. ROS-free.
 #include <Eigen/Core>
 #include <map>
+#include <mutex>
 #include <string>
 
 #include "cmhanet/registration.hpp"
@@ -74,7 +75,9 @@ class KeyframeRegistration {
   const cmhanet::Registrar& registrar_;
   KeyframeStore& store_;
   KeyframeRegistrationOptions options_;
-  /// Unchecked keyframes prepared by relocalise(), by id, until their check.
+  /// Unchecked keyframes prepared by relocalise(), by id, until their check (the
+  /// two run in their own threads).
+  std::mutex prepared_early_mutex_;
   std::map<int, std::shared_ptr<const cmhanet::PreparedFrame>> prepared_early_;
 };
 

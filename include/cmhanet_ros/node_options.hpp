@@ -31,6 +31,10 @@ struct NodeOptions {
   int sync_queue_size = 10;
   std::string model;  ///< CMHANet model file; "" = classical front end
   size_t max_keyframes = 100;
+  /// Nice value added to the thread that checks keyframes (Linux; 0 = as the node):
+  /// on a busy computer the checks, which only confirm poses already out, then give
+  /// way to the frame-rate tracker and to a relocalisation (their own threads).
+  int keyframe_check_nice = 5;
   double warn_period = 5.0;  ///< seconds without a synchronised frame before explaining why
   std::vector<double> marker_target_offset{0.0, 0.0, 0.0};
   cmhanet::RegistrationOptions registration;

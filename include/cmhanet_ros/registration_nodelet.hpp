@@ -100,7 +100,10 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void process(const Pending& pending);
   void publishUpdate(const Pending& pending, const OdometryUpdate& update, const BasePose& base,
                      const std::optional<Eigen::Matrix4d>& T_guess_base);
-  void globalLoop();
+  /// Serves the global requests of one kind, in order (a thread each).
+  void globalLoop(GlobalRequest::Kind kind);
+  /// One global request (never throws: a failure is logged, a relocalisation answered).
+  void serve(const GlobalRequest& request);
   void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
   void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
   void publishFailure(const ros::Time& stamp, const std::string& message, bool rejected);
@@ -175,12 +178,15 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool stopping_ = false;
   std::shared_ptr<const cmhanet::RgbdFrame> latest_frame_;  // for add_keyframe (guarded by pending_mutex_)
 
-  // Global thread: keyframe checks in order, relocalisations.
-  std::thread global_worker_;
+  // Global threads, one queue: keyframe checks in order in one (niced: they only
+  // confirm poses already out), relocalisations in the other, so that a
+  // relocalisation neither waits for the check in progress nor gives way to checks.
+  std::thread check_worker_, relocalise_worker_;
   std::mutex global_mutex_;
   std::condition_variable global_cv_;
   std::deque<GlobalRequest> global_queue_;
   bool global_stopping_ = false;
+  bool relocalisation_running_ = false;  ///< checks wait meanwhile
 
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;

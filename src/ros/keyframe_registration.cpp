@@ -15,12 +15,16 @@ bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matri
 }
 
 std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe) {
-  const auto early = prepared_early_.find(keyframe.keyframe_id);
-  if (early == prepared_early_.end())
-    return std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
-  auto frame = early->second;
-  prepared_early_.erase(early);
-  return frame;
+  {
+    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+    const auto early = prepared_early_.find(keyframe.keyframe_id);
+    if (early != prepared_early_.end()) {
+      auto frame = early->second;
+      prepared_early_.erase(early);
+      return frame;
+    }
+  }
+  return std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
 }
 
 KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
@@ -91,8 +95,13 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     try {
       auto early = prepared(*unchecked);
       cmhanet::accumulateTimings(attempt.timings, early->timings);
-      prepared_early_.clear();  // at most one waits: older ones were never checked (a reset)
-      prepared_early_[unchecked->keyframe_id] = early;
+      {
+        // At most one waits: an older one was checked meanwhile by the check thread
+        // (prepared again there) or dropped by a reset.
+        std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+        prepared_early_.clear();
+        prepared_early_[unchecked->keyframe_id] = early;
+      }
       candidates.push_back(
           {unchecked->keyframe_id, unchecked->stamp, unchecked->frame_id, early, unchecked->T_odom_frame});
     } catch (const cmhanet::InputError&) {

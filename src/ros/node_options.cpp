@@ -108,6 +108,9 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("keyframe_check_correct", k.correct, k.correct);
   int candidates = static_cast<int>(k.relocalise_candidates);
   pnh.param("relocalise_candidates", candidates, candidates);
+  pnh.param("keyframe_check_nice", o.keyframe_check_nice, o.keyframe_check_nice);
+  if (o.keyframe_check_nice < 0 || o.keyframe_check_nice > 19)
+    throw cmhanet::InputError("keyframe_check_nice", "must be in [0, 19] (a lower priority than the node's)");
 
   if (max_keyframes < 1) throw cmhanet::InputError("max_keyframes", "must be >= 1");
   if (candidates < 0) throw cmhanet::InputError("relocalise_candidates", "must be >= 0 (0 = every keyframe)");

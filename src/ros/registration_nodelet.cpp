@@ -2,11 +2,16 @@
 
 #include <geometry_msgs/TransformStamped.h>
 #include <nav_msgs/Odometry.h>
+#include <sys/resource.h>
 #include <tf2_eigen/tf2_eigen.h>
+#include <unistd.h>
 #include <visualization_msgs/MarkerArray.h>
 
+#include <algorithm>
 #include <boost/bind/bind.hpp>
+#include <cerrno>
 #include <cmath>
+#include <cstring>
 #include <pluginlib/class_list_macros.hpp>
 
 #include "cmhanet/errors.hpp"
@@ -67,7 +72,8 @@ RegistrationNodelet::~RegistrationNodelet() {
     global_stopping_ = true;
   }
   global_cv_.notify_all();
-  if (global_worker_.joinable()) global_worker_.join();
+  if (check_worker_.joinable()) check_worker_.join();
+  if (relocalise_worker_.joinable()) relocalise_worker_.join();
 }
 
 void RegistrationNodelet::onInit() {
@@ -104,7 +110,8 @@ void RegistrationNodelet::onInit() {
   base_odometry_.setInitialPose(options_.initial_pose);
 
   worker_ = std::thread(&RegistrationNodelet::workerLoop, this);
-  global_worker_ = std::thread(&RegistrationNodelet::globalLoop, this);
+  check_worker_ = std::thread(&RegistrationNodelet::globalLoop, this, GlobalRequest::Kind::CheckKeyframe);
+  relocalise_worker_ = std::thread(&RegistrationNodelet::globalLoop, this, GlobalRequest::Kind::Relocalise);
 
   if (options_.subscribe_cloud)
     subscribe<Cloud>(nh, cloud_sub_);
@@ -429,7 +436,7 @@ void RegistrationNodelet::process(const Pending& pending) {
         else
           global_queue_.push_back(std::move(*update.request));
       }
-      global_cv_.notify_one();
+      global_cv_.notify_all();  // two threads wait, each for its own kind
     }
     publishUpdate(pending, update, base, T_guess_base);
   } catch (const cmhanet::InputError& e) {
@@ -524,48 +531,73 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
                                   options_.odom_frame_id, pending.stamp));
 }
 
-void RegistrationNodelet::globalLoop() {
+void RegistrationNodelet::globalLoop(GlobalRequest::Kind kind) {
+  // Raising one's own nice value needs no privilege; per thread on Linux.
+  if (kind == GlobalRequest::Kind::CheckKeyframe && options_.keyframe_check_nice != 0 &&
+      setpriority(PRIO_PROCESS, static_cast<id_t>(gettid()), options_.keyframe_check_nice) != 0)
+    NODELET_WARN("keyframe_check_nice %d not applied: %s", options_.keyframe_check_nice, std::strerror(errno));
+  const auto first_of_kind = [this, kind] {
+    return std::find_if(global_queue_.begin(), global_queue_.end(),
+                        [kind](const GlobalRequest& r) { return r.kind == kind; });
+  };
   while (true) {
     GlobalRequest request;
     {
       std::unique_lock<std::mutex> lock(global_mutex_);
-      global_cv_.wait(lock, [this] { return global_stopping_ || !global_queue_.empty(); });
+      // Checks also wait while a relocalisation is out: it has the cores to itself
+      // (with a check in progress finishing at its lower priority).
+      global_cv_.wait(lock, [&] {
+        return global_stopping_ || (first_of_kind() != global_queue_.end() &&
+                                    (kind == GlobalRequest::Kind::Relocalise || !relocalisation_running_));
+      });
       if (global_stopping_) return;
-      request = std::move(global_queue_.front());
-      global_queue_.pop_front();
+      const auto next = first_of_kind();
+      request = std::move(*next);
+      global_queue_.erase(next);
+      if (kind == GlobalRequest::Kind::Relocalise) relocalisation_running_ = true;
     }
-    if (request.generation != odometry_->generation()) continue;  // asked before a reset
-    try {
-      if (request.kind == GlobalRequest::Kind::CheckKeyframe) {
-        const KeyframeCheck check = keyframe_registration_->check(request);
-        if (check.disagrees && options_.keyframes.correct)
-          odometry_->correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
-                                     check.T_previous_keyframe);
-        publishCheck(request, check);
-      } else {
-        // The tracker's newest keyframe may still wait for its check (behind on a
-        // loaded machine): the relocalisation tries it first.
-        std::optional<GlobalRequest> unchecked;
-        {
-          std::lock_guard<std::mutex> lock(global_mutex_);
-          for (const GlobalRequest& waiting : global_queue_)
-            if (waiting.kind == GlobalRequest::Kind::CheckKeyframe && waiting.generation == request.generation &&
-                (!unchecked || waiting.keyframe_id > unchecked->keyframe_id))
-              unchecked = waiting;
-        }
-        const RelocalisationAttempt attempt =
-            keyframe_registration_->relocalise(request, unchecked ? &*unchecked : nullptr);
-        std::optional<FrameOdometry::Relocalisation> found;
-        if (attempt.success)
-          found = FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame, attempt.result.covariance,
-                                                request.pyramid};
-        odometry_->relocalised(request.generation, found);
-        publishRelocalisation(request, attempt);
+    if (request.generation == odometry_->generation()) serve(request);  // else asked before a reset
+    if (kind == GlobalRequest::Kind::Relocalise) {
+      {
+        std::lock_guard<std::mutex> lock(global_mutex_);
+        relocalisation_running_ = false;
       }
-    } catch (const std::exception& e) {
-      NODELET_ERROR_THROTTLE(5.0, "global registration failed: %s", e.what());
-      if (request.kind == GlobalRequest::Kind::Relocalise) odometry_->relocalised(request.generation, std::nullopt);
+      global_cv_.notify_all();
     }
+  }
+}
+
+void RegistrationNodelet::serve(const GlobalRequest& request) {
+  try {
+    if (request.kind == GlobalRequest::Kind::CheckKeyframe) {
+      const KeyframeCheck check = keyframe_registration_->check(request);
+      if (check.disagrees && options_.keyframes.correct)
+        odometry_->correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
+                                   check.T_previous_keyframe);
+      publishCheck(request, check);
+    } else {
+      // The tracker's newest keyframe may still wait for its check (behind on a
+      // loaded machine): the relocalisation tries it first.
+      std::optional<GlobalRequest> unchecked;
+      {
+        std::lock_guard<std::mutex> lock(global_mutex_);
+        for (const GlobalRequest& waiting : global_queue_)
+          if (waiting.kind == GlobalRequest::Kind::CheckKeyframe && waiting.generation == request.generation &&
+              (!unchecked || waiting.keyframe_id > unchecked->keyframe_id))
+            unchecked = waiting;
+      }
+      const RelocalisationAttempt attempt =
+          keyframe_registration_->relocalise(request, unchecked ? &*unchecked : nullptr);
+      std::optional<FrameOdometry::Relocalisation> found;
+      if (attempt.success)
+        found = FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame, attempt.result.covariance,
+                                              request.pyramid};
+      odometry_->relocalised(request.generation, found);
+      publishRelocalisation(request, attempt);
+    }
+  } catch (const std::exception& e) {
+    NODELET_ERROR_THROTTLE(5.0, "global registration failed: %s", e.what());
+    if (request.kind == GlobalRequest::Kind::Relocalise) odometry_->relocalised(request.generation, std::nullopt);
   }
 }
 
