@@ -186,7 +186,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::condition_variable global_cv_;
   std::deque<GlobalRequest> global_queue_;
   bool global_stopping_ = false;
-  bool relocalisation_running_ = false;  ///< checks wait meanwhile
+  bool relocalisation_running_ = false;    ///< checks wait meanwhile
+  std::optional<GlobalRequest> checking_;  ///< the check in progress
 
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;

@@ -554,16 +554,20 @@ void RegistrationNodelet::globalLoop(GlobalRequest::Kind kind) {
       const auto next = first_of_kind();
       request = std::move(*next);
       global_queue_.erase(next);
-      if (kind == GlobalRequest::Kind::Relocalise) relocalisation_running_ = true;
+      if (kind == GlobalRequest::Kind::Relocalise)
+        relocalisation_running_ = true;
+      else
+        checking_ = request;
     }
     if (request.generation == odometry_->generation()) serve(request);  // else asked before a reset
-    if (kind == GlobalRequest::Kind::Relocalise) {
-      {
-        std::lock_guard<std::mutex> lock(global_mutex_);
+    {
+      std::lock_guard<std::mutex> lock(global_mutex_);
+      if (kind == GlobalRequest::Kind::Relocalise)
         relocalisation_running_ = false;
-      }
-      global_cv_.notify_all();
+      else
+        checking_.reset();
     }
+    if (kind == GlobalRequest::Kind::Relocalise) global_cv_.notify_all();
   }
 }
 
@@ -576,15 +580,18 @@ void RegistrationNodelet::serve(const GlobalRequest& request) {
                                    check.T_previous_keyframe);
       publishCheck(request, check);
     } else {
-      // The tracker's newest keyframe may still wait for its check (behind on a
-      // loaded machine): the relocalisation tries it first.
+      // The tracker's newest keyframe may not be stored yet, its check in progress
+      // or waiting (behind on a loaded machine): the relocalisation tries it first.
       std::optional<GlobalRequest> unchecked;
       {
         std::lock_guard<std::mutex> lock(global_mutex_);
-        for (const GlobalRequest& waiting : global_queue_)
-          if (waiting.kind == GlobalRequest::Kind::CheckKeyframe && waiting.generation == request.generation &&
-              (!unchecked || waiting.keyframe_id > unchecked->keyframe_id))
-            unchecked = waiting;
+        const auto consider = [&](const GlobalRequest& check) {
+          if (check.kind == GlobalRequest::Kind::CheckKeyframe && check.generation == request.generation &&
+              (!unchecked || check.keyframe_id > unchecked->keyframe_id))
+            unchecked = check;
+        };
+        if (checking_) consider(*checking_);
+        for (const GlobalRequest& waiting : global_queue_) consider(waiting);
       }
       const RelocalisationAttempt attempt =
           keyframe_registration_->relocalise(request, unchecked ? &*unchecked : nullptr);
