@@ -72,6 +72,26 @@ def test_probe_turns_the_source_by_exactly_its_angle(cfg, data):
     assert torch.allclose(turned["source"]["points"][0], plain["source"]["points"][0] @ rotation.T, atol=1e-4)
 
 
+def test_probe_moves_only_the_absolute_positions_of_the_aggregation_attention(cfg, data):
+    """training/probe.py --shift-pixels / --shift-positions: the image keys (pixels) or
+    query offsets (3-D positions) change, the geometric embedding and the superpoints
+    (registration) do not."""
+    from training.probe import with_moved_positions
+    torch.manual_seed(0)
+    model = CMHANet(cfg).eval()
+    sample = PairDataset([shipped_pair(data, 100, 110)], cfg, augment=False).sample(0)
+    with torch.no_grad():
+        enc = encode(model, sample["target"])
+        plain = model.frame_memory(enc)
+        same = with_moved_positions(model, enc, 0.0, 0.0)
+        for pixels, positions, changed in ((0.25, 0.0, "image_keys"), (0.0, 0.5, "image_query_offsets")):
+            moved = with_moved_positions(model, enc, pixels, positions)
+            assert not torch.allclose(moved[changed], plain[changed], atol=1e-4)
+            torch.testing.assert_close(moved["geometry"], plain["geometry"])
+            torch.testing.assert_close(moved["superpoints"], enc["superpoints"])
+    torch.testing.assert_close(same["image_keys"], plain["image_keys"])
+
+
 def test_ablation_switches_change_the_model(cfg, data):
     off = json.loads(json.dumps(cfg))
     off["model"]["image_branch"] = False
