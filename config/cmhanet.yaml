@@ -57,7 +57,7 @@ keyframe_delta_trans: 0.10         # m from the keyframe before the frame become
 keyframe_delta_angle: 10.0         # deg from the keyframe before the frame becomes a keyframe
 keyframe_min_inlier_fraction: 0.6  # fewer tracked pixels also make a new keyframe
 lost_retry_seconds: 0.5            # while relocalising, frames are also tried against the last keyframe for this long after the loss, then tracked along the lost chain only
-lost_chain_interval: 0.1           # after that, a frame is tracked along the chain only this long (s) after its last one: the cores go to the relocalisation
+lost_chain_interval: 0.1           # while relocalising, a frame is taken only this long (s) after the chain's last one: the cores go to the relocalisation
 max_keyframes: 100                 # store size; the oldest keyframe goes first
 
 # --- the global front end on keyframes (its own thread, never blocks tracking) ---

@@ -43,9 +43,9 @@ struct FrameOdometryOptions {
   /// keyframe (a brief glitch recovers at once) and tracked along the lost chain,
   /// for this long after the loss (s); after that along the chain only.
   double lost_retry_seconds = 0.5;
-  /// After that, a frame is tracked along the chain only when this long (s) has
-  /// passed since the chain's last one (constant velocity bridges the gap); the
-  /// cores go to the relocalisation. 0: every frame.
+  /// While relocalising, a frame is taken (tried and tracked along the chain) only
+  /// when this long (s) has passed since the chain's last one (constant velocity
+  /// bridges the gap); the cores go to the relocalisation. 0: every frame.
   double lost_chain_interval = 0.1;
   /// Added to the tracker's covariance of every step before it is composed along
   /// the keyframe chain (pose) or differenced (twist).

@@ -240,19 +240,21 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
     return update;
   }
 
-  // Long after a loss, with a relocalisation out, the old keyframe is not tried
-  // again: the chain is what the answer will place, and tracking each frame twice
-  // halves the rate at which the chain can follow the camera.
-  if (state_ == TrackingState::Lost && relocalising_ && lost_chain_ &&
-      stamp - lost_chain_->since > options_.lost_retry_seconds) {
+  if (state_ == TrackingState::Lost && relocalising_ && lost_chain_) {
     update.state = state_;
-    // Nor is every frame tracked along the chain: what the tracker leaves of the
-    // cores goes to the relocalisation (on a loaded machine it took 10 s, with the
-    // chain at the camera's rate).
+    // While a relocalisation is out, a frame only every lost_chain_interval: what
+    // the tracker leaves of the cores goes to the relocalisation (on a loaded
+    // machine it took 10 s with every frame tracked, twice).
     if (stamp - lost_chain_->last_stamp < options_.lost_chain_interval) {
       update.message = "tracker lost: relocalising; frame skipped (lost_chain_interval)";
       return update;
     }
+  }
+  // Long after a loss, the old keyframe is not tried again: the chain is what the
+  // answer will place, and tracking each frame twice halves the rate at which the
+  // chain can follow the camera.
+  if (state_ == TrackingState::Lost && relocalising_ && lost_chain_ &&
+      stamp - lost_chain_->since > options_.lost_retry_seconds) {
     update.message = "tracker lost: relocalising; frame tracked along the lost chain";
     start = cmhanet::Clock::now();
     extendLostChain(frame, pyramid, stamp, frame_id);

@@ -180,7 +180,7 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
     double chain_interval;
   };
   for (const Variant variant :
-       {Variant{1.0, 0.5, 0.1}, Variant{0.02, 0.5, 0.1}, Variant{0.02, 0.0, 0.05}, Variant{0.005, 0.5, 0.1}}) {
+       {Variant{1.0, 0.5, 0.0}, Variant{0.02, 0.5, 0.08}, Variant{0.02, 0.0, 0.05}, Variant{0.005, 0.5, 0.0}}) {
     const double keyframe_step = variant.keyframe_step;
     SCOPED_TRACE(testing::Message() << keyframe_step << " m, retry " << variant.retry_seconds << " s");
     KeyframeStore store;
@@ -204,9 +204,9 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
       EXPECT_FALSE(u.request) << number;
       skipped += u.message.find("skipped") != std::string::npos;
     }
-    // Past the retry window, a frame within chain_interval of the chain's last is
-    // skipped (every other one at 30 Hz and 0.05 s); within it, none is.
-    EXPECT_EQ(skipped, variant.retry_seconds > 0.0 ? 0 : 6);
+    // A frame within chain_interval of the chain's last is skipped: at 30 Hz every
+    // other one at 0.05 s, two of three at 0.08 s.
+    EXPECT_EQ(skipped, variant.chain_interval == 0.0 ? 0 : variant.chain_interval < 0.06 ? 6 : 8);
     // The answer places frame 150; frame 163 follows from the frames tracked since.
     odometry.relocalised(odometry.generation(),
                          FrameOdometry::Relocalisation{7, upsideDownTruth(100, 150), {}, lost.request->pyramid});
