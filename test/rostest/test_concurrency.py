@@ -14,7 +14,7 @@ import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
 from diagnostic_msgs.msg import DiagnosticArray
-from std_srvs.srv import Trigger
+from std_srvs.srv import Empty, Trigger
 
 ROUNDS = 12
 
@@ -26,7 +26,7 @@ class Concurrency(unittest.TestCase):
         statuses, diagnostics = [], []
         rospy.Subscriber("/cmhanet/status", RegistrationStatus, statuses.append, queue_size=100)
         rospy.Subscriber("/diagnostics", DiagnosticArray, diagnostics.append, queue_size=100)
-        for name in ("add_keyframe", "register", "reset"):
+        for name in ("add_keyframe", "register", "reset", "pause", "resume"):
             rospy.wait_for_service(f"/cmhanet/{name}", timeout=120 * scale)
         deadline = time.time() + 120 * scale
         while time.time() < deadline and not any(s.success for s in statuses):
@@ -85,12 +85,18 @@ class Concurrency(unittest.TestCase):
         for res in answers:  # a transform, or a reason (an id evicted or cleared by reset is named)
             self.assertTrue(res.success or res.message, res)
         # After the storm: two new keyframes are stored and register against each other.
+        # Tracking is paused meanwhile and the checks already queued are given time to
+        # finish: the store holds 4 keyframes here, and a check stored between the two
+        # calls evicted the first (under ThreadSanitizer: "unknown keyframe id 18").
+        rospy.ServiceProxy("/cmhanet/pause", Empty)()
+        time.sleep(2 * scale)
         add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
         first, second = add(), add()
         self.assertTrue(first.success and second.success, (first.message, second.message))
         self.assertGreater(second.id, first.id)
         res = rospy.ServiceProxy("/cmhanet/register", Register)(source_id=first.id, target_id=second.id)
         self.assertNotIn("unknown", res.message)
+        rospy.ServiceProxy("/cmhanet/resume", Empty)()
         statuses.clear()
         deadline = time.time() + 60 * scale
         while time.time() < deadline and not any(s.success for s in statuses):
