@@ -249,17 +249,16 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
       update.message = "tracker lost: relocalising; frame skipped (lost_chain_interval)";
       return update;
     }
-  }
-  // Long after a loss, the old keyframe is not tried again: the chain is what the
-  // answer will place, and tracking each frame twice halves the rate at which the
-  // chain can follow the camera.
-  if (state_ == TrackingState::Lost && relocalising_ && lost_chain_ &&
-      stamp - lost_chain_->since > options_.lost_retry_seconds) {
-    update.message = "tracker lost: relocalising; frame tracked along the lost chain";
-    start = cmhanet::Clock::now();
-    extendLostChain(frame, pyramid, stamp, frame_id);
-    update.track_seconds = cmhanet::secondsSince(start);
-    return update;
+    // Long after a loss, the old keyframe is not tried again: the chain is what the
+    // answer will place, and tracking each frame twice halves the rate at which the
+    // chain can follow the camera.
+    if (stamp - lost_chain_->since > options_.lost_retry_seconds) {
+      update.message = "tracker lost: relocalising; frame tracked along the lost chain";
+      start = cmhanet::Clock::now();
+      extendLostChain(frame, pyramid, stamp, frame_id);
+      update.track_seconds = cmhanet::secondsSince(start);
+      return update;
+    }
   }
 
   const Eigen::Matrix4d prediction = state_ == TrackingState::Tracking
