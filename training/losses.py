@@ -97,12 +97,14 @@ def cross_modal_loss(model, enc: Dict[str, torch.Tensor], temperature: float) ->
     return nn.functional.cross_entropy(logits, labels)
 
 
+def encode_frame(model, inputs: Dict):
+    """model.encode on one frame's inputs as data.frame_inputs builds them."""
+    return model.encode(inputs["points"], inputs["neighbors"], inputs["subsampling"], inputs["upsampling"],
+                        inputs["image"], inputs["K"], inputs["T_cam_points"])
+
+
 def total_loss(model, sample: Dict, cfg: Dict):
-    s, t = sample["source"], sample["target"]
-    a = model.encode(s["points"], s["neighbors"], s["subsampling"], s["upsampling"], s["image"], s["K"],
-                     s["T_cam_points"])
-    b = model.encode(t["points"], t["neighbors"], t["subsampling"], t["upsampling"], t["image"], t["K"],
-                     t["T_cam_points"])
+    a, b = encode_frame(model, sample["source"]), encode_frame(model, sample["target"])
     fa, fb = model.attend(a, b)
     lc = cfg["loss"]
     overlap = superpoint_overlap(a, b, sample["T"], lc["positive_radius"])

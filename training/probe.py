@@ -17,13 +17,13 @@ import argparse
 import json
 import os
 
-import numpy as np
 import torch
 
 from .data import PairDataset, split_held_in, training_pairs
+from .losses import encode_frame
 from .model import CMHANet
 from .registration import errors, local_to_global
-from .train import HERE, load_config, validate
+from .train import HERE, load_config, spread, validate
 
 
 def with_moved_positions(model, enc, pixels: float, positions: float):
@@ -47,13 +47,9 @@ def shifted_rr(model, dataset, cfg, limit, pixels, positions):
     hits = near = 0
     n = min(limit, len(dataset))
     with torch.no_grad():
-        for k in np.linspace(0, len(dataset) - 1, n).round().astype(int).tolist():
+        for k in spread(len(dataset), limit):
             sample = dataset.sample(k)
-            s, t = sample["source"], sample["target"]
-            a = model.encode(s["points"], s["neighbors"], s["subsampling"], s["upsampling"], s["image"], s["K"],
-                             s["T_cam_points"])
-            b = model.encode(t["points"], t["neighbors"], t["subsampling"], t["upsampling"], t["image"], t["K"],
-                             t["T_cam_points"])
+            a, b = encode_frame(model, sample["source"]), encode_frame(model, sample["target"])
             if model.image_branch and (pixels or positions):
                 b = with_moved_positions(model, b, pixels, positions)
             T = local_to_global(model.match(a, b), cfg["matching"]["acceptance_radius"])

@@ -46,12 +46,17 @@ def to_device(sample, device):
 
 
 @torch.no_grad()
+def spread(count, limit):
+    """Up to `limit` indices spread over a held-in list of `count`, which holds every
+    training scene in turn."""
+    return np.linspace(0, count - 1, min(limit, count)).round().astype(int).tolist()
+
+
 def validate(model, dataset, cfg, limit, device):
     model.eval()
     losses, hits = [], 0
     n = min(limit, len(dataset))
-    # Spread over the whole held-in list, which holds every training scene in turn.
-    for k in np.linspace(0, len(dataset) - 1, n).round().astype(int).tolist():
+    for k in spread(len(dataset), limit):
         sample = to_device(dataset.sample(k), device)
         loss, _, (a, b) = total_loss(model, sample, cfg)
         losses.append(float(loss))

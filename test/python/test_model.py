@@ -16,7 +16,7 @@ from conftest import ROOT
 sys.path.insert(0, str(ROOT))
 from training.data import PairDataset, frame_inputs, FrameLoader  # noqa: E402
 from training.export import export, load_checkpoint  # noqa: E402
-from training.losses import total_loss  # noqa: E402
+from training.losses import encode_frame as encode, total_loss  # noqa: E402
 from training.model import CMHANet  # noqa: E402
 from training.registration import errors, local_to_global  # noqa: E402
 from training.warm_start import warm_start  # noqa: E402
@@ -34,11 +34,6 @@ def cfg(data):
 def shipped_pair(data, i, j):
     pi, pj = (np.loadtxt(data / f"frame-{n:06d}.pose.txt") for n in (i, j))
     return (FrameLoader(str(data)), i, j, 0.9, np.linalg.inv(pj) @ pi)
-
-
-def encode(model, inputs):
-    return model.encode(inputs["points"], inputs["neighbors"], inputs["subsampling"], inputs["upsampling"],
-                        inputs["image"], inputs["K"], inputs["T_cam_points"])
 
 
 def test_one_training_step_lowers_nothing_to_nan_and_moves_weights(cfg, data):
