@@ -136,7 +136,7 @@ target_link_libraries(cmhanet_tools_common PUBLIC cmhanet_registration nlohmann_
 target_compile_definitions(cmhanet_tools_common PRIVATE
   CMHANET_SOURCE_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")
 
-foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs)
+foreach(tool cmhanet_register cmhanet_bench cmhanet_make_pairs cmhanet_tracker_quality)
   add_executable(${tool} src/tools/${tool}.cpp)
   target_link_libraries(${tool} cmhanet_tools_common)
   install(TARGETS ${tool} RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

@@ -26,17 +26,19 @@ int main(int argc, char** argv) {
       "usage: cmhanet_track --frames DIR [--first N] [--last M] [--step S] [--json FILE]\n"
       "       [--finest-stride K] [--keyframe-trans M] [--keyframe-angle DEG] [--keyframe-inliers F]\n"
       "       [--photometric W] [--steps CSV] [--step-noise-scale S]\n"
+      "       [--min-inliers F] [--max-rmse M] [--min-conditioning C]\n"
       "Tracks frames N..M (numbers; every S-th) with the node's dense odometry and prints the trajectory\n"
       "error (both trajectories from the first frame, as the replay report) and the tracker's time.\n"
       "--steps: per tracked frame, its step from its keyframe against the ground truth's (the error\n"
       "as a left perturbation in the keyframe's axes, ROS order) beside the step's size and the\n"
       "tracker's covariance diagonal: what the odometry noise model is fitted on. --step-noise-scale:\n"
-      "the model's sigmas times S (0: the tracker's covariance alone).\n";
-  const tools::Arguments args(
-      argc, argv, usage,
-      {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle", "keyframe-inliers",
-       "photometric", "photometric-levels", "json", "steps", "step-noise-scale"},
-      {});
+      "the model's sigmas times S (0: the tracker's covariance alone). --min-inliers, --max-rmse,\n"
+      "--min-conditioning: the tracker's quality test (bench/fit_tracker.py fits it).\n";
+  const tools::Arguments args(argc, argv, usage,
+                              {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
+                               "keyframe-inliers", "photometric", "photometric-levels", "json", "steps",
+                               "step-noise-scale", "min-inliers", "max-rmse", "min-conditioning"},
+                              {});
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
@@ -44,6 +46,9 @@ int main(int argc, char** argv) {
     options.dense.finest_stride = args.integer("finest-stride", options.dense.finest_stride, 1, 8);
     options.dense.photometric_weight = args.number("photometric", options.dense.photometric_weight, 0.0, 0.999);
     options.dense.photometric_levels = args.integer("photometric-levels", options.dense.photometric_levels, 0, 8);
+    options.dense.min_inlier_fraction = args.number("min-inliers", options.dense.min_inlier_fraction, 0.0, 1.0);
+    options.dense.max_rmse = args.number("max-rmse", options.dense.max_rmse, 0.0);
+    options.dense.min_conditioning = args.number("min-conditioning", options.dense.min_conditioning, 0.0);
     options.keyframe_delta_trans = args.number("keyframe-trans", options.keyframe_delta_trans, 0.0);
     options.keyframe_delta_angle_deg = args.number("keyframe-angle", options.keyframe_delta_angle_deg, 0.0);
     options.keyframe_min_inlier_fraction =

@@ -148,3 +148,23 @@ def test_libtorch_is_loaded_only_with_a_model(tool, data):
     network = loaded_libraries([tool("cmhanet_register"), *pair, "--method", "cmhanet"])
     assert any("libcmhanet_model" in name for name in network)
     assert any("libtorch" in name for name in network)
+
+
+def test_tracker_quality_rows_hold_the_test_inputs_and_the_true_error(tool, data, tmp_path):
+    """cmhanet_tracker_quality (what bench/fit_tracker.py fits the tracker's quality test
+    on): one row per start, the constant-velocity start only where the frame one gap
+    back exists, and one-frame steps tracked to within a centimetre and a degree, which the default test keeps."""
+    out = tmp_path / "quality.csv"
+    run([tool("cmhanet_tracker_quality"), "--frames", str(data), "--first", "100", "--anchor-every", "20",
+         "--gaps", "1,30", "--csv", str(out)])
+    import csv
+    rows = list(csv.DictReader(out.open()))
+    assert {"inlier_fraction", "rmse", "conditioning", "error_m", "error_deg", "step_m", "step_deg"} <= set(rows[0])
+    starts = {(int(r["target"]), int(r["gap"])): set() for r in rows}
+    for r in rows:
+        starts[(int(r["target"]), int(r["gap"]))].add(r["start"])
+    assert starts[(100, 1)] == {"still"} and starts[(140, 30)] == {"still", "velocity"}
+    one_frame = [r for r in rows if r["gap"] == "1"]
+    assert len(one_frame) >= 4
+    for r in one_frame:
+        assert float(r["error_m"]) < 0.01 and float(r["error_deg"]) < 1.0 and float(r["inlier_fraction"]) > 0.35
