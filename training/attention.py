@@ -165,13 +165,15 @@ class AttentionLayer(nn.Module):
 
 class HybridAttention(nn.Module):
     def __init__(self, dim: int, heads: int, rounds: int, sigma_d: float, sigma_a: float, angle_k: int,
-                 image_branch: bool):
+                 image_branch: bool, aggregation: bool = True):
         super().__init__()
         self.embedding = GeometricEmbedding(dim, sigma_d, sigma_a, angle_k)
         self.self_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
         self.aggregation_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
         self.cross_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
-        self.image_branch = image_branch
+        # The superpoints attend to the image only when both are on: without the
+        # aggregation the image still trains the geometry (the cross-modal loss).
+        self.image_branch = image_branch and aggregation
         self.dim = dim
 
     def image_memory(self, points: torch.Tensor, tokens: torch.Tensor,

@@ -52,6 +52,7 @@ model:
   sigma_a: 15.0              # angle embedding scale (deg)
   angle_k: 1                 # one reference neighbour: the embedding stays linear and is folded into the keys (attention.py), 3 cost ~20 ms per frame more
   image_branch: true         # ablation switch: images off
+  aggregation_attention: true  # ablation switch: superpoints do not attend to the image (the image still trains them: cross-modal loss)
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
 matching:
   sinkhorn_iterations: 20   # paper: L = 50; 20 ranks the same top-k at 2/5 of the time

@@ -23,6 +23,8 @@ class CMHANet(nn.Module):
         self.image_height = int(cfg["image"]["height"])
         self.image_branch = bool(m["image_branch"])
         self.hybrid_attention = bool(m["hybrid_attention"])
+        # Models exported before the switch existed have no key: aggregation on.
+        self.aggregation_attention = bool(m.get("aggregation_attention", True))
         self.hidden = int(m["hidden_dim"])
         self.backbone = KPConvFPN(m["backbone_dims"], int(m["dense_dim"]), float(p["voxel"]),
                                   float(p["radius_factor"]), float(m["kpconv_sigma"]),
@@ -32,7 +34,8 @@ class CMHANet(nn.Module):
         self.image_encoder = ResUNet(m["image_dims"], int(m["image_dim"]))
         self.token_proj = nn.Linear(int(m["image_dim"]), self.hidden)
         self.attention = HybridAttention(self.hidden, int(m["num_heads"]), int(m["rounds"]), float(m["sigma_d"]),
-                                         float(m["sigma_a"]), int(m["angle_k"]), self.image_branch)
+                                         float(m["sigma_a"]), int(m["angle_k"]), self.image_branch,
+                                         self.aggregation_attention)
         self.superpoint_matching = SuperpointMatching(int(mt["superpoint_matches"]), int(mt["sinkhorn_iterations"]),
                                                       float(cfg["loss"]["temperature"]))
         self.dense_matching = DenseMatching(int(mt["sinkhorn_iterations"]), int(mt["fine_topk"]),
@@ -109,7 +112,7 @@ class CMHANet(nn.Module):
         memory = enc.copy()
         if "geometry" not in enc:
             memory["geometry"] = self.attention.embedding(enc["superpoints"])
-        if self.image_branch and "image_keys" not in enc:
+        if self.attention.image_branch and "image_keys" not in enc:
             token_pos = position_embedding(enc["image_pixels"], self.hidden, 100.0)
             memory.update(self.attention.image_memory(enc["superpoints"], self.tokens(enc), token_pos))
         return memory

@@ -50,7 +50,7 @@ def shifted_rr(model, dataset, cfg, limit, pixels, positions):
         for k in spread(len(dataset), limit):
             sample = dataset.sample(k)
             a, b = encode_frame(model, sample["source"]), encode_frame(model, sample["target"])
-            if model.image_branch and (pixels or positions):
+            if model.attention.image_branch and (pixels or positions):
                 b = with_moved_positions(model, b, pixels, positions)
             T = local_to_global(model.match(a, b), cfg["matching"]["acceptance_radius"])
             rre, rte = errors(T, sample["T"])

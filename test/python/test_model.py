@@ -95,6 +95,26 @@ def test_ablation_switches_change_the_model(cfg, data):
     assert "cross_modal" not in terms and torch.isfinite(loss)
 
 
+def test_without_aggregation_the_image_trains_but_does_not_steer_the_features(cfg, data):
+    """model.aggregation_attention false: the matched features no longer depend on the
+    image (with it on they do), and the cross-modal loss still trains on it."""
+    sample = PairDataset([shipped_pair(data, 100, 110)], cfg, augment=False).sample(0)
+    blanked = {side: dict(sample[side], image=torch.zeros_like(sample[side]["image"]))
+               for side in ("source", "target")}
+    for aggregation in (True, False):
+        variant = json.loads(json.dumps(cfg))
+        variant["model"]["aggregation_attention"] = aggregation
+        torch.manual_seed(6)
+        model = CMHANet(variant).eval()
+        with torch.no_grad():
+            seen = model.attend(encode(model, sample["source"]), encode(model, sample["target"]))
+            blind = model.attend(encode(model, blanked["source"]), encode(model, blanked["target"]))
+            _, terms, _ = total_loss(model, sample, variant)
+        differs = max(float((x - y).abs().max()) for x, y in zip(seen, blind))
+        assert (differs > 1e-3) == aggregation, (aggregation, differs)
+        assert "cross_modal" in terms and torch.isfinite(terms["cross_modal"])
+
+
 def test_folded_geometry_matches_the_projected_one(cfg, data):
     """With one angle neighbour the encoder caches the raw sinusoids and the keys
     fold the projections in: the same attention output as building the (M, M, D)
