@@ -46,6 +46,8 @@ struct RelocalisationAttempt {
   int keyframe_id = -1;  ///< the relocalised frame, stored as a keyframe
   int matched_id = -1;   ///< the keyframe it was registered to
   int tried = 0;         ///< keyframes tried
+  int prepared_now =
+      0;  ///< frames prepared by this attempt: the lost one, and the unchecked keyframe unless it was ready
   Eigen::Matrix4d T_odom_frame = Eigen::Matrix4d::Identity(), T_odom_matched = Eigen::Matrix4d::Identity();
   cmhanet::RegistrationResult result;  ///< the successful one, or the last tried
   std::string message;
@@ -66,19 +68,27 @@ class KeyframeRegistration {
   /// the stored keyframes end where the camera was well before the loss). It is
   /// tried at its tracked pose, and its preparation is kept for its check.
   RelocalisationAttempt relocalise(const GlobalRequest& request, const GlobalRequest* unchecked = nullptr);
+  /// Prepares a keyframe whose check still waits and keeps the preparation for its
+  /// check (and for a relocalisation meanwhile): the check thread does this for the
+  /// newest keyframe when checks fall behind, so that a relocalisation finds it
+  /// ready instead of encoding it while the camera waits. False when there was
+  /// nothing to do (already prepared or stored) or the frame cannot be prepared.
+  bool prepareAhead(const GlobalRequest& keyframe);
 
  private:
-  /// A keyframe's preparation, made early (by relocalise) or now.
-  std::shared_ptr<const cmhanet::PreparedFrame> prepared(const GlobalRequest& keyframe);
+  using EarlyKey = std::pair<uint64_t, int>;  ///< generation, keyframe id (ids restart after a reset)
+  /// A keyframe's preparation, made early (prepareAhead, relocalise) or now.
+  std::shared_ptr<const cmhanet::PreparedFrame> prepared(const GlobalRequest& keyframe, bool* now = nullptr);
   /// Two steps farther apart than the disagreement limits.
   bool farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const;
   const cmhanet::Registrar& registrar_;
   KeyframeStore& store_;
   KeyframeRegistrationOptions options_;
-  /// Unchecked keyframes prepared by relocalise(), by id, until their check (the
-  /// two run in their own threads).
+  /// Unchecked keyframes prepared early, until their check (checks run in order:
+  /// one drops those before it, e.g. of an odometry reset since). Check and
+  /// relocalisation run in their own threads.
   std::mutex prepared_early_mutex_;
-  std::map<int, std::shared_ptr<const cmhanet::PreparedFrame>> prepared_early_;
+  std::map<EarlyKey, std::shared_ptr<const cmhanet::PreparedFrame>> prepared_early_;
 };
 
 }  // namespace cmhanet_ros

@@ -11,7 +11,6 @@
 #include <cmhanet_ros/ResetPose.h>
 #include <diagnostic_updater/diagnostic_updater.h>
 #include <message_filters/pass_through.h>
-#include <message_filters/subscriber.h>
 #include <message_filters/sync_policies/approximate_time.h>
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
@@ -41,6 +40,7 @@
 #include "cmhanet_ros/display_publisher.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
+#include "cmhanet_ros/input_gate.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
 #include "cmhanet_ros/keyframe_registration.hpp"
 #include "cmhanet_ros/keyframe_store.hpp"
@@ -77,8 +77,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   /// `topic` raw, or its image_transport `transport` (compressed, compressedDepth)
   /// decoded here; either way into `out`, which feeds the synchroniser.
   void subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
-                      message_filters::Subscriber<Image>& raw, ros::Subscriber& compressed,
-                      message_filters::PassThrough<Image>& out, Decoder decode);
+                      ros::Subscriber& subscriber, message_filters::PassThrough<Image>& out, Decoder decode);
   template <typename Depth, typename DepthInput>
   void subscribe(ros::NodeHandle& nh, DepthInput& depth_input);
   void onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
@@ -155,17 +154,18 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::mutex tracker_mutex_;  // worker vs reset service
   std::unique_ptr<KeyframeRegistration> keyframe_registration_;
 
-  // Inputs.
-  message_filters::Subscriber<Image> rgb_sub_;
-  message_filters::Subscriber<Info> info_sub_;
-  message_filters::Subscriber<Image> depth_sub_;
-  message_filters::Subscriber<Cloud> cloud_sub_;
-  ros::Subscriber rgb_compressed_sub_, depth_compressed_sub_;
+  // Inputs: plain subscriptions (raw or image_transport-compressed images,
+  // camera_info, a cloud), each through the gate (closed first on destruction)
+  // into a pass-through that the synchroniser reads.
+  InputGate input_gate_;
+  ros::Subscriber rgb_sub_, info_sub_, depth_sub_, cloud_sub_;
   ros::Subscriber depth_info_sub_;  // unregistered depth only: the latest depth/camera_info, not synchronised
   std::mutex depth_info_mutex_;
   sensor_msgs::CameraInfoConstPtr depth_info_;
-  message_filters::PassThrough<Image> rgb_in_, depth_in_;  // raw or decoded images, into the synchroniser
-  std::shared_ptr<void> synchronizer_;                     // one of the four policy instantiations
+  message_filters::PassThrough<Image> rgb_in_, depth_in_;
+  message_filters::PassThrough<Info> info_in_;
+  message_filters::PassThrough<Cloud> cloud_in_;
+  std::shared_ptr<void> synchronizer_;  // one of the four policy instantiations
   InputMonitor monitor_;
   StampPolicy stamps_;
   std::vector<std::string> input_topics_;

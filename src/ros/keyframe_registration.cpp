@@ -14,17 +14,36 @@ bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matri
          cmhanet::rotationErrorDeg(a, b) > options_.max_disagreement_deg;
 }
 
-std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe) {
+std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe, bool* now) {
+  if (now) *now = false;
   {
     std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-    const auto early = prepared_early_.find(keyframe.keyframe_id);
+    const auto early = prepared_early_.find({keyframe.generation, keyframe.keyframe_id});
     if (early != prepared_early_.end()) {
       auto frame = early->second;
       prepared_early_.erase(early);
       return frame;
     }
   }
+  if (now) *now = true;
   return std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
+}
+
+bool KeyframeRegistration::prepareAhead(const GlobalRequest& keyframe) {
+  const EarlyKey key{keyframe.generation, keyframe.keyframe_id};
+  {
+    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+    if (prepared_early_.count(key)) return false;
+  }
+  if (!keyframe.frame || store_.get(keyframe.keyframe_id)) return false;
+  try {
+    auto frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
+    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+    prepared_early_.emplace(key, std::move(frame));
+    return true;
+  } catch (const cmhanet::InputError&) {
+    return false;  // its check will say why
+  }
 }
 
 KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
@@ -35,6 +54,13 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
   check.T_previous_keyframe = check.T_previous_tracked;
   check.T_odom_keyframe = request.T_odom_frame;
   Keyframe keyframe{request.keyframe_id, request.stamp, request.frame_id, nullptr, std::nullopt};
+  {
+    // Checks run in order: what was prepared early for keyframes before this one
+    // (a reset dropped their checks) is not needed any more.
+    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+    prepared_early_.erase(prepared_early_.begin(),
+                          prepared_early_.lower_bound({request.generation, request.keyframe_id}));
+  }
   try {
     keyframe.frame = prepared(request);
   } catch (const cmhanet::InputError& e) {
@@ -90,17 +116,19 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     return attempt;
   }
   attempt.timings = frame->timings;
+  attempt.prepared_now = 1;
   std::vector<Keyframe> candidates;
   if (unchecked && !store_.get(unchecked->keyframe_id)) {
     try {
-      auto early = prepared(*unchecked);
-      cmhanet::accumulateTimings(attempt.timings, early->timings);
+      bool now = false;
+      auto early = prepared(*unchecked, &now);
+      if (now) {  // else prepared ahead, before this attempt
+        ++attempt.prepared_now;
+        cmhanet::accumulateTimings(attempt.timings, early->timings);
+      }
       {
-        // At most one waits: an older one was checked meanwhile by the check thread
-        // (prepared again there) or dropped by a reset.
         std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-        prepared_early_.clear();
-        prepared_early_[unchecked->keyframe_id] = early;
+        prepared_early_[{unchecked->generation, unchecked->keyframe_id}] = early;  // for its check
       }
       candidates.push_back(
           {unchecked->keyframe_id, unchecked->stamp, unchecked->frame_id, early, unchecked->T_odom_frame});

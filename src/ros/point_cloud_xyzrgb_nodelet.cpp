@@ -2,7 +2,7 @@
 // XYZRGB cloud (like depth_image_proc/point_cloud_xyzrgb), with the same input
 // checks as the registration nodelet. Running both in one manager passes the
 // cloud between them without serialisation.
-#include <message_filters/subscriber.h>
+#include <message_filters/pass_through.h>
 #include <message_filters/sync_policies/exact_time.h>
 #include <message_filters/synchronizer.h>
 #include <nodelet/nodelet.h>
@@ -19,6 +19,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
+#include "cmhanet_ros/input_gate.hpp"
 
 namespace cmhanet_ros {
 
@@ -32,14 +33,24 @@ class PointCloudXyzrgbNodelet : public nodelet::Nodelet {
     int queue = 5;
     getPrivateNodeHandle().param("queue_size", queue, queue);
     cloud_pub_ = nh.advertise<sensor_msgs::PointCloud2>("points", 2);
-    rgb_sub_.subscribe(nh, "rgb/image", queue);
-    info_sub_.subscribe(nh, "rgb/camera_info", queue);
-    depth_sub_.subscribe(nh, "depth/image", queue);
-    sync_ = std::make_unique<message_filters::Synchronizer<Policy>>(Policy(queue), rgb_sub_, info_sub_, depth_sub_);
+    sync_ = std::make_unique<message_filters::Synchronizer<Policy>>(Policy(queue), rgb_in_, info_in_, depth_in_);
     sync_->registerCallback(boost::bind(&PointCloudXyzrgbNodelet::onImages, this, boost::placeholders::_1,
                                         boost::placeholders::_2, boost::placeholders::_3));
+    rgb_sub_ =
+        gate_.subscribe<Image>(nh, "rgb/image", queue, [this](const sensor_msgs::ImageConstPtr& m) { rgb_in_.add(m); });
+    info_sub_ = gate_.subscribe<Info>(nh, "rgb/camera_info", queue,
+                                      [this](const sensor_msgs::CameraInfoConstPtr& m) { info_in_.add(m); });
+    depth_sub_ = gate_.subscribe<Image>(nh, "depth/image", queue,
+                                        [this](const sensor_msgs::ImageConstPtr& m) { depth_in_.add(m); });
   }
 
+ public:
+  ~PointCloudXyzrgbNodelet() override {
+    gate_.close();  // no input callback runs past here (input_gate.hpp)
+    for (ros::Subscriber* s : {&rgb_sub_, &info_sub_, &depth_sub_}) s->shutdown();
+  }
+
+ private:
   void onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,
                 const sensor_msgs::ImageConstPtr& depth) {
     if (cloud_pub_.getNumSubscribers() == 0) return;
@@ -79,8 +90,10 @@ class PointCloudXyzrgbNodelet : public nodelet::Nodelet {
     cloud_pub_.publish(msg);
   }
 
-  message_filters::Subscriber<Image> rgb_sub_, depth_sub_;
-  message_filters::Subscriber<Info> info_sub_;
+  InputGate gate_;
+  ros::Subscriber rgb_sub_, info_sub_, depth_sub_;
+  message_filters::PassThrough<Image> rgb_in_, depth_in_;
+  message_filters::PassThrough<Info> info_in_;
   std::unique_ptr<message_filters::Synchronizer<Policy>> sync_;
   ros::Publisher cloud_pub_;
 };

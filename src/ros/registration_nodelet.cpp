@@ -44,14 +44,9 @@ RegistrationNodelet::~RegistrationNodelet() {
   // manager's threads (inputs), the timer and service threads, then the worker.
   // Members are destroyed in reverse order of declaration afterwards, and
   // unsubscribing waits for a callback that is running.
+  input_gate_.close();  // waits for an input callback in progress (see input_gate.hpp)
   synchronizer_.reset();
-  rgb_sub_.unsubscribe();
-  rgb_compressed_sub_.shutdown();
-  info_sub_.unsubscribe();
-  depth_sub_.unsubscribe();
-  depth_compressed_sub_.shutdown();
-  depth_info_sub_.shutdown();
-  cloud_sub_.unsubscribe();
+  for (ros::Subscriber* s : {&rgb_sub_, &info_sub_, &depth_sub_, &cloud_sub_, &depth_info_sub_}) s->shutdown();
   watchdog_.stop();
   if (service_spinner_) service_spinner_->stop();
   if (request_spinner_) request_spinner_->stop();
@@ -114,7 +109,7 @@ void RegistrationNodelet::onInit() {
   relocalise_worker_ = std::thread(&RegistrationNodelet::globalLoop, this, GlobalRequest::Kind::Relocalise);
 
   if (options_.subscribe_cloud)
-    subscribe<Cloud>(nh, cloud_sub_);
+    subscribe<Cloud>(nh, cloud_in_);
   else
     subscribe<Image>(nh, depth_in_);
 
@@ -150,12 +145,11 @@ void RegistrationNodelet::onInit() {
 }
 
 void RegistrationNodelet::subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
-                                         message_filters::Subscriber<Image>& raw, ros::Subscriber& compressed,
-                                         message_filters::PassThrough<Image>& out, Decoder decode) {
+                                         ros::Subscriber& subscriber, message_filters::PassThrough<Image>& out,
+                                         Decoder decode) {
   const int q = options_.topic_queue_size;
   if (transport == "raw") {
-    raw.subscribe(nh, topic, q);
-    raw.registerCallback([this, topic, &out](const sensor_msgs::ImageConstPtr& m) {
+    subscriber = input_gate_.subscribe<Image>(nh, topic, q, [this, topic, &out](const sensor_msgs::ImageConstPtr& m) {
       monitor_.received(topic, m->header.stamp.toSec());
       out.add(m);
     });
@@ -163,46 +157,44 @@ void RegistrationNodelet::subscribeImage(ros::NodeHandle& nh, const std::string&
   }
   // image_transport's naming: the transport after the resolved (remapped) base topic.
   const std::string name = nh.resolveName(topic) + "/" + transport;
-  compressed = nh.subscribe<sensor_msgs::CompressedImage>(
-      name, q,
-      boost::function<void(const sensor_msgs::CompressedImageConstPtr&)>(
-          [this, topic, name, &out, decode](const sensor_msgs::CompressedImageConstPtr& m) {
-            monitor_.received(topic, m->header.stamp.toSec());
-            try {
-              out.add(decode(*m, name));
-            } catch (const cmhanet::InputError& e) {
-              NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
-              publishFailure(m->header.stamp, e.what(), true);
-            }
-          }));
+  subscriber = input_gate_.subscribe<sensor_msgs::CompressedImage>(
+      nh, name, q, [this, topic, name, &out, decode](const sensor_msgs::CompressedImageConstPtr& m) {
+        monitor_.received(topic, m->header.stamp.toSec());
+        try {
+          out.add(decode(*m, name));
+        } catch (const cmhanet::InputError& e) {
+          NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
+          publishFailure(m->header.stamp, e.what(), true);
+        }
+      });
 }
 
 template <typename Depth, typename DepthInput>
 void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input) {
   const std::string depth_topic = options_.subscribe_cloud ? "cloud" : "depth/image";
   const int q = options_.topic_queue_size;
-  subscribeImage(nh, "rgb/image", options_.rgb_transport, rgb_sub_, rgb_compressed_sub_, rgb_in_,
-                 &decodeCompressedColour);
-  info_sub_.subscribe(nh, "rgb/camera_info", q);
+  subscribeImage(nh, "rgb/image", options_.rgb_transport, rgb_sub_, rgb_in_, &decodeCompressedColour);
   input_topics_ = {"rgb/image", "rgb/camera_info", depth_topic};
-  info_sub_.registerCallback([this](const sensor_msgs::CameraInfoConstPtr& m) {
+  info_sub_ = input_gate_.subscribe<Info>(nh, "rgb/camera_info", q, [this](const sensor_msgs::CameraInfoConstPtr& m) {
     monitor_.received("rgb/camera_info", m->header.stamp.toSec());
+    info_in_.add(m);
   });
   if constexpr (std::is_same_v<Depth, Image>) {
-    subscribeImage(nh, depth_topic, options_.depth_transport, depth_sub_, depth_compressed_sub_, depth_in_,
-                   &decodeCompressedDepth);
+    subscribeImage(nh, depth_topic, options_.depth_transport, depth_sub_, depth_in_, &decodeCompressedDepth);
     // The depth camera's own model: used only when depth comes in a frame of its
     // own (not registered to colour). A camera's intrinsics do not change, so the
     // latest one is enough and it need not pass the synchroniser.
-    depth_info_sub_ = nh.subscribe<Info>("depth/camera_info", 2, [this](const sensor_msgs::CameraInfoConstPtr& m) {
-      std::lock_guard<std::mutex> lock(depth_info_mutex_);
-      depth_info_ = m;
-    });
+    depth_info_sub_ =
+        input_gate_.subscribe<Info>(nh, "depth/camera_info", 2, [this](const sensor_msgs::CameraInfoConstPtr& m) {
+          std::lock_guard<std::mutex> lock(depth_info_mutex_);
+          depth_info_ = m;
+        });
   } else {
-    cloud_sub_.subscribe(nh, depth_topic, q);
-    cloud_sub_.registerCallback([this, depth_topic](const sensor_msgs::PointCloud2ConstPtr& m) {
-      monitor_.received(depth_topic, m->header.stamp.toSec());
-    });
+    cloud_sub_ = input_gate_.subscribe<Cloud>(nh, depth_topic, q,
+                                              [this, depth_topic](const sensor_msgs::PointCloud2ConstPtr& m) {
+                                                monitor_.received(depth_topic, m->header.stamp.toSec());
+                                                cloud_in_.add(m);
+                                              });
   }
 
   auto connect = [&](auto& sync) {
@@ -215,15 +207,15 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input
   };
   const int sq = options_.sync_queue_size;
   if (options_.approx_sync) {
-    auto sync = std::make_shared<message_filters::Synchronizer<Approx<Depth>>>(Approx<Depth>(sq), rgb_in_, info_sub_,
+    auto sync = std::make_shared<message_filters::Synchronizer<Approx<Depth>>>(Approx<Depth>(sq), rgb_in_, info_in_,
                                                                                depth_input);
     if (options_.approx_sync_max_interval > 0.0)
       sync->setMaxIntervalDuration(ros::Duration(options_.approx_sync_max_interval));
     connect(sync);
     synchronizer_ = sync;
   } else {
-    auto sync = std::make_shared<message_filters::Synchronizer<Exact<Depth>>>(Exact<Depth>(sq), rgb_in_, info_sub_,
-                                                                              depth_input);
+    auto sync =
+        std::make_shared<message_filters::Synchronizer<Exact<Depth>>>(Exact<Depth>(sq), rgb_in_, info_in_, depth_input);
     connect(sync);
     synchronizer_ = sync;
   }
@@ -540,8 +532,11 @@ void RegistrationNodelet::globalLoop(GlobalRequest::Kind kind) {
     return std::find_if(global_queue_.begin(), global_queue_.end(),
                         [kind](const GlobalRequest& r) { return r.kind == kind; });
   };
+  // The newest keyframe prepared ahead of its check (generation, id): once each.
+  std::pair<uint64_t, int> prepared_ahead{0, -1};
   while (true) {
     GlobalRequest request;
+    std::optional<GlobalRequest> ahead;
     {
       std::unique_lock<std::mutex> lock(global_mutex_);
       // Checks also wait while a relocalisation is out: it has the cores to itself
@@ -552,12 +547,33 @@ void RegistrationNodelet::globalLoop(GlobalRequest::Kind kind) {
       });
       if (global_stopping_) return;
       const auto next = first_of_kind();
-      request = std::move(*next);
-      global_queue_.erase(next);
-      if (kind == GlobalRequest::Kind::Relocalise)
-        relocalisation_running_ = true;
-      else
-        checking_ = request;
+      // Checks behind: the newest keyframe is prepared first (its check keeps the
+      // preparation), so that a loss now is relocalised against it without
+      // encoding it then. The checks themselves stay in order.
+      const auto newest = std::find_if(global_queue_.rbegin(), global_queue_.rend(), [](const GlobalRequest& r) {
+        return r.kind == GlobalRequest::Kind::CheckKeyframe;
+      });
+      if (kind == GlobalRequest::Kind::CheckKeyframe && newest != global_queue_.rend() && &*newest != &*next &&
+          std::make_pair(newest->generation, newest->keyframe_id) != prepared_ahead) {
+        ahead = *newest;
+        prepared_ahead = {newest->generation, newest->keyframe_id};
+      } else {
+        request = std::move(*next);
+        global_queue_.erase(next);
+        if (kind == GlobalRequest::Kind::Relocalise)
+          relocalisation_running_ = true;
+        else
+          checking_ = request;
+      }
+    }
+    if (ahead) {
+      try {
+        if (ahead->generation == odometry_->generation()) keyframe_registration_->prepareAhead(*ahead);
+      } catch (const std::exception& e) {  // its check meets it again and reports it
+        NODELET_ERROR_THROTTLE(5.0, "keyframe %d could not be prepared ahead of its check: %s", ahead->keyframe_id,
+                               e.what());
+      }
+      continue;
     }
     if (request.generation == odometry_->generation()) serve(request);  // else asked before a reset
     {

@@ -324,16 +324,31 @@ TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
   EXPECT_LT(translationErrorM(found.T_odom_frame, truth(100, 152)), 0.08);
   EXPECT_EQ(static_cast<int>(store.size()), checked + 2);  // the relocalised frame is a keyframe now
 
-  // Given the waiting keyframe, the relocalisation tries it first, at its tracked pose...
+  EXPECT_EQ(found.prepared_now, 1);
+
+  // The check thread, behind, prepares the waiting keyframe ahead of its check (once).
+  EXPECT_TRUE(global.prepareAhead(unchecked));
+  EXPECT_FALSE(global.prepareAhead(unchecked));
+  // Given it, the relocalisation tries it first, at its tracked pose, without preparing it again...
   const RelocalisationAttempt first = global.relocalise(lost, &unchecked);
   ASSERT_TRUE(first.success) << first.message;
   EXPECT_EQ(first.matched_id, unchecked.keyframe_id);
   EXPECT_EQ(first.tried, 1);
+  EXPECT_EQ(first.prepared_now, 1);
+  // ... and a second one (the first's preparation kept for the check) neither.
+  EXPECT_EQ(global.relocalise(lost, &unchecked).prepared_now, 1);
   EXPECT_LT(translationErrorM(first.T_odom_frame, truth(100, 152)), 0.08);
   // ... and its check, when it comes, stores it as usual.
   const KeyframeCheck late = global.check(unchecked);
   EXPECT_TRUE(late.stored && late.registered) << late.message;
-  EXPECT_EQ(static_cast<int>(store.size()), checked + 4);
+  EXPECT_EQ(static_cast<int>(store.size()), checked + 5);
+  EXPECT_FALSE(global.prepareAhead(unchecked));  // stored now
+  // Unprepared, the waiting keyframe is prepared by the relocalisation itself.
+  GlobalRequest waiting = unchecked;
+  waiting.keyframe_id = store.reserveId();
+  const RelocalisationAttempt both = global.relocalise(lost, &waiting);
+  EXPECT_TRUE(both.success) << both.message;
+  EXPECT_EQ(both.prepared_now, 2);
 
   lost.frame = covered(152);
   const RelocalisationAttempt refused = global.relocalise(lost);
