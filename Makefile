@@ -30,8 +30,9 @@ train: build
 export: build
 	scripts/with_ros.sh /usr/bin/python3 -m training.export --checkpoint training/runs/default/best.pt --out models/cmhanet.pt
 
-# Retrained ablation models (image branch off; hybrid attention off), fine-tuned
-# from the last checkpoint for STEPS steps (default 1000): models/ablations/.
+# Retrained ablations (the full model; image branch, aggregation attention or
+# hybrid attention off), each STEPS steps (default 1000) from models/checkpoint.pt
+# at the same learning rate: models/ablations/. `ABLATIONS=1 make bench` runs them.
 ablations: build
 	scripts/train_ablations.sh
 

@@ -37,19 +37,21 @@ for set in "${sets[@]}"; do
       --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
     runs+=("$out/cmhanet-network-only.json")
     if [ "${ABLATIONS:-0}" = "1" ]; then
-      # Retrained ablations (make ablations) when they are there, and always the
-      # same weights as the default model with the branch switched off at inference.
+      # Retrained ablations (make ablations: the full model and each switch off, the
+      # same steps from the same checkpoint) when they are there, and always the
+      # same weights as the default model with a switch off at inference.
       ablation() {  # model file, label
         local name
         name=$(basename "$1" .pt)
         "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
           --model "$1" --no-fallback --json "$out/$name.json" >/dev/null
-        /usr/bin/python3 -c "
-  import json, sys; p = sys.argv[1]; d = json.load(open(p)); d['method'] += ' (' + sys.argv[2] + ')'
-  json.dump(d, open(p, 'w'))" "$out/$name.json" "$2"
+        /usr/bin/python3 -c 'import json, sys; p = sys.argv[1]; d = json.load(open(p)); d["method"] += " (" + sys.argv[2] + ")"; json.dump(d, open(p, "w"))' \
+          "$out/$name.json" "$2"
         runs+=("$out/$name.json")
       }
-      for switch in image_branch hybrid_attention; do
+      retrained="$root/models/ablations/cmhanet-full.pt"
+      [ -f "$retrained" ] && ablation "$retrained" "full, retrained"
+      for switch in image_branch aggregation_attention hybrid_attention; do
         retrained="$root/models/ablations/cmhanet-no-$switch.pt"
         [ -f "$retrained" ] && ablation "$retrained" "$switch off, retrained"
         "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
