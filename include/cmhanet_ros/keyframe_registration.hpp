@@ -43,9 +43,10 @@ struct KeyframeCheck {
 
 struct RelocalisationAttempt {
   bool success = false;
-  int keyframe_id = -1;  ///< the relocalised frame, stored as a keyframe
-  int matched_id = -1;   ///< the keyframe it was registered to
-  int tried = 0;         ///< keyframes tried
+  int keyframe_id = -1;        ///< the relocalised frame, stored as a keyframe
+  int matched_id = -1;         ///< the keyframe it was registered to
+  double matched_stamp = 0.0;  ///< that keyframe's stamp (which frame it was, in the log)
+  int tried = 0;               ///< keyframes tried
   int prepared_now =
       0;  ///< frames prepared by this attempt: the lost one, and the unchecked keyframe unless it was ready
   Eigen::Matrix4d T_odom_frame = Eigen::Matrix4d::Identity(), T_odom_matched = Eigen::Matrix4d::Identity();

@@ -142,6 +142,7 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     ++attempt.tried;
     attempt.result = registrar_.align(*frame, *candidate.frame);
     attempt.matched_id = candidate.id;
+    attempt.matched_stamp = candidate.stamp;
     cmhanet::accumulateTimings(attempt.timings, attempt.result.timings);
     if (!attempt.result.success) continue;
     attempt.success = true;

@@ -678,9 +678,10 @@ void RegistrationNodelet::publishRelocalisation(const GlobalRequest& request, co
     if (t.seconds >= 0.01) stages += " " + t.stage + " " + std::to_string(static_cast<int>(1000 * t.seconds));
   if (attempt.success)
     NODELET_INFO(
-        "relocalised the frame at %.3f against keyframe %d (%s, %d tried, %d frames prepared) in %.2f s (ms:%s)",
-        request.stamp, attempt.matched_id, attempt.result.front_end.c_str(), attempt.tried, attempt.prepared_now,
-        attempt.seconds(), stages.c_str());
+        "relocalised the frame at %.3f against keyframe %d (at %.3f; %s, %d tried, %d frames prepared) in %.2f s "
+        "(ms:%s)",
+        request.stamp, attempt.matched_id, attempt.matched_stamp, attempt.result.front_end.c_str(), attempt.tried,
+        attempt.prepared_now, attempt.seconds(), stages.c_str());
   else
     NODELET_WARN_THROTTLE(2.0, "relocalisation failed in %.2f s (ms:%s): %s", attempt.seconds(), stages.c_str(),
                           attempt.message.c_str());
