@@ -42,9 +42,10 @@ uint8_t toStatusState(TrackingState state) {
 RegistrationNodelet::~RegistrationNodelet() {
   // Everything that calls into this object stops before any member goes: the
   // manager's threads (inputs), the timer and service threads, then the worker.
-  // Members are destroyed in reverse order of declaration afterwards, and
-  // unsubscribing waits for a callback that is running.
-  input_gate_.close();  // waits for an input callback in progress (see input_gate.hpp)
+  // Members are destroyed in reverse order of declaration afterwards. Closing the
+  // input gate waits for an input callback that is running (unsubscribing does
+  // not while ROS shuts down: input_gate.hpp).
+  input_gate_.close();
   synchronizer_.reset();
   for (ros::Subscriber* s : {&rgb_sub_, &info_sub_, &depth_sub_, &cloud_sub_, &depth_info_sub_}) s->shutdown();
   watchdog_.stop();
