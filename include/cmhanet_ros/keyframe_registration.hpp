@@ -78,8 +78,13 @@ class KeyframeRegistration {
 
  private:
   using EarlyKey = std::pair<uint64_t, int>;  ///< generation, keyframe id (ids restart after a reset)
-  /// A keyframe's preparation, made early (prepareAhead, relocalise) or now.
-  std::shared_ptr<const cmhanet::PreparedFrame> prepared(const GlobalRequest& keyframe, bool* now = nullptr);
+  /// What prepared_early_ does with a keyframe's preparation once it is handed out.
+  enum class Early { Take, Keep };
+  /// A keyframe's preparation, made early (prepareAhead, relocalise) or now (`now`
+  /// says which). Keep: it stays, or goes, in prepared_early_ for the keyframe's
+  /// own check (relocalisation uses a keyframe before its check); Take: it leaves.
+  std::shared_ptr<const cmhanet::PreparedFrame> prepared(const GlobalRequest& keyframe, Early early,
+                                                         bool* now = nullptr);
   /// Two steps farther apart than the disagreement limits.
   bool farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const;
   const cmhanet::Registrar& registrar_;

@@ -14,33 +14,34 @@ bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matri
          cmhanet::rotationErrorDeg(a, b) > options_.max_disagreement_deg;
 }
 
-std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe, bool* now) {
+std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe, Early early,
+                                                                             bool* now) {
+  const EarlyKey key{keyframe.generation, keyframe.keyframe_id};
   if (now) *now = false;
   {
     std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-    const auto early = prepared_early_.find({keyframe.generation, keyframe.keyframe_id});
-    if (early != prepared_early_.end()) {
-      auto frame = early->second;
-      prepared_early_.erase(early);
+    const auto found = prepared_early_.find(key);
+    if (found != prepared_early_.end()) {
+      auto frame = found->second;
+      if (early == Early::Take) prepared_early_.erase(found);
       return frame;
     }
   }
   if (now) *now = true;
-  return std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
+  auto frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
+  if (early == Early::Keep) {
+    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
+    prepared_early_.emplace(key, frame);
+  }
+  return frame;
 }
 
 bool KeyframeRegistration::prepareAhead(const GlobalRequest& keyframe) {
-  const EarlyKey key{keyframe.generation, keyframe.keyframe_id};
-  {
-    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-    if (prepared_early_.count(key)) return false;
-  }
   if (!keyframe.frame || store_.get(keyframe.keyframe_id)) return false;
   try {
-    auto frame = std::make_shared<const cmhanet::PreparedFrame>(registrar_.prepare(*keyframe.frame));
-    std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-    prepared_early_.emplace(key, std::move(frame));
-    return true;
+    bool now = false;
+    prepared(keyframe, Early::Keep, &now);
+    return now;
   } catch (const cmhanet::InputError&) {
     return false;  // its check will say why
   }
@@ -62,7 +63,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
                           prepared_early_.lower_bound({request.generation, request.keyframe_id}));
   }
   try {
-    keyframe.frame = prepared(request);
+    keyframe.frame = prepared(request, Early::Take);
   } catch (const cmhanet::InputError& e) {
     check.message = std::string("keyframe cannot be prepared for global registration: ") + e.what();
     return check;
@@ -121,14 +122,10 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
   if (unchecked && !store_.get(unchecked->keyframe_id)) {
     try {
       bool now = false;
-      auto early = prepared(*unchecked, &now);
+      auto early = prepared(*unchecked, Early::Keep, &now);
       if (now) {  // else prepared ahead, before this attempt
         ++attempt.prepared_now;
         cmhanet::accumulateTimings(attempt.timings, early->timings);
-      }
-      {
-        std::lock_guard<std::mutex> lock(prepared_early_mutex_);
-        prepared_early_[{unchecked->generation, unchecked->keyframe_id}] = early;  // for its check
       }
       candidates.push_back(
           {unchecked->keyframe_id, unchecked->stamp, unchecked->frame_id, early, unchecked->T_odom_frame});
