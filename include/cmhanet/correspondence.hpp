@@ -10,6 +10,9 @@ struct Correspondence {
   Eigen::Vector3f target;
   float weight = 1.0f;  ///< confidence; estimators weight by it
   int group = 0;        ///< superpoint pair (LGR groups), 0 when ungrouped
+  /// Both ends lie on their frame's dominant plane (a floor matched to the floor):
+  /// many wrong poses explain such a match as well as the right one (LgrOptions::plane_vote).
+  bool on_planes = false;
   int source_index = -1;
   int target_index = -1;
 };

@@ -22,6 +22,9 @@ struct Plane {
 /// the cloud has fewer than 3 points.
 std::optional<Plane> dominantPlane(const Points& points, double distance = 0.02);
 
+/// The rows of `points` that are not inliers of `plane` (found on these points).
+Points offPlane(const Points& points, const Plane& plane);
+
 /// The rows of `points` that are not inliers of its dominant plane.
 Points offDominantPlane(const Points& points, double distance = 0.02);
 

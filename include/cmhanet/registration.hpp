@@ -13,6 +13,7 @@
 #include "cmhanet/estimators.hpp"
 #include "cmhanet/fpfh.hpp"
 #include "cmhanet/icp.hpp"
+#include "cmhanet/planes.hpp"
 #include "cmhanet/point_cloud.hpp"
 #include "cmhanet/rgbd_frame.hpp"
 
@@ -94,10 +95,11 @@ void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTi
 double totalSeconds(const std::vector<StageTiming>& timings);
 
 struct PreparedFrame {
-  PointCloud coarse;        ///< features live here (points + normals)
-  PointCloud fine;          ///< ICP cloud (points + normals)
-  Points structure;         ///< the feature-grid points off the frame's dominant plane (the success test reads them)
-  Descriptors descriptors;  ///< classical front end
+  PointCloud coarse;           ///< features live here (points + normals)
+  PointCloud fine;             ///< ICP cloud (points + normals)
+  Points structure;            ///< the feature-grid points off the frame's dominant plane (the success test reads them)
+  std::optional<Plane> plane;  ///< that plane (feature grid), when there is one
+  Descriptors descriptors;     ///< classical front end
   std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
   std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
 

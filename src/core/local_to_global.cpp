@@ -9,20 +9,27 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
   std::map<int, std::vector<int>> groups;  // ordered: ties go to the lowest group id
   for (size_t k = 0; k < correspondences.size(); ++k) groups[correspondences[k].group].push_back(static_cast<int>(k));
 
-  size_t best_count = 0;
+  // A candidate's support: its inliers, plane matches counting plane_vote.
+  const auto support = [&](const std::vector<int>& inliers) {
+    double sum = 0.0;
+    for (int k : inliers) sum += correspondences[k].on_planes ? options.plane_vote : 1.0;
+    return sum;
+  };
+  double best_count = 0.0;
   for (const auto& [group, members] : groups) {
     if (static_cast<int>(members.size()) < options.min_group_size) continue;
     const auto T = weightedSvd(correspondences, members);
     if (!T) continue;
     ++result.iterations;
     auto inliers = inlierIndices(correspondences, *T, options.acceptance_radius);
-    if (inliers.size() > best_count) {
-      best_count = inliers.size();
+    const double votes = support(inliers);
+    if (votes > best_count) {
+      best_count = votes;
       result.T_target_source = *T;
       result.inliers = std::move(inliers);
     }
   }
-  if (best_count < 3) return result;
+  if (result.inliers.size() < 3) return result;
 
   // Global refinement: weighted SVD over the inliers of the current estimate.
   for (int step = 0; step < options.refinement_steps; ++step) {

@@ -31,10 +31,13 @@ std::optional<Plane> dominantPlane(const Points& points, double distance) {
 
 Points offDominantPlane(const Points& points, double distance) {
   const auto plane = dominantPlane(points, distance);
-  if (!plane) return points;
+  return plane ? offPlane(points, *plane) : points;
+}
+
+Points offPlane(const Points& points, const Plane& plane) {
   std::vector<bool> on(points.rows(), false);
-  for (int i : plane->inliers) on[i] = true;
-  Points off(points.rows() - static_cast<Eigen::Index>(plane->inliers.size()), 3);
+  for (int i : plane.inliers) on[i] = true;
+  Points off(points.rows() - static_cast<Eigen::Index>(plane.inliers.size()), 3);
   Eigen::Index k = 0;
   for (Eigen::Index i = 0; i < points.rows(); ++i)
     if (!on[i]) off.row(k++) = points.row(i);

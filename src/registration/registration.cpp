@@ -15,6 +15,10 @@ namespace cmhanet {
 
 namespace {
 
+// A match end this close to its frame's dominant plane lies on it (the plane
+// is found with 2 cm; depth noise at a few metres is about as much again).
+constexpr double kOnPlaneDistance = 0.03;
+
 PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
   return cloud;
@@ -119,7 +123,8 @@ PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe)
   if (options_.refine_icp)
     prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
   lap("normals");
-  prepared.structure = offDominantPlane(prepared.coarse.points);
+  prepared.plane = dominantPlane(prepared.coarse.points);
+  prepared.structure = prepared.plane ? offPlane(prepared.coarse.points, *prepared.plane) : prepared.coarse.points;
   lap("planes");
   if (describe) {
     prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
@@ -195,6 +200,15 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   result.correspondences = matches(source, target);
   result.timings.push_back({"match", secondsSince(start)});
 
+  if (source.plane && target.plane) {
+    // A match of the one frame's dominant plane to the other's supports any pose
+    // that lays the planes on each other (a floor turned about its normal); the
+    // estimator may count it for less (LgrOptions::plane_vote).
+    const auto on = [](const Plane& plane, const Eigen::Vector3f& p) {
+      return std::abs(plane.normal.dot(p.cast<double>() - plane.centroid)) < kOnPlaneDistance;
+    };
+    for (auto& c : result.correspondences) c.on_planes = on(*source.plane, c.source) && on(*target.plane, c.target);
+  }
   start = Clock::now();
   const EstimateResult estimate = this->estimate(result.correspondences);
   result.timings.push_back({toString(options_.estimator), secondsSince(start)});

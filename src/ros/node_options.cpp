@@ -80,6 +80,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("max_rmse", r.max_rmse, r.max_rmse);
   pnh.param("max_free_space", r.max_free_space, r.max_free_space);
   pnh.param("min_structure_overlap", r.min_structure_overlap, r.min_structure_overlap);
+  pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 
   auto& t = o.odometry;

@@ -22,6 +22,8 @@ std::string registrationUsage() {
       << "  --model FILE      CMHANet TorchScript model (default: the shipped models/cmhanet.pt)\n"
       << "  --device D        cpu (default) or cuda, for the model\n"
       << "  --estimator E     ransac (classical default), lgr (cmhanet default), svd\n"
+      << "  --plane-vote W    lgr: what a match of dominant plane to dominant plane counts for (default "
+      << d.lgr.plane_vote << ")\n"
       << "  --voxel V         feature voxel in metres (default " << d.voxel << ")\n"
       << "  --icp-voxel V     ICP voxel in metres (default " << d.icp_voxel << ")\n"
       << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
@@ -42,7 +44,8 @@ const std::set<std::string> kRegistrationOptions{
     "method",      "estimator",   "voxel",          "icp-voxel",
     "depth-min",   "depth-max",   "threads",        "model",
     "device",      "min-inliers", "min-overlap",    "min-inlier-ratio",
-    "min-fitness", "max-rmse",    "max-free-space", "min-structure-overlap"};
+    "min-fitness", "max-rmse",    "max-free-space", "min-structure-overlap",
+    "plane-vote"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
@@ -153,6 +156,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.max_rmse = args.number("max-rmse", o.max_rmse, 0.0, 1.0);
   o.max_free_space = args.number("max-free-space", o.max_free_space, 0.0, 1.0);
   o.min_structure_overlap = args.number("min-structure-overlap", o.min_structure_overlap, 0.0, 1.0);
+  o.lgr.plane_vote = args.number("plane-vote", o.lgr.plane_vote, 0.0, 1.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

@@ -121,3 +121,34 @@ TEST(LocalToGlobal, PicksTheConsistentGroup) {
   EXPECT_EQ(r.iterations, 14);  // one candidate per group of >= 3
   EXPECT_GE(r.inliers.size(), 70u);
 }
+
+TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
+  // A floor matched to the floor fits many poses: here 120 such matches agree on
+  // a wrong pose (the right one turned 20 deg and slid 0.4 m) and 40 off the plane
+  // on the right one.
+  std::mt19937 rng(6);
+  const Points source = test::shippedPoints(160, 0.05f);
+  const Eigen::Matrix4d wrong = kTruth * test::makeTransform(20.0, {0.0, 1.0, 0.0}, {0.4, 0.0, 0.0});
+  Correspondences c;
+  for (int g = 1; g <= 8; ++g) {
+    const bool on_planes = g > 2;
+    for (int k = 0; k < 20; ++k) {
+      const int i = (k * 8 + g - 1) % static_cast<int>(source.rows());  // each group spread over the frame
+      Correspondence m = exactMatches(source.middleRows(i, 1), on_planes ? wrong : kTruth, 0.005f, rng)[0];
+      m.group = g;
+      m.on_planes = on_planes;
+      c.push_back(m);
+    }
+  }
+  LgrOptions as_any_other;
+  as_any_other.plane_vote = 1.0;
+  const EstimateResult outvoted = localToGlobal(c, as_any_other);
+  ASSERT_TRUE(outvoted.valid);
+  EXPECT_LT(rotationErrorDeg(outvoted.T_target_source, wrong), 1.0);
+
+  const EstimateResult r = localToGlobal(c, LgrOptions{});
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_EQ(r.inliers.size(), 40u);  // the refinement keeps to the structure's pose
+}
