@@ -74,7 +74,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--precision", type=float, default=1.0)
-    parser.add_argument("--current", default="5,0.125,0.05,0.02,0.0085,0.03,0.05",
+    parser.add_argument("--current", default="5,0.125,0.05,0.02,0.0085,0.02,0.05",
                         help="the test in use, in the order of the grid")
     args = parser.parse_args()
     runs = {}
