@@ -27,6 +27,7 @@ method: auto               # auto: cmhanet when `model` is set, else classical (
 model: ""                  # CMHANet TorchScript file (the launch files pass the shipped one); "" or none = classical; one that cannot be loaded falls back to classical with an error
 device: cpu                # cpu | cuda for the model (cuda without CUDA is refused, then classical)
 estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac for classical) | ransac | lgr | svd
+plane_vote: 0.01           # lgr: what a match of dominant plane to dominant plane counts for in a pose's support (1: as any other)
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
