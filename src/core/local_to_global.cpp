@@ -15,7 +15,7 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     for (int k : inliers) sum += correspondences[k].on_planes ? options.plane_vote : 1.0;
     return sum;
   };
-  double best_count = 0.0;
+  double best_support = 0.0;
   for (const auto& [group, members] : groups) {
     if (static_cast<int>(members.size()) < options.min_group_size) continue;
     const auto T = weightedSvd(correspondences, members);
@@ -23,8 +23,8 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     ++result.iterations;
     auto inliers = inlierIndices(correspondences, *T, options.acceptance_radius);
     const double votes = support(inliers);
-    if (votes > best_count) {
-      best_count = votes;
+    if (votes > best_support) {
+      best_support = votes;
       result.T_target_source = *T;
       result.inliers = std::move(inliers);
     }
