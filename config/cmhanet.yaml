@@ -31,6 +31,7 @@ plane_vote: 0.01           # lgr: what a match of dominant plane to dominant pla
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
+icp_anchor_weight: 0.0     # cmhanet: the network's matches pull ICP too, at this share against the geometry (0: point-to-plane alone)
 depth_min: 0.1             # m, nearer depth is invalid
 depth_max: 4.0             # m, farther depth is invalid
 threads: 1                 # threads of the global front end (libtorch, OpenMP); the frame-rate tracker has a core of its own

@@ -42,6 +42,12 @@ struct LgrOptions {
   double acceptance_radius = 0.05;  ///< tau_a: inlier threshold over all correspondences
   int min_group_size = 3;           ///< groups with fewer correspondences give no candidate
   int refinement_steps = 5;
+  /// The refinement's last inlier radius: its steps shrink geometrically from
+  /// acceptance_radius to this (0: no shrinking). Not used by default: at 0.03
+  /// (network alone, CLI --lgr-refine-radius) the training scenes came out even
+  /// (train-tune 90.7 -> 89.8 %, fr1/rpy third 91.0 -> 91.0 %, low-overlap training
+  /// pairs 191 -> 191 of 223 right), so the training-scene rule does not take it.
+  double refinement_radius = 0.0;
   /// What a match with Correspondence::on_planes counts for in a candidate's
   /// support (others count 1): near 0, the structure off the planes picks the
   /// pose and plane matches only break ties, so a scene that is one textured

@@ -1,3 +1,4 @@
+#include <cmath>
 #include <map>
 
 #include "cmhanet/estimators.hpp"
@@ -32,12 +33,18 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
   if (result.inliers.size() < 3) return result;
 
   // Global refinement: weighted SVD over the inliers of the current estimate.
-  for (int step = 0; step < options.refinement_steps; ++step) {
+  const double shrink =
+      options.refinement_radius > 0.0 && options.refinement_steps > 1
+          ? std::pow(options.refinement_radius / options.acceptance_radius, 1.0 / (options.refinement_steps - 1))
+          : 1.0;
+  double radius = options.acceptance_radius;
+  for (int step = 0; step < options.refinement_steps; ++step, radius *= shrink) {
     const auto refit = weightedSvd(correspondences, result.inliers);
     if (!refit) break;
+    const auto inliers = inlierIndices(correspondences, *refit, radius);
+    if (inliers.size() < 3) break;  // keep the last estimate with enough support
     result.T_target_source = *refit;
-    result.inliers = inlierIndices(correspondences, *refit, options.acceptance_radius);
-    if (result.inliers.size() < 3) break;
+    result.inliers = inliers;
   }
   result.valid = result.inliers.size() >= 3;
   return result;

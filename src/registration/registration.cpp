@@ -78,6 +78,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
   // OpenMP takes the thread count as given: -5 asked libgomp for gigabytes.
   if (options_.threads < 1 || options_.threads > 256)
     throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
+  if (!(options_.icp_anchor_weight >= 0.0)) throw InputError("icp_anchor_weight", "needs a value >= 0");
   if (!(options_.depth.depth_min >= 0.f) || !(options_.depth.depth_max > options_.depth.depth_min))
     throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
   if (options_.method == "cmhanet") {
@@ -251,6 +252,9 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
     const auto start = Clock::now();
     IcpOptions pass = options_.icp;
     pass.threads = options_.threads;
+    pass.anchors = &result.correspondences;
+    pass.anchor_weight = model_ ? options_.icp_anchor_weight : 0.0;
+    pass.anchor_radius = options_.ransac.inlier_threshold;
     const PointKdTree target_tree(target.fine.points);  // one for every pass
     for (double distance : options_.icp_distances) {
       pass.max_correspondence_distance = distance;

@@ -24,8 +24,17 @@ std::string registrationUsage() {
       << "  --estimator E     ransac (classical default), lgr (cmhanet default), svd\n"
       << "  --plane-vote W    lgr: what a match of dominant plane to dominant plane counts for (default "
       << d.lgr.plane_vote << ")\n"
+      << "  --lgr-refine-radius R\n"
+      << "                    lgr: the refinement's inlier radius shrinks to R (default " << d.lgr.refinement_radius
+      << ": stays at the model's acceptance radius)\n"
       << "  --voxel V         feature voxel in metres (default " << d.voxel << ")\n"
       << "  --icp-voxel V     ICP voxel in metres (default " << d.icp_voxel << ")\n"
+      << "  --icp-distances D1,D2,...\n"
+      << "                    ICP passes, coarse to fine: each pass's correspondence distance in metres\n"
+      << "                    (default 2 x and 0.8 x the ICP voxel)\n"
+      << "  --icp-anchor-weight W\n"
+      << "                    cmhanet: the network's matches pull ICP too, at this share against the geometry\n"
+      << "                    (default " << d.icp_anchor_weight << "; 0: point-to-plane alone)\n"
       << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
       << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
       << "  --threads N       worker threads (default " << d.threads << ")\n"
@@ -40,12 +49,26 @@ std::string registrationUsage() {
   return out.str();
 }
 
-const std::set<std::string> kRegistrationOptions{
-    "method",      "estimator",   "voxel",          "icp-voxel",
-    "depth-min",   "depth-max",   "threads",        "model",
-    "device",      "min-inliers", "min-overlap",    "min-inlier-ratio",
-    "min-fitness", "max-rmse",    "max-free-space", "min-structure-overlap",
-    "plane-vote"};
+const std::set<std::string> kRegistrationOptions{"method",
+                                                 "estimator",
+                                                 "voxel",
+                                                 "icp-voxel",
+                                                 "depth-min",
+                                                 "depth-max",
+                                                 "threads",
+                                                 "model",
+                                                 "device",
+                                                 "min-inliers",
+                                                 "min-overlap",
+                                                 "min-inlier-ratio",
+                                                 "min-fitness",
+                                                 "max-rmse",
+                                                 "max-free-space",
+                                                 "min-structure-overlap",
+                                                 "plane-vote",
+                                                 "icp-distances",
+                                                 "lgr-refine-radius",
+                                                 "icp-anchor-weight"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
 int runGuarded(const std::function<int()>& body) {
@@ -112,15 +135,27 @@ std::string range(double min, double max) {
 }  // namespace
 
 double Arguments::number(const std::string& name, double fallback, double min, double max) const {
-  if (!has(name)) return fallback;
-  const std::string& word = values_.at(name);
+  return has(name) ? numberFrom("--" + name, values_.at(name), min, max) : fallback;
+}
+
+double Arguments::numberFrom(const std::string& what, const std::string& word, double min, double max) const {
   char* end = nullptr;
   errno = 0;
   const double value = std::strtod(word.c_str(), &end);
   if (word.empty() || end != word.c_str() + word.size() || errno == ERANGE || !std::isfinite(value))
-    fail("--" + name + " expects a number, got '" + word + "'");
-  if (value < min || value > max) fail("--" + name + " must be in " + range(min, max) + ", got " + word);
+    fail(what + " expects a number, got '" + word + "'");
+  if (value < min || value > max) fail(what + " must be in " + range(min, max) + ", got " + word);
   return value;
+}
+
+std::vector<double> Arguments::numbers(const std::string& name, const std::vector<double>& fallback, double min,
+                                       double max) const {
+  if (!has(name)) return fallback;
+  std::vector<double> values;
+  std::stringstream list(values_.at(name));
+  for (std::string word; std::getline(list, word, ',');) values.push_back(numberFrom("--" + name, word, min, max));
+  if (values.empty()) fail("--" + name + " expects a comma-separated list of numbers");
+  return values;
 }
 
 int Arguments::integerFrom(const std::string& what, const std::string& word, int min, int max) const {
@@ -157,6 +192,9 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.max_free_space = args.number("max-free-space", o.max_free_space, 0.0, 1.0);
   o.min_structure_overlap = args.number("min-structure-overlap", o.min_structure_overlap, 0.0, 1.0);
   o.lgr.plane_vote = args.number("plane-vote", o.lgr.plane_vote, 0.0, 1.0);
+  o.lgr.refinement_radius = args.number("lgr-refine-radius", o.lgr.refinement_radius, 0.0, 1.0);
+  o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);
+  o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

@@ -4,6 +4,7 @@
 #include <map>
 #include <set>
 #include <string>
+#include <vector>
 
 #include "cmhanet/registration.hpp"
 
@@ -24,8 +25,12 @@ class Arguments {
   double number(const std::string& name, double fallback, double min = -1e300, double max = 1e300) const;
   /// A whole decimal integer in [min, max], same rules.
   int integer(const std::string& name, int fallback, int min = 0, int max = 1 << 30) const;
+  /// A comma-separated list of numbers, each under number()'s rules.
+  std::vector<double> numbers(const std::string& name, const std::vector<double>& fallback, double min = -1e300,
+                              double max = 1e300) const;
   /// The same rules for a word that is not an option's value (e.g. one item of a list).
   int integerFrom(const std::string& what, const std::string& word, int min, int max) const;
+  double numberFrom(const std::string& what, const std::string& word, double min, double max) const;
 
  private:
   [[noreturn]] void fail(const std::string& message) const;

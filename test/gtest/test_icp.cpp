@@ -85,3 +85,43 @@ TEST(Icp, ConditioningSeesAPlaneSlideAndACornerHold) {
   EXPECT_GT(real.conditioning, 1e-3);
   EXPECT_LE(real.conditioning, 1.0);
 }
+
+TEST(Icp, MatchesPinWhatAPlaneLetsSlide) {
+  // On a plane, point-to-plane ICP cannot see a slide along it: started 4 cm and
+  // 3 deg off, it stays off. Right matches (with a quarter of them wrong, far off)
+  // as anchors bring the pose back; on a corner, matches 1 cm noisy do not spoil
+  // what the geometry pins.
+  const PointCloud plane = planes(false), corner = planes(true);
+  const Eigen::Matrix4d start = test::makeTransform(3.0, {0, 0, 1}, {0.04, 0.0, 0.0});
+  const auto anchorsOf = [](const PointCloud& cloud, float noise) {
+    Correspondences matches;
+    for (Eigen::Index k = 0; k < cloud.points.rows(); k += 37) {
+      Correspondence c;
+      c.source = cloud.points.row(k).transpose();
+      const bool wrong = matches.size() % 4 == 3;
+      const Eigen::Index other = (k + cloud.points.rows() / 2) % cloud.points.rows();
+      c.target = wrong ? Eigen::Vector3f(cloud.points.row(other).transpose())
+                       : Eigen::Vector3f(c.source + noise * Eigen::Vector3f::Random());
+      matches.push_back(c);
+    }
+    return matches;
+  };
+  IcpOptions plain;
+  plain.max_correspondence_distance = 0.05;
+  const IcpResult slid = pointToPlaneIcp(plane.points, plane, start, plain);
+  EXPECT_GT(translationErrorM(slid.T_target_source, Eigen::Matrix4d::Identity()), 0.03);
+
+  const Correspondences on_plane = anchorsOf(plane, 0.f);
+  IcpOptions anchored = plain;
+  anchored.anchors = &on_plane;
+  anchored.anchor_weight = 1.0;
+  const IcpResult pinned = pointToPlaneIcp(plane.points, plane, start, anchored);
+  EXPECT_LT(translationErrorM(pinned.T_target_source, Eigen::Matrix4d::Identity()), 0.003);
+  EXPECT_LT(rotationErrorDeg(pinned.T_target_source, Eigen::Matrix4d::Identity()), 0.2);
+
+  const Correspondences noisy = anchorsOf(corner, 0.01f);
+  anchored.anchors = &noisy;
+  const IcpResult held = pointToPlaneIcp(corner.points, corner, start, anchored);
+  EXPECT_LT(translationErrorM(held.T_target_source, Eigen::Matrix4d::Identity()), 0.002);
+  EXPECT_LT(rotationErrorDeg(held.T_target_source, Eigen::Matrix4d::Identity()), 0.1);
+}
