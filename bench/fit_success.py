@@ -14,8 +14,11 @@ right (RR: < 15 deg, < 0.3 m). Runs on the same pairs with the two front ends
 also give the network-with-fallback answer the registrar would return (the
 network's if claimed, else the classical one's if claimed, else the one whose
 transform explains the larger share of its own matches). Among the tests whose claims are right at least --precision of
-the time in every run, it keeps those with the highest RR with the fallback,
-summed over the scenes, then the most right claims (then the stricter test),
+the time in every run, it keeps the one with the most right claims, summed over
+the runs, then the highest RR with the fallback (then the stricter test): a test
+that claims little loses no RR with the fallback (the classical retry and the
+better-supported answer still come back), so RR first chose tests that claimed a
+quarter of the right answers (session 14),
 and prints every run's figures under it and under the test in use."""
 import argparse
 import itertools
@@ -29,7 +32,7 @@ FEATURES = ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse", "
 GRID = {
     "min_inliers": [5, 12, 20, 30, 50],
     "min_overlap": [0.05, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.4],
-    "min_fitness": [0, 0.05, 0.1, 0.2, 0.3],
+    "min_fitness": [0, 0.05, 0.1, 0.15, 0.2, 0.3],
     "min_inlier_ratio": [0, 0.02, 0.05, 0.08, 0.12],
     "max_rmse": [0.007, 0.0085, 0.01, 1.0],
     "max_free_space": [0.005, 0.01, 0.02, 0.03, 0.05, 1.0],
@@ -74,9 +77,13 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--precision", type=float, default=1.0)
-    parser.add_argument("--current", default="5,0.125,0.05,0.02,0.0085,0.02,0.05",
+    parser.add_argument("--current", default="5,0.2,0.1,0.02,0.0085,0.02,0.05",
                         help="the test in use, in the order of the grid")
+    parser.add_argument("--tighten-only", action="store_true",
+                        help="only tests at least as strict as --current in every term: new runs can add a "
+                             "constraint, never drop one that hard negatives elsewhere asked for")
     args = parser.parse_args()
+    current = tuple(float(x) for x in args.current.split(","))
     runs = {}
     for path in args.runs:
         run = json.load(open(path))
@@ -87,16 +94,19 @@ def main():
                       "front_end": pairs[0]["front_end"].split()[0],
                       "perturbed": "perturbed" in run["method"]}
     best, best_key = None, None
-    for test in itertools.product(*GRID.values()):
+    grid = {name: [v for v in values if not args.tighten_only
+                   or (v <= now if name in AT_MOST else v >= now)]
+            for (name, values), now in zip(GRID.items(), current)}
+    for test in itertools.product(*grid.values()):
         f = figures(runs, test)
         if any(c and right / c < args.precision for c, right, _, _ in f.values()):
             continue
         strictness = tuple(-v if name in AT_MOST else v for name, v in zip(GRID, test))
-        key = (round(sum(fallback_rr(runs, test)), 6), sum(right for _, right, _, _ in f.values()), strictness)
+        key = (sum(right for _, right, _, _ in f.values()), round(sum(fallback_rr(runs, test)), 6), strictness)
         if best_key is None or key > best_key:
             best, best_key = test, key
     print("test:", ", ".join(GRID))
-    for label, test in (("current", tuple(float(x) for x in args.current.split(","))), ("chosen", best)):
+    for label, test in (("current", current), ("chosen", best)):
         print(f"{label}: {test}; RR with the fallback per scene: "
               + ", ".join(f"{100 * rr:.1f} %" for rr in fallback_rr(runs, test)))
         for name, (c, right, hits, n) in figures(runs, test).items():

@@ -59,18 +59,19 @@ struct RegistrationOptions {
   /// The success test, one for every front end (the network's result and the
   /// classical fallback's are judged alike). Chosen by bench/fit_success.py
   /// (bench/fit_runs.sh) on pairs of the two training scenes (redkitchen 0-699,
-  /// TUM fr1/rpy) for both front ends, as found and with the ground truth slid
-  /// along each target's dominant plane (hard negatives): the most right answers
-  /// with the fallback while not one claim of either front end was wrong.
+  /// TUM fr1/rpy; near and far pairs) for both front ends, as found and with the
+  /// ground truth slid along each target's dominant plane (hard negatives): the
+  /// most right claims while not one claim of either front end was wrong, never
+  /// laxer than the test before in any term (--tighten-only; README).
   /// Success needs at least this many correspondences within the inlier
   /// threshold after refinement ...
   int min_inliers = 5;
   /// ... this fraction of the correspondences as inliers ...
   double min_inlier_ratio = 0.02;
   /// ... this estimated overlap ...
-  double min_overlap = 0.125;
+  double min_overlap = 0.2;
   /// ... this ICP fitness (last pass) ...
-  double min_fitness = 0.05;
+  double min_fitness = 0.1;
   /// ... at most this point-to-plane residual (RMS, metres) in the last ICP pass ...
   double max_rmse = 0.0085;
   /// ... at most this share of either frame's points in the space the other
