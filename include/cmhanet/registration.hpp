@@ -49,8 +49,8 @@ struct RegistrationOptions {
   std::vector<double> icp_distances{0.05, 0.02};
   /// The network's matches pull ICP too, at this share (IcpOptions::anchor_weight;
   /// 0: point-to-plane alone), within 1.5 x voxel (the inlier threshold). Off by
-  /// default: on the training scenes (network alone, 0 / 0.1 / 0.5 / 1 / 2) 1 held
-  /// train-tune and fr1/rpy and got one more low-overlap training pair right, but on
+  /// default: on the training scenes (network alone, weights 0 / 0.1 / 0.5 / 1 / 2)
+  /// weight 1 held train-tune and fr1/rpy and got one more far training pair right, but on
   /// the cabinet it locked in LGR's wrong poses (65.3 -> 61.2 %, claim precision
   /// 84.6 -> 79.4 %): the matches within reach of a wrong pose are the ones that
   /// agree with it. The network's front end only: FPFH's matches (inlier ratio
