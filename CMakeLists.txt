@@ -49,6 +49,7 @@ add_library(cmhanet_core
   src/core/icp.cpp
   src/core/metrics.cpp
   src/core/visibility.cpp
+  src/core/colour_agreement.cpp
   src/core/planes.cpp
   src/core/point_to_plane.cpp
   src/core/dense_tracker.cpp

@@ -8,8 +8,8 @@ count in the precision constraint and the right claims, not in the RR with the f
 
     bench/fit_success.py RUN.json [RUN.json ...]
 
-For every candidate test (minimum inliers, overlap, ICP fitness, inlier ratio and
-structure overlap, maximum ICP residual and free-space violation) it counts, per run, the claims and how many of them are
+For every candidate test (minimum inliers, overlap, ICP fitness, inlier ratio,
+structure overlap and colour agreement, maximum ICP residual and free-space violation) it counts, per run, the claims and how many of them are
 right (RR: < 15 deg, < 0.3 m). Runs on the same pairs with the two front ends
 also give the network-with-fallback answer the registrar would return (the
 network's if claimed, else the classical one's if claimed, else the one whose
@@ -26,7 +26,8 @@ import json
 
 import numpy as np
 
-FEATURES = ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "rmse", "free_space", "structure_overlap")
+FEATURES = ("inliers", "estimated_overlap", "fitness", "inlier_ratio", "structure_overlap", "colour_agreement", "rmse",
+            "free_space")
 # Each threshold's candidates; a test is one value of each (the cross product).
 # "at least" thresholds first, then "at most" ones.
 GRID = {
@@ -34,9 +35,10 @@ GRID = {
     "min_overlap": [0.05, 0.1, 0.125, 0.15, 0.2, 0.25, 0.3, 0.4],
     "min_fitness": [0, 0.05, 0.1, 0.15, 0.2, 0.3],
     "min_inlier_ratio": [0, 0.02, 0.05, 0.08, 0.12],
+    "min_structure_overlap": [0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5],
+    "min_colour_agreement": [-1, 0.3, 0.35, 0.4, 0.45, 0.5, 0.55, 0.6],  # -1: off
     "max_rmse": [0.007, 0.0085, 0.01, 1.0],
     "max_free_space": [0.005, 0.01, 0.02, 0.03, 0.05, 1.0],
-    "min_structure_overlap": [0, 0.05, 0.1, 0.15, 0.2, 0.25, 0.3, 0.35, 0.4, 0.5],
 }
 AT_MOST = ("max_rmse", "max_free_space")  # GRID's thresholds are on FEATURES, in the same order
 
@@ -73,12 +75,31 @@ def fallback_rr(runs, test):
     return out
 
 
+def with_colour_margin(runs, test, budget):
+    """The test with the highest min_colour_agreement of the grid that keeps at
+    least (1 - budget) of its right claims, summed over the runs."""
+    at = list(GRID).index("min_colour_agreement")
+    right = lambda t: sum(r for _, r, _, _ in figures(runs, t).values())
+    floor = (1.0 - budget) * right(test)
+    out = test
+    for value in GRID["min_colour_agreement"]:
+        candidate = test[:at] + (value,) + test[at + 1:]
+        if value >= test[at] and right(candidate) >= floor:
+            out = candidate
+    return out
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("runs", nargs="+")
     parser.add_argument("--precision", type=float, default=1.0)
-    parser.add_argument("--current", default="5,0.2,0.1,0.02,0.0085,0.02,0.05",
+    parser.add_argument("--current", default="5,0.2,0.1,0.02,0.05,0.45,0.0085,0.02",
                         help="the test in use, in the order of the grid")
+    parser.add_argument("--colour-budget", type=float, default=0.005,
+                        help="then raise min_colour_agreement as far as this share of the chosen test's right "
+                             "claims allows: the training scenes have no wrong claim it would have to remove, and "
+                             "other rooms' near misses (a scene slid along its planes) fit the geometry as well "
+                             "as the truth does but not the colours")
     parser.add_argument("--tighten-only", action="store_true",
                         help="only tests at least as strict as --current in every term: new runs can add a "
                              "constraint, never drop one that hard negatives elsewhere asked for")
@@ -88,7 +109,9 @@ def main():
     for path in args.runs:
         run = json.load(open(path))
         pairs = run["pairs"]
-        runs[path] = {"x": [np.array([p[f] for p in pairs], float) for f in FEATURES],
+        # A colour agreement that could not be judged (null, or a run made before
+        # the feature) passes, as it does in the registrar.
+        runs[path] = {"x": [np.nan_to_num(np.array([p.get(f) for p in pairs], float), nan=np.inf) for f in FEATURES],
                       "right": np.array([p["success"] for p in pairs], bool),
                       "pairs": tuple((p["i"], p["j"]) for p in pairs),
                       "front_end": pairs[0]["front_end"].split()[0],
@@ -105,6 +128,7 @@ def main():
         key = (sum(right for _, right, _, _ in f.values()), round(sum(fallback_rr(runs, test)), 6), strictness)
         if best_key is None or key > best_key:
             best, best_key = test, key
+    best = with_colour_margin(runs, best, args.colour_budget)
     print("test:", ", ".join(GRID))
     for label, test in (("current", current), ("chosen", best)):
         print(f"{label}: {test}; RR with the fallback per scene: "

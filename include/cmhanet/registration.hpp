@@ -3,6 +3,7 @@
 // front end (CMHANet when a model is loaded, else classical FPFH), estimator
 // and refinement, and reports honestly whether it succeeded.
 #include <Eigen/Core>
+#include <limits>
 #include <memory>
 #include <mutex>
 #include <string>
@@ -79,8 +80,15 @@ struct RegistrationOptions {
   /// plane-rich scenes can fit its ICP residual and still put a wall in front of
   /// what the other camera saw. Physics, not appearance: the same for every sensor ...
   double max_free_space = 0.02;
-  /// ... and at least this structure overlap (RegistrationResult::structure_overlap).
+  /// ... at least this structure overlap (RegistrationResult::structure_overlap) ...
   double min_structure_overlap = 0.05;
+  /// ... and at least this grey-level correlation of the points ICP paired
+  /// (RegistrationResult::colour_agreement; a pair that cannot be judged, e.g. a
+  /// depth-only camera or a uniform wall, passes; -1 turns the term off). The
+  /// training scenes have no wrong claim it must remove, so fit_success.py raises
+  /// it as far as 0.5 % of the right claims there allows (--colour-budget): 0.45
+  /// cost 6 of 1244. Wrong answers there are mostly below 0.5 (right ones: 1 %).
+  double min_colour_agreement = 0.45;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -140,6 +148,10 @@ struct RegistrationResult {
   /// The overlap of what lies off each frame's dominant plane (5 cm, feature grid),
   /// the smaller of the two directions: low when only a shared floor or wall fits.
   double structure_overlap = 0.0;
+  /// Grey-level correlation of the ICP clouds' points paired within the last ICP
+  /// distance (colourAgreement); NaN when it cannot be judged (no colours, no
+  /// contrast, too few pairs, or no ICP).
+  double colour_agreement = std::numeric_limits<double>::quiet_NaN();
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();

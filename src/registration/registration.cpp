@@ -1,7 +1,9 @@
 #include "cmhanet/registration.hpp"
 
 #include <algorithm>
+#include <cmath>
 
+#include "cmhanet/colour_agreement.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
@@ -266,6 +268,10 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
       result.conditioning = icp.conditioning;
     }
     result.timings.push_back({"icp", secondsSince(start)});
+    const ColourAgreement colour =
+        colourAgreement(source.fine, target.fine, target_tree, result.T_target_source,
+                        options_.icp_distances.empty() ? 0.02 : options_.icp_distances.back());
+    if (colour.judged) result.colour_agreement = colour.correlation;
     result.inlier_indices =
         inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
   }
@@ -292,7 +298,9 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
       !options_.refine_icp || (result.rmse <= options_.max_rmse && result.fitness >= options_.min_fitness);
   const bool consistent =
       result.free_space <= options_.max_free_space && result.structure_overlap >= options_.min_structure_overlap;
-  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough && consistent;
+  const bool colours_agree =
+      std::isnan(result.colour_agreement) || result.colour_agreement >= options_.min_colour_agreement;
+  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough && consistent && colours_agree;
   if (result.success) {
     result.message = accepted;
   } else {
@@ -304,7 +312,10 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
         std::to_string(options_.min_fitness) + "), ICP residual " + std::to_string(result.rmse) + " m (at most " +
         std::to_string(options_.max_rmse) + "), free-space violation " + std::to_string(result.free_space) +
         " (at most " + std::to_string(options_.max_free_space) + "), structure overlap " +
-        std::to_string(result.structure_overlap) + " (need " + std::to_string(options_.min_structure_overlap) + ")";
+        std::to_string(result.structure_overlap) + " (need " + std::to_string(options_.min_structure_overlap) +
+        "), colour agreement " +
+        (std::isnan(result.colour_agreement) ? std::string("not judged") : std::to_string(result.colour_agreement)) +
+        " (need " + std::to_string(options_.min_colour_agreement) + ")";
   }
 }
 

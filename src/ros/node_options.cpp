@@ -81,6 +81,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("max_rmse", r.max_rmse, r.max_rmse);
   pnh.param("max_free_space", r.max_free_space, r.max_free_space);
   pnh.param("min_structure_overlap", r.min_structure_overlap, r.min_structure_overlap);
+  pnh.param("min_colour_agreement", r.min_colour_agreement, r.min_colour_agreement);
   pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 

@@ -39,10 +39,10 @@ std::string registrationUsage() {
       << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
       << "  --threads N       worker threads (default " << d.threads << ")\n"
       << "  --min-inliers N, --min-inlier-ratio R, --min-overlap O, --min-fitness F, --max-rmse M,\n"
-      << "  --max-free-space S, --min-structure-overlap O\n"
+      << "  --max-free-space S, --min-structure-overlap O, --min-colour-agreement C\n"
       << "                    the success test, the same for both front ends (default " << d.min_inliers << ", "
       << d.min_inlier_ratio << ", " << d.min_overlap << ", " << d.min_fitness << ", " << d.max_rmse << ", "
-      << d.max_free_space << ", " << d.min_structure_overlap << ")\n"
+      << d.max_free_space << ", " << d.min_structure_overlap << ", " << d.min_colour_agreement << ")\n"
       << "  --no-icp          skip point-to-plane ICP refinement\n"
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
       << "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
@@ -191,6 +191,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.max_rmse = args.number("max-rmse", o.max_rmse, 0.0, 1.0);
   o.max_free_space = args.number("max-free-space", o.max_free_space, 0.0, 1.0);
   o.min_structure_overlap = args.number("min-structure-overlap", o.min_structure_overlap, 0.0, 1.0);
+  o.min_colour_agreement = args.number("min-colour-agreement", o.min_colour_agreement, -1.0, 1.0);
   o.lgr.plane_vote = args.number("plane-vote", o.lgr.plane_vote, 0.0, 1.0);
   o.lgr.refinement_radius = args.number("lgr-refine-radius", o.lgr.refinement_radius, 0.0, 1.0);
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);

@@ -107,6 +107,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"conditioning", r.conditioning},
                           {"free_space", r.free_space},
                           {"structure_overlap", r.structure_overlap},
+                          {"colour_agreement", r.colour_agreement},
                           {"front_end", r.front_end},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences},

@@ -179,6 +179,7 @@ int main(int argc, char** argv) {
       record.conditioning = result.conditioning;
       record.free_space = result.free_space;
       record.structure_overlap = result.structure_overlap;
+      record.colour_agreement = result.colour_agreement;
       record.T_target_source = result.T_target_source;
       record.front_end = result.front_end;
       record.correspondences = static_cast<int>(result.correspondences.size());

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include "cmhanet/colour_agreement.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/planes.hpp"
 #include "cmhanet/visibility.hpp"
@@ -69,6 +70,33 @@ TEST(FreeSpace, RightTransformSitsOnTheSurfaceAndAShiftedOneInFrontOfIt) {
   nearer(2, 3) -= 0.4;
   EXPECT_GT(freeSpaceViolation(source, target, nearer), 0.3);
   EXPECT_EQ(freeSpaceViolation(Points(0, 3), target, truth), 0.0);  // nothing to judge
+}
+
+TEST(ColourAgreement, TheTruthLaysColoursOnTheirOwnAndASlideDoesNot) {
+  // Real frames 100 -> 110 (2.5 cm grid, colours averaged per voxel): under the
+  // ground truth the paired points' grey levels agree; slid 8 cm sideways, as a
+  // plane-rich scene lets ICP do, the geometry still pairs most points, but the
+  // colours they meet are another surface's.
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(110);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const PointCloud source = voxelDownsample(depthToPoints(a), 0.025f);
+  const PointCloud target = voxelDownsample(depthToPoints(b), 0.025f);
+  ASSERT_TRUE(source.hasColors() && target.hasColors());
+  const PointKdTree tree(target.points);
+  const ColourAgreement right = colourAgreement(source, target, tree, truth, 0.02);
+  const ColourAgreement slid =
+      colourAgreement(source, target, tree, test::makeTransform(0, {0, 0, 1}, {0.08, 0, 0}) * truth, 0.02);
+  ASSERT_TRUE(right.judged && slid.judged);
+  EXPECT_GT(right.correlation, 0.8);
+  EXPECT_LT(slid.correlation, right.correlation - 0.2);
+  EXPECT_GT(slid.pairs, right.pairs / 5);  // still paired: the slide shows in the colours
+  // Nothing to judge without colours (a depth-only camera) or without contrast.
+  PointCloud grey_source = source;
+  grey_source.colors.setConstant(0.5f);
+  EXPECT_FALSE(colourAgreement(grey_source, target, tree, truth, 0.02).judged);
+  PointCloud no_colours = source;
+  no_colours.colors.resize(0, 3);
+  EXPECT_FALSE(colourAgreement(no_colours, target, tree, truth, 0.02).judged);
 }
 
 TEST(Planes, DominantPlaneOfAFloorWithABoxOnIt) {

@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include <algorithm>
+#include <cmath>
 #include <random>
 
 #include "cmhanet/errors.hpp"
@@ -66,6 +67,31 @@ TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
   EXPECT_FALSE(far.success);
   EXPECT_NE(far.message.find("structure overlap"), std::string::npos) << far.message;
   EXPECT_NE(far.message.find("free-space violation"), std::string::npos) << far.message;
+}
+
+TEST(Registrar, ColoursThatDisagreeRejectAFitThatGeometryAccepts) {
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  RegistrationOptions options;
+  const Registrar registrar(options);
+  const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
+  const RegistrationResult right = registrar.refine(s, t, truth);
+  ASSERT_TRUE(right.success) << right.message;
+  ASSERT_FALSE(std::isnan(right.colour_agreement));
+  EXPECT_GT(right.colour_agreement, options.min_colour_agreement);
+  // The same evidence judged by a test that asks the colours for more than they give.
+  options.min_colour_agreement = std::min(1.0, right.colour_agreement + 0.01);
+  const RegistrationResult strict = Registrar(options).refine(s, t, truth);
+  EXPECT_FALSE(strict.success);
+  EXPECT_NE(strict.message.find("colour agreement"), std::string::npos) << strict.message;
+  // A frame without colours cannot be judged on them: the term lets it pass.
+  RgbdFrame grey_a = a, grey_b = b;
+  grey_a.color = cv::Mat();
+  grey_b.color = cv::Mat();
+  const RegistrationResult colourless =
+      Registrar(options).refine(registrar.prepare(grey_a), registrar.prepare(grey_b), truth);
+  EXPECT_TRUE(colourless.success) << colourless.message;
+  EXPECT_TRUE(std::isnan(colourless.colour_agreement));
 }
 
 TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
