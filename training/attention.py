@@ -137,27 +137,35 @@ class AttentionLayer(nn.Module):
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
 
-    def image_memory(self, positions: torch.Tensor, tokens: torch.Tensor,
-                     token_pos: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor, torch.Tensor]:
-        """What aggregation_attention needs of one frame alone: the superpoints' 3-D
-        query offsets (M, D) from their embeddings positions (M, D), and the keys and
-        values (M, T, D) of their image tokens (M, T, D) with 2-D embeddings token_pos."""
-        return self.g(positions), self.k(tokens) + self.f(token_pos), self.v(tokens)
+    def aggregation_attention(self, x: torch.Tensor, query_offset: torch.Tensor, samples: torch.Tensor,
+                              token_features: torch.Tensor, mask: torch.Tensor, token_weight: torch.Tensor,
+                              token_bias: torch.Tensor) -> torch.Tensor:
+        """Each superpoint (x (M, D)) attends to its own image tokens, with 3-D query
+        offsets query_offset (M, D); mask (M, T) marks valid pixels. A superpoint
+        without a valid pixel keeps its features (no fill value).
 
-    def aggregation_attention(self, x: torch.Tensor, query_offset: torch.Tensor, keys: torch.Tensor,
-                              values: torch.Tensor, mask: torch.Tensor) -> torch.Tensor:
-        """Each superpoint (x (M, D)) attends to its own image tokens (image_memory);
-        mask (M, T) marks valid pixels. A superpoint without a valid pixel keeps its
-        features (no fill value)."""
-        m, t = keys.shape[0], keys.shape[1]
+        The tokens are token_proj(samples) = samples token_weight^T + token_bias
+        (samples (M, T, C)), keyed k(tokens) + f(token_pos) and valued v(tokens);
+        token_features (M, T, C + D) is [samples, token_pos] (HybridAttention.image_memory).
+        Those keys and values (M, T, D) are never built: the query is carried into the
+        samples' and positions' own spaces instead (q . W x = (W^T q) . x), the key
+        biases dropped (constant over a softmax row) and the value projection applied
+        after the weighted sum. The same attention as the (M, T, D) form (to 1e-6) with
+        a tenth of the products: building keys and values per frame was 1/6 of a match."""
+        m = samples.shape[0]
         h, d = self.heads, self.dim // self.heads
         q = (self.q(x) + query_offset).reshape(m, h, d)
-        k = keys.reshape(m, t, h, d)
-        v = values.reshape(m, t, h, d)
-        scores = torch.einsum("mhd,mthd->mht", q, k) / math.sqrt(d)
+        # (H, d, C + D): the key projection of the samples (k after token_proj) beside f's.
+        w_key = torch.cat([torch.matmul(self.k.weight, token_weight), self.f.weight], dim=1).reshape(h, d, -1)
+        query = torch.bmm(q.transpose(0, 1), w_key).transpose(0, 1)  # (M, H, C + D)
+        scores = torch.bmm(query, token_features.transpose(1, 2)) / math.sqrt(d)  # (M, H, T)
         scores = scores.masked_fill(~mask.unsqueeze(1), -1e9)
         attn = torch.softmax(scores, dim=-1) * mask.unsqueeze(1).float()
-        context = torch.einsum("mht,mthd->mhd", attn, v).reshape(m, self.dim)
+        pooled = torch.bmm(attn, samples)  # (M, H, C)
+        w_v = torch.matmul(self.v.weight, token_weight).reshape(h, d, -1)  # (H, d, C)
+        b_v = (torch.matmul(self.v.weight, token_bias) + self.v.bias).reshape(h, d)
+        values = torch.bmm(pooled.transpose(0, 1), w_v.transpose(1, 2)).transpose(0, 1)  # (M, H, d)
+        context = (values + attn.sum(-1, keepdim=True) * b_v).reshape(m, self.dim)
         has_pixels = mask.any(dim=1, keepdim=True).float()
         updated = self.finish(x, context)
         return has_pixels * updated + (1.0 - has_pixels) * x
@@ -176,25 +184,22 @@ class HybridAttention(nn.Module):
         self.image_branch = image_branch and aggregation
         self.dim = dim
 
-    def image_memory(self, points: torch.Tensor, tokens: torch.Tensor,
-                     token_pos: torch.Tensor) -> Dict[str, torch.Tensor]:
-        """The aggregation layers' per-frame inputs, stacked over rounds: computed once
-        per frame by encode and cached with it (about 1/6 of a match's time when it was
-        redone for every pair). points: superpoints in camera-frame coordinates."""
+    def image_memory(self, points: torch.Tensor, pixels: torch.Tensor, samples: torch.Tensor) -> Dict[str, torch.Tensor]:
+        """The aggregation layers' per-frame inputs: the superpoints' 3-D query offsets,
+        stacked over rounds (points: superpoints in camera-frame coordinates), and
+        their tokens' features: the image samples (M, T, C) beside the 2-D embeddings
+        of their pixels (M, T, 2, normalised)."""
         positions = position_embedding(points, self.dim, 100.0)  # cm scale
-        offsets, keys, values = [], [], []
-        for layer in self.aggregation_layers:
-            offset, key, value = layer.image_memory(positions, tokens, token_pos)
-            offsets.append(offset)
-            keys.append(key)
-            values.append(value)
-        return {"image_query_offsets": torch.stack(offsets), "image_keys": torch.stack(keys),
-                "image_values": torch.stack(values)}
+        offsets = [layer.g(positions) for layer in self.aggregation_layers]
+        token_pos = position_embedding(pixels, self.dim, 100.0)
+        return {"image_query_offsets": torch.stack(offsets), "token_features": torch.cat([samples, token_pos], dim=2)}
 
     def forward(self, a: torch.Tensor, a_frame: Dict[str, torch.Tensor], b: torch.Tensor,
-                b_frame: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
+                b_frame: Dict[str, torch.Tensor], token_weight: torch.Tensor,
+                token_bias: torch.Tensor) -> Tuple[torch.Tensor, torch.Tensor]:
         """a, b: superpoint features; a_frame, b_frame: the frames' encodings (the
-        geometric embedding and, with the image branch, image_memory)."""
+        geometric embedding and, with the image branch, image_memory and the image
+        samples); token_weight, token_bias: the image samples' projection to tokens."""
         ea, eb = a_frame["geometry"], b_frame["geometry"]
         geometry_weight, geometry_bias = self.embedding.key_projection()
         for r, (self_layer, aggregation_layer, cross_layer) in enumerate(
@@ -203,10 +208,10 @@ class HybridAttention(nn.Module):
             b = self_layer.self_attention(b, eb, geometry_weight, geometry_bias)
             if self.image_branch:
                 a = aggregation_layer.aggregation_attention(a, a_frame["image_query_offsets"][r],
-                                                            a_frame["image_keys"][r], a_frame["image_values"][r],
-                                                            a_frame["token_mask"])
+                                                            a_frame["image_samples"], a_frame["token_features"],
+                                                            a_frame["token_mask"], token_weight, token_bias)
                 b = aggregation_layer.aggregation_attention(b, b_frame["image_query_offsets"][r],
-                                                            b_frame["image_keys"][r], b_frame["image_values"][r],
-                                                            b_frame["token_mask"])
+                                                            b_frame["image_samples"], b_frame["token_features"],
+                                                            b_frame["token_mask"], token_weight, token_bias)
             a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
         return a, b

@@ -7,7 +7,7 @@ from typing import Dict, List, Tuple
 import torch
 from torch import nn
 
-from .attention import HybridAttention, position_embedding
+from .attention import HybridAttention
 from .image_encoder import ResUNet
 from .kpconv import KPConvFPN, gather
 from .matching import DenseMatching, SuperpointMatching
@@ -95,8 +95,9 @@ class CMHANet(nn.Module):
                "patch_mask": patch_mask}
         # A keyframe's cached encoding keeps no tensor that match can derive: with the
         # (M, M, 32) geometric embedding and the per-round image keys and values it
-        # was 12.7 MB; frame_memory() rebuilds those in match, by the same operations
-        # on the same inputs, from the superpoints and the image samples (~1 MB kept).
+        # was 12.7 MB; frame_memory() rebuilds what the attention reads in match, by the
+        # same operations on the same inputs, from the superpoints, the image samples and
+        # their pixels (~1 MB kept; the keys and values themselves are no longer built).
         if self.image_branch:
             samples, pixels, token_mask = self.image_samples(image, K, T_cam_points, gather(dense_points, patch_idx),
                                                              patch_mask)
@@ -105,22 +106,23 @@ class CMHANet(nn.Module):
 
     def frame_memory(self, enc: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
         """The attention's per-frame inputs that encode does not keep: the geometric
-        embedding and, with the image branch, the aggregation layers' keys and values.
+        embedding and, with the image branch, the aggregation layers' query offsets and
+        the token features (HybridAttention.image_memory).
         What the encoding already holds is used as it is (a test swaps one in)."""
         if not self.hybrid_attention:
             return enc
         memory = enc.copy()
         if "geometry" not in enc:
             memory["geometry"] = self.attention.embedding(enc["superpoints"])
-        if self.attention.image_branch and "image_keys" not in enc:
-            token_pos = position_embedding(enc["image_pixels"], self.hidden, 100.0)
-            memory.update(self.attention.image_memory(enc["superpoints"], self.tokens(enc), token_pos))
+        if self.attention.image_branch and "token_features" not in enc:
+            memory.update(self.attention.image_memory(enc["superpoints"], enc["image_pixels"], enc["image_samples"]))
         return memory
 
     def attend(self, a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
         fa, fb = a["superpoint_feats"], b["superpoint_feats"]
         if self.hybrid_attention:
-            fa, fb = self.attention(fa, self.frame_memory(a), fb, self.frame_memory(b))
+            fa, fb = self.attention(fa, self.frame_memory(a), fb, self.frame_memory(b), self.token_proj.weight,
+                                    self.token_proj.bias)
         return nn.functional.normalize(fa, dim=1), nn.functional.normalize(fb, dim=1)
 
     def patch_features(self, enc: Dict[str, torch.Tensor],

@@ -68,7 +68,7 @@ def test_probe_turns_the_source_by_exactly_its_angle(cfg, data):
 
 
 def test_probe_moves_only_the_absolute_positions_of_the_aggregation_attention(cfg, data):
-    """training/probe.py --shift-pixels / --shift-positions: the image keys (pixels) or
+    """training/probe.py --shift-pixels / --shift-positions: the pixel embeddings (pixels) or
     query offsets (3-D positions) change, the geometric embedding and the superpoints
     (registration) do not."""
     from training.probe import with_moved_positions
@@ -79,12 +79,12 @@ def test_probe_moves_only_the_absolute_positions_of_the_aggregation_attention(cf
         enc = encode(model, sample["target"])
         plain = model.frame_memory(enc)
         same = with_moved_positions(model, enc, 0.0, 0.0)
-        for pixels, positions, changed in ((0.25, 0.0, "image_keys"), (0.0, 0.5, "image_query_offsets")):
+        for pixels, positions, changed in ((0.25, 0.0, "token_features"), (0.0, 0.5, "image_query_offsets")):
             moved = with_moved_positions(model, enc, pixels, positions)
             assert not torch.allclose(moved[changed], plain[changed], atol=1e-4)
             torch.testing.assert_close(moved["geometry"], plain["geometry"])
             torch.testing.assert_close(moved["superpoints"], enc["superpoints"])
-    torch.testing.assert_close(same["image_keys"], plain["image_keys"])
+    torch.testing.assert_close(same["token_features"], plain["token_features"])
 
 
 def test_ablation_switches_change_the_model(cfg, data):
