@@ -351,3 +351,60 @@ def test_runtime_refuses_a_model_whose_outputs_have_the_wrong_shape(cfg, exporte
                            "--method", "cmhanet", "--model", str(bad)], capture_output=True, text=True, timeout=300)
     assert proc.returncode == 2, proc.stderr
     assert str(bad) in proc.stderr and "match output 'source'" in proc.stderr and "expected (N, 3)" in proc.stderr
+
+
+def test_aggregation_without_keys_and_values_is_the_attention_with_them(cfg, data):
+    """AttentionLayer.aggregation_attention never builds the (M, T, D) keys and values
+    of the image tokens: the same output as building them from the tokens, their pixel
+    embeddings and the layer's projections as written (a random, untrained model, whose
+    biases are not zero: the dropped key biases must cancel in the softmax)."""
+    import math
+    from training.attention import position_embedding
+    torch.manual_seed(5)
+    model = CMHANet(cfg).eval()
+    frame = frame_inputs(*FrameLoader(str(data)).load(100), FrameLoader(str(data)).K, np.eye(4), cfg)
+    with torch.no_grad():
+        enc = encode(model, frame)
+        memory = model.frame_memory(enc)
+        layer = model.attention.aggregation_layers[0]
+        x, mask = enc["superpoint_feats"], enc["token_mask"]
+        mask[:3] = False  # superpoints without a pixel keep their features
+        fast = layer.aggregation_attention(x, memory["image_query_offsets"][0], enc["image_samples"],
+                                           memory["token_features"], mask, model.token_proj.weight,
+                                           model.token_proj.bias)
+        tokens = model.tokens(enc)
+        keys = layer.k(tokens) + layer.f(position_embedding(enc["image_pixels"], model.hidden, 100.0))
+        values = layer.v(tokens)
+        m, t, h = keys.shape[0], keys.shape[1], layer.heads
+        d = layer.dim // h
+        q = (layer.q(x) + memory["image_query_offsets"][0]).reshape(m, h, d)
+        scores = torch.einsum("mhd,mthd->mht", q, keys.reshape(m, t, h, d)) / math.sqrt(d)
+        attn = torch.softmax(scores.masked_fill(~mask.unsqueeze(1), -1e9), dim=-1) * mask.unsqueeze(1).float()
+        context = torch.einsum("mht,mthd->mhd", attn, values.reshape(m, t, h, d)).reshape(m, layer.dim)
+        has = mask.any(dim=1, keepdim=True).float()
+        slow = has * layer.finish(x, context) + (1.0 - has) * x
+    torch.testing.assert_close(fast, slow, atol=1e-5, rtol=1e-5)
+    torch.testing.assert_close(fast[:3], x[:3])
+    assert (fast[3:] - x[3:]).abs().max() > 1e-2  # the attention did something
+
+
+def test_sinkhorn_in_the_exponential_domain_is_the_log_domain_one():
+    """log_sinkhorn(scaling=True), used at inference, against the log-domain iterations
+    that training differentiates: the same log assignment wherever an entry is valid,
+    and masked rows and columns hold no mass."""
+    from training.matching import log_sinkhorn
+    torch.manual_seed(6)
+    scores = torch.randn(5, 17, 15) * 4.0  # superpoint scores / temperature reach about +-10
+    row = torch.rand(5, 17) > 0.2
+    col = torch.rand(5, 15) > 0.2
+    dustbin = torch.tensor(0.7)
+    log_domain = log_sinkhorn(scores, dustbin, row, col, 20)
+    scaled = log_sinkhorn(scores, dustbin, row, col, 20, scaling=True)
+    valid = torch.ones(5, 18, 16, dtype=torch.bool)
+    valid[:, :-1, :] &= row.unsqueeze(2)
+    valid[:, :, :-1] &= col.unsqueeze(1)
+    torch.testing.assert_close(scaled[valid], log_domain[valid], atol=1e-4, rtol=1e-4)
+    assert scaled[~valid].exp().max() < 1e-12
+    # Rows of valid entries sum to one after 20 iterations in both (the marginals).
+    torch.testing.assert_close(scaled.exp()[:, :-1, :].sum(2)[row], log_domain.exp()[:, :-1, :].sum(2)[row],
+                               atol=1e-4, rtol=1e-4)
