@@ -148,13 +148,19 @@ double Arguments::numberFrom(const std::string& what, const std::string& word, d
   return value;
 }
 
+std::vector<std::string> Arguments::list(const std::string& name) const {
+  std::vector<std::string> items;
+  std::stringstream words(required(name));
+  for (std::string word; std::getline(words, word, ',');) items.push_back(word);
+  if (items.empty()) fail("--" + name + " expects a comma-separated list");
+  return items;
+}
+
 std::vector<double> Arguments::numbers(const std::string& name, const std::vector<double>& fallback, double min,
                                        double max) const {
   if (!has(name)) return fallback;
   std::vector<double> values;
-  std::stringstream list(values_.at(name));
-  for (std::string word; std::getline(list, word, ',');) values.push_back(numberFrom("--" + name, word, min, max));
-  if (values.empty()) fail("--" + name + " expects a comma-separated list of numbers");
+  for (const std::string& word : list(name)) values.push_back(numberFrom("--" + name, word, min, max));
   return values;
 }
 

@@ -25,6 +25,8 @@ class Arguments {
   double number(const std::string& name, double fallback, double min = -1e300, double max = 1e300) const;
   /// A whole decimal integer in [min, max], same rules.
   int integer(const std::string& name, int fallback, int min = 0, int max = 1 << 30) const;
+  /// The items of a required comma-separated list (at least one).
+  std::vector<std::string> list(const std::string& name) const;
   /// A comma-separated list of numbers, each under number()'s rules.
   std::vector<double> numbers(const std::string& name, const std::vector<double>& fallback, double min = -1e300,
                               double max = 1e300) const;

@@ -3,7 +3,6 @@
 #include <fstream>
 #include <iomanip>
 #include <iostream>
-#include <sstream>
 
 #include "arguments.hpp"
 #include "cmhanet/errors.hpp"
@@ -23,8 +22,7 @@ int main(int argc, char** argv) {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int stride = args.integer("stride", 10, 1);
     std::vector<int> gaps;
-    std::stringstream list(args.required("gaps"));
-    for (std::string g; std::getline(list, g, ',');) gaps.push_back(args.integerFrom("--gaps", g, 1, 1 << 30));
+    for (const std::string& g : args.list("gaps")) gaps.push_back(args.integerFrom("--gaps", g, 1, 1 << 30));
     std::ofstream out(args.required("out"));
     if (!out) throw InputError("out", "cannot write '" + args.text("out", "") + "'");
     const DepthOptions depth;
