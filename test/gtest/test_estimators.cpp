@@ -122,6 +122,30 @@ TEST(LocalToGlobal, PicksTheConsistentGroup) {
   EXPECT_GE(r.inliers.size(), 70u);
 }
 
+TEST(LocalToGlobal, AShrinkingRefinementRadiusDropsNearMisses) {
+  // 120 exact matches (5 mm noise) and 60 whose targets sit 4.5 cm off, all one way:
+  // within the acceptance radius (5 cm), so the refit at a fixed radius averages them
+  // in and slides; shrinking to 1.5 cm (LgrOptions::refinement_radius) leaves them out.
+  std::mt19937 rng(8);
+  const Points source = test::shippedPoints(100, 0.08f);
+  Correspondences c = exactMatches(source.topRows(120), kTruth, 0.005f, rng);
+  Correspondences near = exactMatches(source.middleRows(120, 60), kTruth, 0.0f, rng);
+  for (auto& m : near) m.target += Eigen::Vector3f(0.045f, 0.f, 0.f);
+  c.insert(c.end(), near.begin(), near.end());
+  for (size_t k = 0; k < c.size(); ++k) c[k].group = static_cast<int>(k / 30);  // 0-3 exact, 4-5 near
+  LgrOptions fixed;
+  LgrOptions shrinking = fixed;
+  shrinking.refinement_radius = 0.015;
+  const EstimateResult wide = localToGlobal(c, fixed), tight = localToGlobal(c, shrinking);
+  ASSERT_TRUE(wide.valid && tight.valid);
+  const Points exact = source.topRows(120);
+  EXPECT_GT(correspondenceRmse(exact, wide.T_target_source, kTruth), 0.01);  // ~1.5 cm: a third of 4.5 cm
+  EXPECT_LT(correspondenceRmse(exact, tight.T_target_source, kTruth), 0.003);
+  EXPECT_GE(wide.inliers.size(), 170u);
+  EXPECT_LE(tight.inliers.size(), 120u);
+  EXPECT_GE(tight.inliers.size(), 100u);
+}
+
 TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
   // A floor matched to the floor fits many poses: here 120 such matches agree on
   // a wrong pose (the right one turned 20 deg and slid 0.4 m) and 40 off the plane
