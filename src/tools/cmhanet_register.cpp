@@ -35,6 +35,12 @@ nlohmann::json resultJson(const RegistrationResult& r) {
   j["inliers"] = r.inliers;
   j["inlier_ratio"] = r.inlier_ratio;
   j["overlap"] = r.overlap;
+  // The rest of the success test's evidence (RegistrationOptions), so a rejection can be read term by term.
+  j["fitness"] = r.fitness;
+  j["rmse"] = r.rmse;
+  j["free_space"] = r.free_space;
+  j["structure_overlap"] = r.structure_overlap;
+  j["colour_agreement"] = r.colour_agreement;  // NaN (not judged) is written as null
   j["time_s"] = r.totalSeconds();
   for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
   return j;

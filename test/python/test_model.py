@@ -305,6 +305,9 @@ def test_rejected_network_result_falls_back_to_classical(data, exported, tool):
     out = json.loads(rescued.stdout)
     assert out["front_end"] == "classical (fallback)" and out["success"]
     assert "classical fallback" in out["message"]
+    # Every term of the success test comes with the answer (the shipped frames have colour).
+    assert out["fitness"] > 0.1 and out["free_space"] <= 0.02 and out["structure_overlap"] >= 0.05
+    assert 0.45 <= out["colour_agreement"] <= 1.0
 
 
 def test_runtime_refuses_bad_model_files(tool, data, tmp_path):
