@@ -268,10 +268,13 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
       result.conditioning = icp.conditioning;
     }
     result.timings.push_back({"icp", secondsSince(start)});
-    const ColourAgreement colour =
-        colourAgreement(source.fine, target.fine, target_tree, result.T_target_source,
-                        options_.icp_distances.empty() ? 0.02 : options_.icp_distances.back());
-    if (colour.judged) result.colour_agreement = colour.correlation;
+    if (!options_.icp_distances.empty()) {  // judged on the pairs of the last pass, at its distance
+      const auto colour_start = Clock::now();
+      const ColourAgreement colour =
+          colourAgreement(source.fine, target.fine, target_tree, result.T_target_source, options_.icp_distances.back());
+      if (colour.judged) result.colour_agreement = colour.correlation;
+      result.timings.push_back({"colour", secondsSince(colour_start)});
+    }
     result.inlier_indices =
         inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
   }
