@@ -17,11 +17,21 @@ std::optional<Eigen::Matrix4d> weightedSvd(const Correspondences& correspondence
 /// Same, over the listed subset.
 std::optional<Eigen::Matrix4d> weightedSvd(const Correspondences& correspondences, const std::vector<int>& subset);
 
+/// A pose and the correspondences that agree with it.
+struct PoseHypothesis {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  std::vector<int> inliers;  ///< indices into the correspondences
+};
+
 struct EstimateResult {
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
   std::vector<int> inliers;  ///< indices into the correspondences
   int iterations = 0;
   bool valid = false;
+  /// Runners-up, best supported first, each distinct from the estimate and from
+  /// each other (LgrOptions::hypotheses): what a caller tries when the estimate
+  /// fails its own test.
+  std::vector<PoseHypothesis> alternatives;
 };
 
 struct RansacOptions {
@@ -55,10 +65,25 @@ struct LgrOptions {
   /// 89.8 -> 90.7 % (redkitchen train-tune) and 89.0 -> 91.0 % (fr1/rpy, every
   /// third pair) with it at 0 instead of 1, all claims still right.
   double plane_vote = 0.01;
+  /// How many distinct poses to return (the estimate and hypotheses - 1
+  /// alternatives), each refined alike. Two poses are distinct when they differ
+  /// by more than distinct_deg or distinct_m. The Registrar judges the
+  /// alternatives when the estimate fails its success test. Off (1) by default:
+  /// the success test was fitted on one answer per pair, and every runner-up
+  /// judged is one more chance for a wrong pose it cannot tell from the truth
+  /// to pass (the training scenes have too few such poses to refit it). On the
+  /// training scenes 6 was the best (bench/fit_runs.sh's pairs, with the fallback: TUM fr1/rpy far
+  /// pairs 65 -> 69 right claims of 104, its training pairs 244 -> 246 of 300,
+  /// redkitchen unchanged, none wrong; 8 no more), but on the cabinet it cost
+  /// RR 73.5 -> 69.4 % and claim precision 87.5 -> 82.9 % (README).
+  int hypotheses = 1;
+  double distinct_deg = 10.0;
+  double distinct_m = 0.2;
 };
 
 /// Local-to-global registration: one weighted-SVD candidate per group, keep the
 /// one with most inliers over all correspondences, then refine on its inliers.
+/// The next best distinct candidates, refined alike, are the alternatives.
 EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOptions& options = {});
 
 }  // namespace cmhanet

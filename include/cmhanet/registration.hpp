@@ -89,6 +89,11 @@ struct RegistrationOptions {
   /// it as far as 0.5 % of the right claims there allows (--colour-budget): 0.45
   /// cost 6 of 1244. Wrong answers there are mostly below 0.5 (right ones: 1 %).
   double min_colour_agreement = 0.45;
+  /// LGR's runners-up (LgrOptions::hypotheses > 1) are judged only when they lay
+  /// at least this share of the source's feature grid onto the target before ICP
+  /// (the success test asks min_overlap after it). 0.05 judged 20 % fewer than 0
+  /// with the same answers on the training scenes; 0.1 lost a right claim there.
+  double hypothesis_min_overlap = 0.05;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -138,6 +143,9 @@ struct RegistrationResult {
   bool success = false;
   std::string message;    ///< why it failed, or what was used
   std::string front_end;  ///< "classical" or "cmhanet"
+  /// Which of the estimator's poses this is: 1 its best supported, k its k-th
+  /// distinct one (LgrOptions::hypotheses).
+  int hypothesis = 1;
   int inliers = 0;
   double inlier_ratio = 0.0;
   double overlap = 0.0;       ///< fraction of source points (feature grid) with a target within 5 cm
@@ -188,6 +196,14 @@ class Registrar {
   /// benchmark's hard negatives (perturbed ground truth) are made of.
   RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
                             const Eigen::Matrix4d& T_target_source) const;
+  /// Refines and judges each candidate so, and keeps the one the estimator's
+  /// runners-up are chosen by: of those that pass, the best colour agreement
+  /// less free-space violation; the first when none passes (a candidate that lays
+  /// under hypothesis_min_overlap of the frames on each other is not judged).
+  /// RegistrationResult::hypothesis says which (1-based). Throws InputError when
+  /// there is none.
+  RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
+                            const std::vector<Eigen::Matrix4d>& candidates) const;
 
  private:
   /// A result that says why the frames cannot be registered (message empty when they can).
@@ -200,6 +216,10 @@ class Registrar {
              const std::string& accepted) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
+  /// Judges `alternatives` (numbered 2, 3, ...) beside `best`, already judged,
+  /// and returns the one kept.
+  RegistrationResult chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
+                                      const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                        const Eigen::Matrix4d* initial_guess, RegistrationResult rejected) const;
 

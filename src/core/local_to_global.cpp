@@ -1,9 +1,21 @@
+#include <Eigen/Geometry>
+#include <algorithm>
 #include <cmath>
 #include <map>
 
 #include "cmhanet/estimators.hpp"
 
 namespace cmhanet {
+namespace {
+
+bool distinct(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, const LgrOptions& options) {
+  const Eigen::Matrix3d R = a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
+  const double degrees = Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
+  const double metres = (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm();
+  return degrees > options.distinct_deg || metres > options.distinct_m;
+}
+
+}  // namespace
 
 EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOptions& options) {
   EstimateResult result;
@@ -16,7 +28,11 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     for (int k : inliers) sum += correspondences[k].on_planes ? options.plane_vote : 1.0;
     return sum;
   };
-  double best_support = 0.0;
+  struct Candidate {
+    double support;
+    PoseHypothesis pose;
+  };
+  std::vector<Candidate> candidates;
   for (const auto& [group, members] : groups) {
     if (static_cast<int>(members.size()) < options.min_group_size) continue;
     const auto T = weightedSvd(correspondences, members);
@@ -24,28 +40,52 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     ++result.iterations;
     auto inliers = inlierIndices(correspondences, *T, options.acceptance_radius);
     const double votes = support(inliers);
-    if (votes > best_support) {
-      best_support = votes;
-      result.T_target_source = *T;
-      result.inliers = std::move(inliers);
-    }
+    if (votes > 0.0) candidates.push_back({votes, {*T, std::move(inliers)}});
   }
-  if (result.inliers.size() < 3) return result;
+  // Most support first; equal support keeps group order.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
 
   // Global refinement: weighted SVD over the inliers of the current estimate.
   const double shrink =
       options.refinement_radius > 0.0 && options.refinement_steps > 1
           ? std::pow(options.refinement_radius / options.acceptance_radius, 1.0 / (options.refinement_steps - 1))
           : 1.0;
-  double radius = options.acceptance_radius;
-  for (int step = 0; step < options.refinement_steps; ++step, radius *= shrink) {
-    const auto refit = weightedSvd(correspondences, result.inliers);
-    if (!refit) break;
-    const auto inliers = inlierIndices(correspondences, *refit, radius);
-    if (inliers.size() < 3) break;  // keep the last estimate with enough support
-    result.T_target_source = *refit;
-    result.inliers = inliers;
+  const auto refine = [&](PoseHypothesis pose) {
+    double radius = options.acceptance_radius;
+    for (int step = 0; step < options.refinement_steps; ++step, radius *= shrink) {
+      const auto refit = weightedSvd(correspondences, pose.inliers);
+      if (!refit) break;
+      auto inliers = inlierIndices(correspondences, *refit, radius);
+      if (inliers.size() < 3) break;  // keep the last estimate with enough support
+      pose.T_target_source = *refit;
+      pose.inliers = std::move(inliers);
+    }
+    return pose;
+  };
+
+  std::vector<PoseHypothesis> kept;  // best first, refined, pairwise distinct
+  for (const auto& candidate : candidates) {
+    if (static_cast<int>(kept.size()) >= std::max(1, options.hypotheses)) break;
+    if (candidate.pose.inliers.size() < 3) break;  // sorted: no later one has more support
+    const auto far_from_kept = [&](const Eigen::Matrix4d& T) {
+      return std::all_of(kept.begin(), kept.end(),
+                         [&](const PoseHypothesis& k) { return distinct(k.T_target_source, T, options); });
+    };
+    if (!far_from_kept(candidate.pose.T_target_source)) continue;
+    PoseHypothesis refined = refine(candidate.pose);
+    if (kept.empty() || far_from_kept(refined.T_target_source)) kept.push_back(std::move(refined));
   }
+  if (kept.empty()) {
+    if (!candidates.empty()) {  // the best candidate, too weakly supported to use
+      result.T_target_source = candidates.front().pose.T_target_source;
+      result.inliers = candidates.front().pose.inliers;
+    }
+    return result;
+  }
+  result.T_target_source = kept.front().T_target_source;
+  result.inliers = std::move(kept.front().inliers);
+  result.alternatives.assign(std::make_move_iterator(kept.begin() + 1), std::make_move_iterator(kept.end()));
   result.valid = result.inliers.size() >= 3;
   return result;
 }

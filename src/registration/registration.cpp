@@ -21,6 +21,14 @@ namespace {
 // is found with 2 cm; depth noise at a few metres is about as much again).
 constexpr double kOnPlaneDistance = 0.03;
 
+// How much one share of free-space violation counts against the colour
+// agreement when runners-up that passed are compared. On the training scenes
+// (redkitchen 0-699, TUM fr1/rpy, both front ends), a right answer against the
+// same pair's ground truth slid along its dominant plane (bench/fit_runs.sh's
+// slide runs): colour alone ranked the right one higher in 307 of 318 pairs,
+// free space alone in 316, colour - w x free space in all 318 for w from 5 to 10.
+constexpr double kHypothesisFreeSpaceWeight = 10.0;
+
 PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
   return cloud;
@@ -230,9 +238,58 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   }
 
   judge(source, target, result, from_guess ? "ok (ICP from the initial guess)" : "ok");
+  // A rejected estimate need not be LGR's last word: its runners-up
+  // (LgrOptions::hypotheses, off by default) are judged alike before any
+  // fallback (an accepted estimate stands: on the training scenes judging them
+  // beside it changed no answer, at twice the ICP).
+  if (!result.success && !from_guess && !estimate.alternatives.empty())
+    result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
   if (!result.success && model_ && fallback_)
     return alignWithFallback(source, target, initial_guess, std::move(result));
   return result;
+}
+
+RegistrationResult Registrar::chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
+                                               const std::vector<PoseHypothesis>& alternatives,
+                                               RegistrationResult best) const {
+  // Each runner-up that lays enough of the frames on each other before ICP is
+  // refined and judged like the estimate. Of those that pass, the one with the
+  // best evidence that geometry alone cannot fake is kept: colours that agree
+  // and no surface where the other camera saw through (the poses a flat scene
+  // lets slide pass the same geometric test). `best` stays when none passes.
+  const auto evidence = [this](const RegistrationResult& r) {
+    const double colour = std::isnan(r.colour_agreement) ? options_.min_colour_agreement : r.colour_agreement;
+    return colour - kHypothesisFreeSpaceWeight * r.free_space;
+  };
+  int judged = 1, passed = best.success ? 1 : 0;
+  for (size_t k = 0; k < alternatives.size(); ++k) {
+    const PoseHypothesis& pose = alternatives[k];
+    if (overlapRatio(source.coarse.points, target.coarse.points, pose.T_target_source, 0.05) <
+        options_.hypothesis_min_overlap)
+      continue;
+    RegistrationResult alternative;
+    alternative.front_end = best.front_end;
+    alternative.hypothesis = static_cast<int>(k) + 2;
+    alternative.correspondences = std::move(best.correspondences);
+    alternative.T_target_source = pose.T_target_source;
+    alternative.inlier_indices = pose.inliers;
+    judge(source, target, alternative, "ok");
+    ++judged;
+    best.correspondences = std::move(alternative.correspondences);
+    accumulateTimings(best.timings, alternative.timings);
+    if (!alternative.success) continue;
+    ++passed;
+    if (best.success && evidence(alternative) <= evidence(best)) continue;
+    alternative.correspondences = std::move(best.correspondences);
+    alternative.timings = std::move(best.timings);
+    best = std::move(alternative);
+  }
+  if (best.success && best.hypothesis > 1)
+    best.message = "ok (hypothesis " + std::to_string(best.hypothesis) + " of " +
+                   std::to_string(alternatives.size() + 1) + ": of the " + std::to_string(passed) + " of " +
+                   std::to_string(judged) +
+                   " judged that passed, the one whose colours agree best and free space holds)";
+  return best;
 }
 
 RegistrationResult Registrar::refine(const PreparedFrame& source, const PreparedFrame& target,
@@ -246,6 +303,18 @@ RegistrationResult Registrar::refine(const PreparedFrame& source, const Prepared
   result.inlier_indices = inlierIndices(result.correspondences, T_target_source, options_.ransac.inlier_threshold);
   judge(source, target, result, "ok (refined from the given transform)");
   return result;
+}
+
+RegistrationResult Registrar::refine(const PreparedFrame& source, const PreparedFrame& target,
+                                     const std::vector<Eigen::Matrix4d>& candidates) const {
+  if (candidates.empty()) throw InputError("candidates", "refine needs at least one transform");
+  if (RegistrationResult why = unregistered(source, target); !why.message.empty()) return why;
+  RegistrationResult first = refine(source, target, candidates.front());
+  std::vector<PoseHypothesis> others;
+  for (size_t k = 1; k < candidates.size(); ++k)
+    others.push_back(
+        {candidates[k], inlierIndices(first.correspondences, candidates[k], options_.ransac.inlier_threshold)});
+  return chooseHypothesis(source, target, others, std::move(first));
 }
 
 void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,

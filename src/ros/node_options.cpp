@@ -83,6 +83,8 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("min_structure_overlap", r.min_structure_overlap, r.min_structure_overlap);
   pnh.param("min_colour_agreement", r.min_colour_agreement, r.min_colour_agreement);
   pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
+  pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
+  pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
 
   auto& t = o.odometry;

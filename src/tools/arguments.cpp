@@ -27,6 +27,12 @@ std::string registrationUsage() {
       << "  --lgr-refine-radius R\n"
       << "                    lgr: the refinement's inlier radius shrinks to R (default " << d.lgr.refinement_radius
       << ": stays at the model's acceptance radius)\n"
+      << "  --lgr-hypotheses N\n"
+      << "                    lgr: when its best pose fails the success test, judge up to N - 1 distinct\n"
+      << "                    runners-up before any fallback (default " << d.lgr.hypotheses << ")\n"
+      << "  --hypothesis-min-overlap O\n"
+      << "                    a runner-up is judged only if it lays this share of the source on the target\n"
+      << "                    before ICP (default " << d.hypothesis_min_overlap << ")\n"
       << "  --voxel V         feature voxel in metres (default " << d.voxel << ")\n"
       << "  --icp-voxel V     ICP voxel in metres (default " << d.icp_voxel << ")\n"
       << "  --icp-distances D1,D2,...\n"
@@ -68,6 +74,8 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "plane-vote",
                                                  "icp-distances",
                                                  "lgr-refine-radius",
+                                                 "lgr-hypotheses",
+                                                 "hypothesis-min-overlap",
                                                  "icp-anchor-weight"};
 const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
 
@@ -200,6 +208,8 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.min_colour_agreement = args.number("min-colour-agreement", o.min_colour_agreement, -1.0, 1.0);
   o.lgr.plane_vote = args.number("plane-vote", o.lgr.plane_vote, 0.0, 1.0);
   o.lgr.refinement_radius = args.number("lgr-refine-radius", o.lgr.refinement_radius, 0.0, 1.0);
+  o.lgr.hypotheses = args.integer("lgr-hypotheses", o.lgr.hypotheses, 1, 100);
+  o.hypothesis_min_overlap = args.number("hypothesis-min-overlap", o.hypothesis_min_overlap, 0.0, 1.0);
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);
   o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
   o.refine_icp = !args.has("no-icp");

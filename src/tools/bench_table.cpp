@@ -109,6 +109,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"structure_overlap", r.structure_overlap},
                           {"colour_agreement", r.colour_agreement},
                           {"front_end", r.front_end},
+                          {"hypothesis", r.hypothesis},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences},
                           {"T_target_source", rowMajor(r.T_target_source)}});

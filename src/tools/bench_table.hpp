@@ -28,6 +28,7 @@ struct PairRecord {
   double structure_overlap = 0.0;
   double colour_agreement = 0.0;
   std::string front_end;           ///< "classical", "cmhanet" or "classical (fallback)"
+  int hypothesis = 1;              ///< RegistrationResult::hypothesis
   double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  ///< the answer (to compare front ends offline)

@@ -182,6 +182,7 @@ int main(int argc, char** argv) {
       record.colour_agreement = result.colour_agreement;
       record.T_target_source = result.T_target_source;
       record.front_end = result.front_end;
+      record.hypothesis = result.hypothesis;
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);
       records.push_back(record);

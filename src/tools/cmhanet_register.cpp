@@ -31,6 +31,7 @@ nlohmann::json resultJson(const RegistrationResult& r) {
   j["success"] = r.success;
   j["message"] = r.message;
   j["front_end"] = r.front_end;
+  j["hypothesis"] = r.hypothesis;
   j["correspondences"] = r.correspondences.size();
   j["inliers"] = r.inliers;
   j["inlier_ratio"] = r.inlier_ratio;

@@ -176,3 +176,39 @@ TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
   EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
   EXPECT_EQ(r.inliers.size(), 40u);  // the refinement keeps to the structure's pose
 }
+
+TEST(LocalToGlobal, RunnersUpAreDistinctPosesBestSupportedFirst) {
+  // Three poses in the matches: the truth (groups 1-3), one 30 deg off (groups 4-5)
+  // and one 0.5 m off (group 6), with a near copy of the truth (group 7, 10 cm off)
+  // that must not come back as a runner-up of its own.
+  std::mt19937 rng(9);
+  const Points source = test::shippedPoints(160, 0.05f);
+  const Eigen::Matrix4d turned = kTruth * test::makeTransform(30.0, {0.0, 1.0, 0.0}, {0.0, 0.0, 0.0});
+  const Eigen::Matrix4d slid = kTruth * test::makeTransform(0.0, {0.0, 1.0, 0.0}, {0.5, 0.0, 0.0});
+  const Eigen::Matrix4d near = kTruth * test::makeTransform(0.0, {1.0, 0.0, 0.0}, {0.0, 0.1, 0.0});
+  Correspondences c;
+  for (int g = 1; g <= 7; ++g) {
+    const Eigen::Matrix4d& pose = g <= 3 ? kTruth : g <= 5 ? turned : g == 6 ? slid : near;
+    for (int k = 0; k < 20; ++k) {
+      const int i = (k * 7 + g - 1) % static_cast<int>(source.rows());
+      Correspondence m = exactMatches(source.middleRows(i, 1), pose, 0.003f, rng)[0];
+      m.group = g;
+      c.push_back(m);
+    }
+  }
+  const EstimateResult one = localToGlobal(c, LgrOptions{});
+  ASSERT_TRUE(one.valid);
+  EXPECT_TRUE(one.alternatives.empty());  // by default the estimate alone
+
+  LgrOptions options;
+  options.hypotheses = 6;
+  const EstimateResult r = localToGlobal(c, options);
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_TRUE(r.T_target_source.isApprox(one.T_target_source));  // more hypotheses leave the estimate alone
+  ASSERT_EQ(r.alternatives.size(), 2u);                          // the near copy folds into the truth
+  EXPECT_LT(rotationErrorDeg(r.alternatives[0].T_target_source, turned), 1.0);
+  EXPECT_EQ(r.alternatives[0].inliers.size(), 40u);
+  EXPECT_LT(translationErrorM(r.alternatives[1].T_target_source, slid), 0.02);
+  EXPECT_EQ(r.alternatives[1].inliers.size(), 20u);
+}

@@ -94,6 +94,37 @@ TEST(Registrar, ColoursThatDisagreeRejectAFitThatGeometryAccepts) {
   EXPECT_TRUE(std::isnan(colourless.colour_agreement));
 }
 
+TEST(Registrar, OfCandidatesThatPassTheOneWhoseColoursAgreeIsKept) {
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  // A test lax enough for a slid pose to pass too, and ICP too short-sighted
+  // (one pass at 1 cm) to slide it back: then only the evidence tells them apart.
+  RegistrationOptions options;
+  options.icp_distances = {0.01};
+  options.max_rmse = 1.0;
+  options.min_fitness = 0.0;
+  options.max_free_space = 1.0;
+  options.min_structure_overlap = 0.0;
+  options.min_colour_agreement = -1.0;
+  const Registrar registrar(options);
+  const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
+  const Eigen::Matrix4d slid = test::makeTransform(0, {0, 1, 0}, {0.08, 0, 0}) * truth;
+  const Eigen::Matrix4d far = test::makeTransform(40, {0, 1, 0}, {0.5, 0, 0}) * truth;
+  const RegistrationResult slid_alone = registrar.refine(s, t, slid);
+  ASSERT_TRUE(slid_alone.success) << slid_alone.message;
+  ASSERT_GT(translationErrorM(slid_alone.T_target_source, truth), 0.04);
+
+  const RegistrationResult kept = registrar.refine(s, t, std::vector<Eigen::Matrix4d>{slid, truth, far});
+  ASSERT_TRUE(kept.success) << kept.message;
+  EXPECT_EQ(kept.hypothesis, 2);
+  EXPECT_TRUE(kept.T_target_source.isApprox(registrar.refine(s, t, truth).T_target_source, 1e-9));
+  EXPECT_GT(kept.colour_agreement, slid_alone.colour_agreement);
+  EXPECT_NE(kept.message.find("hypothesis 2 of 3"), std::string::npos) << kept.message;
+  // Listed first, the truth stays first; an empty list is an input error.
+  EXPECT_EQ(registrar.refine(s, t, std::vector<Eigen::Matrix4d>{truth, slid}).hypothesis, 1);
+  EXPECT_THROW(registrar.refine(s, t, std::vector<Eigen::Matrix4d>{}), InputError);
+}
+
 TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
   RegistrationOptions options;
   options.method = "cmhanet";

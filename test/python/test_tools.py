@@ -15,7 +15,7 @@ sys.path.insert(0, str(ROOT / "bench"))
 from bench_table import summarise  # noqa: E402
 
 RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "fitness", "rmse"}
-OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio"}
+OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio", "hypothesis"}
 
 
 def run(args, expect=0):
@@ -99,6 +99,8 @@ def test_open3d_peer_writes_the_same_format(data, tmp_path):
     ("--voxel", "nan", "--voxel expects a number"),
     ("--voxel", "0", "--voxel must be in"),
     ("--depth-max", "0.05", "--depth-max must be in"),
+    ("--lgr-hypotheses", "0", "--lgr-hypotheses must be in [1, 100]"),
+    ("--hypothesis-min-overlap", "2", "--hypothesis-min-overlap must be in"),
 ])
 def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, value, words):
     args = {"--source": "110", "--target": "130", option: value}
