@@ -32,7 +32,7 @@ def summarise(records):
             "claim_agreement": sum(r.get("claimed_success", r["success"]) == r["success"] for r in rows) / n,
             "claimed": len(claimed),
             "claim_precision": sum(r["success"] for r in claimed) / len(claimed) if claimed else 1.0,
-            "fallbacks": sum(r.get("front_end") == "classical (fallback)" for r in rows),
+            "fallbacks": sum(str(r.get("front_end")).startswith("classical (") for r in rows),
         }
         if all("true_inlier_ratio" in r for r in rows):
             bands[name]["inlier_ratio"] = sum(r["true_inlier_ratio"] for r in rows) / n

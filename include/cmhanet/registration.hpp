@@ -97,6 +97,10 @@ struct RegistrationOptions {
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
+  /// Network path with the fallback: run the classical front end on every pair,
+  /// not only on rejections, and when both pass keep the one with the better
+  /// evidence (Registrar::evidence). Twice the work per pair; off by default.
+  bool cross_check = false;
   int threads = 2;
 };
 
@@ -142,7 +146,7 @@ struct RegistrationResult {
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
   bool success = false;
   std::string message;    ///< why it failed, or what was used
-  std::string front_end;  ///< "classical" or "cmhanet"
+  std::string front_end;  ///< "classical", "cmhanet", "classical (fallback)" or "classical (cross-check)"
   /// Which of the estimator's poses this is: 1 its best supported, k its k-th
   /// distinct one (LgrOptions::hypotheses).
   int hypothesis = 1;
@@ -216,12 +220,15 @@ class Registrar {
              const std::string& accepted) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
+  /// What ranks answers that passed the success test: the colour agreement (the
+  /// least that passes when unjudged) less 10 x the free-space violation.
+  double evidence(const RegistrationResult& result) const;
   /// Judges `alternatives` (numbered 2, 3, ...) beside `best`, already judged,
   /// and returns the one kept.
   RegistrationResult chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
                                       const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
-                                       const Eigen::Matrix4d* initial_guess, RegistrationResult rejected) const;
+                                       const Eigen::Matrix4d* initial_guess, RegistrationResult network) const;
 
   RegistrationOptions options_;
   std::shared_ptr<const model::CmhanetModel> model_;

@@ -22,7 +22,7 @@ namespace {
 constexpr double kOnPlaneDistance = 0.03;
 
 // How much one share of free-space violation counts against the colour
-// agreement when runners-up that passed are compared. On the training scenes
+// agreement when answers that passed are compared (Registrar::evidence). On the training scenes
 // (redkitchen 0-699, TUM fr1/rpy, both front ends), a right answer against the
 // same pair's ground truth slid along its dominant plane (bench/fit_runs.sh's
 // slide runs): colour alone ranked the right one higher in 307 of 318 pairs,
@@ -244,9 +244,14 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   // beside it changed no answer, at twice the ICP).
   if (!result.success && !from_guess && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-  if (!result.success && model_ && fallback_)
+  if (model_ && fallback_ && (!result.success || options_.cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result));
   return result;
+}
+
+double Registrar::evidence(const RegistrationResult& result) const {
+  const double colour = std::isnan(result.colour_agreement) ? options_.min_colour_agreement : result.colour_agreement;
+  return colour - kHypothesisFreeSpaceWeight * result.free_space;
 }
 
 RegistrationResult Registrar::chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
@@ -257,10 +262,6 @@ RegistrationResult Registrar::chooseHypothesis(const PreparedFrame& source, cons
   // best evidence that geometry alone cannot fake is kept: colours that agree
   // and no surface where the other camera saw through (the poses a flat scene
   // lets slide pass the same geometric test). `best` stays when none passes.
-  const auto evidence = [this](const RegistrationResult& r) {
-    const double colour = std::isnan(r.colour_agreement) ? options_.min_colour_agreement : r.colour_agreement;
-    return colour - kHypothesisFreeSpaceWeight * r.free_space;
-  };
   int judged = 1, passed = best.success ? 1 : 0;
   for (size_t k = 0; k < alternatives.size(); ++k) {
     const PoseHypothesis& pose = alternatives[k];
@@ -393,9 +394,9 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
 
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                                 const Eigen::Matrix4d* initial_guess,
-                                                RegistrationResult rejected) const {
-  if (source.fine.empty() || target.fine.empty()) return rejected;
-  std::vector<StageTiming> timings = rejected.timings;
+                                                RegistrationResult network) const {
+  if (source.fine.empty() || target.fine.empty()) return network;
+  std::vector<StageTiming> timings = network.timings;
   const auto append = [&](const std::vector<StageTiming>& from) {
     for (const auto& timing : from) timings.push_back({"fallback " + timing.stage, timing.seconds});
   };
@@ -414,6 +415,19 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   const std::shared_ptr<const PreparedFrame> t = classicalOf(target);
   RegistrationResult classical = fallback_->align(*s, *t, initial_guess);
   append(classical.timings);
+  if (network.success) {  // cross_check: both answered; the better evidence stands
+    const bool classical_better = classical.success && evidence(classical) > evidence(network);
+    const std::string both = classical.success ? "both front ends passed; kept the " +
+                                                     std::string(classical_better ? "classical" : "network") +
+                                                     " result (colours agree better, free space holds)"
+                                               : "the classical cross-check was " + classical.message;
+    RegistrationResult kept = classical_better ? std::move(classical) : std::move(network);
+    kept.front_end = classical_better ? "classical (cross-check)" : "cmhanet";
+    kept.message = "ok (" + both + ")";
+    kept.timings = timings;
+    return kept;
+  }
+  RegistrationResult& rejected = network;
   if (!classical.success) {
     // Both rejected: keep the transform that explains the larger share of its own
     // front end's matches, so a caller that looks past `success` gets the likelier

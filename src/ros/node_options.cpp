@@ -86,6 +86,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
+  pnh.param("cross_check", r.cross_check, r.cross_check);
 
   auto& t = o.odometry;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);

@@ -51,6 +51,8 @@ std::string registrationUsage() {
       << d.max_free_space << ", " << d.min_structure_overlap << ", " << d.min_colour_agreement << ")\n"
       << "  --no-icp          skip point-to-plane ICP refinement\n"
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
+      << "  --cross-check     cmhanet: the classical front end runs on every pair; when both pass, the better\n"
+      << "                    evidence (colour agreement less 10 x free space) stands\n"
       << "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
   return out.str();
 }
@@ -77,7 +79,7 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "lgr-hypotheses",
                                                  "hypothesis-min-overlap",
                                                  "icp-anchor-weight"};
-const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback"};
+const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback", "cross-check"};
 
 int runGuarded(const std::function<int()>& body) {
   try {
@@ -215,6 +217,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");
+  o.cross_check = args.has("cross-check");
   return o;
 }
 

@@ -39,7 +39,7 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
     claimed_right += r.claimed_success && r.success;
     ir_sum += r.true_inlier_ratio;
     matched += r.true_inlier_ratio > 0.05;
-    band.fallbacks += r.front_end == "classical (fallback)";
+    band.fallbacks += r.front_end.rfind("classical (", 0) == 0;  // fallback or cross-check
     rre.push_back(r.rre_deg);
     rte.push_back(r.rte_m);
     time.push_back(r.time_s);

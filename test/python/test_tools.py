@@ -170,3 +170,20 @@ def test_tracker_quality_rows_hold_the_test_inputs_and_the_true_error(tool, data
     assert len(one_frame) >= 4
     for r in one_frame:
         assert float(r["error_m"]) < 0.01 and float(r["error_deg"]) < 1.0 and float(r["inlier_fraction"]) > 0.35
+
+
+def test_cross_check_runs_both_front_ends_and_keeps_one(tool, data):
+    """With --cross-check the classical front end registers the pair beside the
+    network even when the network passes; the answer says both passed and which was kept."""
+    pair = [tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "120",
+            "--method", "cmhanet", "--json"]
+    plain = json.loads(run(pair).stdout)
+    assert plain["success"] and plain["front_end"] == "cmhanet"
+    assert not any(stage.startswith("fallback ") for stage in plain["timings_s"])
+    checked = json.loads(run(pair + ["--cross-check"]).stdout)
+    assert checked["success"], checked["message"]
+    assert "both front ends passed" in checked["message"]
+    assert checked["front_end"] in ("cmhanet", "classical (cross-check)")
+    assert any(stage.startswith("fallback ") for stage in checked["timings_s"])
+    kept = "classical" if checked["front_end"] != "cmhanet" else "network"
+    assert f"kept the {kept} result" in checked["message"]
