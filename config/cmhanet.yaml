@@ -48,6 +48,7 @@ min_structure_overlap: 0.05  # ... this overlap of what lies off each frame's do
 min_colour_agreement: 0.45   # ... and this grey-level correlation of the points ICP paired (-1: off; unjudged passes)
 classical_fallback: true   # with a model: a rejected network result is retried with the classical front end
 cross_check: false         # with the fallback: the classical front end runs on every pair and the better evidence of two passing answers stands (twice the work)
+register_cross_check: true # the ~register service cross-checks whatever cross_check says (tracking and relocalisation keep to cross_check)
 
 # --- tracking (every frame: dense point-to-plane on the depth pyramid, no network) ---
 tracker_min_inlier_fraction: 0.35  # lost when fewer of the frame's valid pixels find a partner ...

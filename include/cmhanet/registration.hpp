@@ -192,6 +192,9 @@ class Registrar {
   /// registration failure: success = false with a message instead.
   RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
                            const Eigen::Matrix4d* initial_guess = nullptr) const;
+  /// Same, with RegistrationOptions::cross_check given for this call.
+  RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
+                           const Eigen::Matrix4d* initial_guess, bool cross_check) const;
   RegistrationResult align(const RgbdFrame& source, const RgbdFrame& target) const;
 
   /// Refines a transform found elsewhere (ICP from it) and judges it with the

@@ -38,6 +38,11 @@ struct NodeOptions {
   double warn_period = 5.0;  ///< seconds without a synchronised frame before explaining why
   std::vector<double> marker_target_offset{0.0, 0.0, 0.0};
   cmhanet::RegistrationOptions registration;
+  /// The ~register service cross-checks the network with the classical front end
+  /// (RegistrationOptions::cross_check) whatever registration.cross_check says:
+  /// a caller registering two keyframes wants the better answer and can wait for
+  /// it; tracking and relocalisation keep to registration.cross_check.
+  bool register_cross_check = true;
   FrameOdometryOptions odometry;
   KeyframeRegistrationOptions keyframes;
 };

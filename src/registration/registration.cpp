@@ -204,6 +204,11 @@ RegistrationResult Registrar::unregistered(const PreparedFrame& source, const Pr
 
 RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
                                     const Eigen::Matrix4d* initial_guess) const {
+  return align(source, target, initial_guess, options_.cross_check);
+}
+
+RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
+                                    const Eigen::Matrix4d* initial_guess, bool cross_check) const {
   RegistrationResult result = unregistered(source, target);
   if (!result.message.empty()) return result;
 
@@ -244,7 +249,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   // beside it changed no answer, at twice the ICP).
   if (!result.success && !from_guess && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-  if (model_ && fallback_ && (!result.success || options_.cross_check))
+  if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result));
   return result;
 }

@@ -87,6 +87,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
   pnh.param("cross_check", r.cross_check, r.cross_check);
+  pnh.param("register_cross_check", o.register_cross_check, o.register_cross_check);
 
   auto& t = o.odometry;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);

@@ -776,7 +776,8 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
   }
   const Eigen::Matrix4d guess = fromTransformMsg(req.initial_guess);
   const cmhanet::RegistrationResult r =
-      registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr);
+      registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr,
+                        options_.registration.cross_check || options_.register_cross_check);
   res.success = r.success;
   res.message = r.message;
   res.transform = toTransformMsg(r.T_target_source);

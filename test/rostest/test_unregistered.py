@@ -3,11 +3,14 @@
 320x240 camera, 2.5 cm to the side) is used through the depth camera_info and
 tf: no frame is refused (as registered depth its size would be), every frame is
 tracked, and the colour camera's trajectory matches the ground truth as the
-registered bag's does. The network checks the keyframes and agrees."""
+registered bag's does. The network checks the keyframes and agrees, and the
+~register service cross-checks it with the classical front end."""
+import time
 import unittest
 
 import rospy
 import rostest
+from cmhanet_ros.srv import AddKeyframe, Register
 
 from track_recorder import TrackRecorder
 
@@ -19,7 +22,14 @@ class Unregistered(unittest.TestCase):
     def test_coloured_through_the_depth_camera_and_tracked(self):
         rospy.init_node("test_unregistered")
         run = TrackRecorder(CAMERA)
+        rospy.wait_for_service("/cmhanet/add_keyframe", timeout=60)
+        add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
+        deadline = time.time() + 60
+        while time.time() < deadline and len(run.statuses) < 40:
+            time.sleep(0.01)
+        first = add()  # half way through the bag, and
         run.wait_until_quiet()
+        second = add()  # its last frame, about a second of motion later
         self.assertTrue(run.statuses, "no status: the unregistered inputs were not synchronised")
         last = run.statuses[-1]
         problems = [s.message for s in run.statuses if not s.success][:3]
@@ -33,6 +43,14 @@ class Unregistered(unittest.TestCase):
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
         self.assertGreaterEqual(run.statuses[-1].keyframe_checks, 1)
         self.assertEqual(run.statuses[-1].keyframe_disagreements, 0)
+        # ~register_cross_check (default): both front ends register the pair and
+        # the answer says which was kept.
+        self.assertTrue(first.success and second.success, first.message + second.message)
+        register = rospy.ServiceProxy("/cmhanet/register", Register)
+        res = register(source_id=second.id, target_id=first.id)
+        self.assertTrue(res.success, res.message)
+        self.assertIn("both front ends passed", res.message)
+        self.assertTrue(any(name.startswith("fallback ") for name in res.stage_names), res.stage_names)
 
 
 if __name__ == "__main__":
