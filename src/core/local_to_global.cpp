@@ -65,13 +65,13 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
   };
 
   std::vector<PoseHypothesis> kept;  // best first, refined, pairwise distinct
+  const auto far_from_kept = [&](const Eigen::Matrix4d& T) {
+    return std::all_of(kept.begin(), kept.end(),
+                       [&](const PoseHypothesis& k) { return distinct(k.T_target_source, T, options); });
+  };
   for (const auto& candidate : candidates) {
     if (static_cast<int>(kept.size()) >= std::max(1, options.hypotheses)) break;
     if (candidate.pose.inliers.size() < 3) break;  // sorted: no later one has more support
-    const auto far_from_kept = [&](const Eigen::Matrix4d& T) {
-      return std::all_of(kept.begin(), kept.end(),
-                         [&](const PoseHypothesis& k) { return distinct(k.T_target_source, T, options); });
-    };
     if (!far_from_kept(candidate.pose.T_target_source)) continue;
     PoseHypothesis refined = refine(candidate.pose);
     if (kept.empty() || far_from_kept(refined.T_target_source)) kept.push_back(std::move(refined));

@@ -420,38 +420,35 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   const std::shared_ptr<const PreparedFrame> t = classicalOf(target);
   RegistrationResult classical = fallback_->align(*s, *t, initial_guess);
   append(classical.timings);
-  if (network.success) {  // cross_check: both answered; the better evidence stands
-    const bool classical_better = classical.success && evidence(classical) > evidence(network);
-    const std::string both = classical.success ? "both front ends passed; kept the " +
-                                                     std::string(classical_better ? "classical" : "network") +
-                                                     " result (colours agree better, free space holds)"
-                                               : "the classical cross-check was " + classical.message;
-    RegistrationResult kept = classical_better ? std::move(classical) : std::move(network);
-    kept.front_end = classical_better ? "classical (cross-check)" : "cmhanet";
-    kept.message = "ok (" + both + ")";
+  // One of the two answers, labelled, with every stage both took.
+  const auto keep = [&](bool take_classical, const std::string& classical_label, std::string message) {
+    RegistrationResult kept = take_classical ? std::move(classical) : std::move(network);
+    kept.front_end = take_classical ? classical_label : "cmhanet";
+    kept.message = std::move(message);
     kept.timings = timings;
     return kept;
+  };
+  const auto which = [](bool take_classical) { return std::string(take_classical ? "classical" : "network"); };
+  if (network.success) {  // cross_check: both answered; the better evidence stands
+    const bool classical_better = classical.success && evidence(classical) > evidence(network);
+    return keep(classical_better, "classical (cross-check)",
+                classical.success ? "ok (both front ends passed; kept the " + which(classical_better) +
+                                        " result (colours agree better, free space holds))"
+                                  : "ok (the classical cross-check was " + classical.message + ")");
   }
-  RegistrationResult& rejected = network;
   if (!classical.success) {
     // Both rejected: keep the transform that explains the larger share of its own
     // front end's matches, so a caller that looks past `success` gets the likelier
     // answer, and say which one it is. On the training scenes' pairs both front
     // ends rejected, this kept more right answers than the larger overlap, ICP
     // fitness or residual, or always the network's (bench/fit_success.py).
-    const bool classical_better = classical.inlier_ratio > rejected.inlier_ratio;
-    const std::string why = "network " + rejected.message + "; classical " + classical.message;
-    RegistrationResult kept = classical_better ? std::move(classical) : std::move(rejected);
-    kept.front_end = classical_better ? "classical (fallback)" : "cmhanet";
-    kept.message = "rejected by both front ends; kept the " + std::string(classical_better ? "classical" : "network") +
-                   " result (the better supported): " + why;
-    kept.timings = timings;
-    return kept;
+    const bool classical_better = classical.inlier_ratio > network.inlier_ratio;
+    return keep(classical_better, "classical (fallback)",
+                "rejected by both front ends; kept the " + which(classical_better) +
+                    " result (the better supported): network " + network.message + "; classical " + classical.message);
   }
-  classical.front_end = "classical (fallback)";
-  classical.message = "ok (classical fallback; the network's result was " + rejected.message + ")";
-  classical.timings = timings;
-  return classical;
+  return keep(true, "classical (fallback)",
+              "ok (classical fallback; the network's result was " + network.message + ")");
 }
 
 RegistrationResult Registrar::align(const RgbdFrame& source, const RgbdFrame& target) const {

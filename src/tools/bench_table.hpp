@@ -27,7 +27,7 @@ struct PairRecord {
   double free_space = 0.0;
   double structure_overlap = 0.0;
   double colour_agreement = 0.0;
-  std::string front_end;           ///< "classical", "cmhanet" or "classical (fallback)"
+  std::string front_end;           ///< RegistrationResult::front_end
   int hypothesis = 1;              ///< RegistrationResult::hypothesis
   double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;
