@@ -48,6 +48,7 @@ add_library(cmhanet_core
   src/core/local_to_global.cpp
   src/core/icp.cpp
   src/core/metrics.cpp
+  src/core/pose_probes.cpp
   src/core/visibility.cpp
   src/core/colour_agreement.cpp
   src/core/planes.cpp

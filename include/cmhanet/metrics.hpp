@@ -12,6 +12,9 @@ double rotationErrorDeg(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& 
 /// Distance between the translations, metres.
 double translationErrorM(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth);
 
+/// Whether two poses differ by more than `degrees` in rotation or `metres` in translation.
+bool posesApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, double degrees, double metres);
+
 /// Registration recall criteria: RR (< 15 deg, < 0.3 m) and tight (< 2 deg, < 5 cm).
 bool isRegistered(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth, double max_rot_deg = 15.0,
                   double max_trans_m = 0.3);

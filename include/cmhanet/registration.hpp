@@ -31,6 +31,23 @@ enum class Estimator { Ransac, Lgr, WeightedSvd };
 Estimator estimatorFromString(const std::string& name);
 std::string toString(Estimator estimator);
 
+/// Whether an accepted pose is the only one the frames support. ICP is started
+/// again from the pose turned by +-probe_deg about each axis (through the
+/// source's centre) and moved by +-probe_m along each: when a start settles on a
+/// pose more than distinct_deg or distinct_m away that passes the same success
+/// test with at least fitness_ratio x the accepted pose's ICP fitness, the frames
+/// do not pin the pose down (a plane-dominated, box-like or repeated scene) and
+/// the result is rejected as ambiguous. A pose found by the front end is probed;
+/// one handed to Registrar::refine is not.
+struct UniquenessOptions {
+  bool enabled = true;
+  double probe_deg = 20.0;
+  double probe_m = 0.2;
+  double distinct_deg = 5.0;
+  double distinct_m = 0.1;
+  double fitness_ratio = 0.9;
+};
+
 struct RegistrationOptions {
   std::string method = "classical";  ///< "classical" (FPFH) or "cmhanet" (needs model_path)
   std::string model_path;            ///< TorchScript model for "cmhanet"
@@ -101,6 +118,9 @@ struct RegistrationOptions {
   /// not only on rejections, and when both pass keep the one with the better
   /// evidence (Registrar::evidence). Twice the work per pair; off by default.
   bool cross_check = false;
+  /// The last term of the success test: the accepted pose must be the only one
+  /// nearby that passes (UniquenessOptions).
+  UniquenessOptions uniqueness;
   int threads = 2;
 };
 
@@ -164,6 +184,11 @@ struct RegistrationResult {
   /// distance (colourAgreement); NaN when it cannot be judged (no colours, no
   /// contrast, too few pairs, or no ICP).
   double colour_agreement = std::numeric_limits<double>::quiet_NaN();
+  /// The uniqueness check (UniquenessOptions): a distinct pose that passed as
+  /// well, when one was found (`success` is then false); its ICP fitness over this
+  /// pose's. NaN when the check did not run (a rejected pose, or the check off),
+  /// 0 when it ran and found none.
+  double rival_fitness_ratio = std::numeric_limits<double>::quiet_NaN();
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
@@ -221,6 +246,15 @@ class Registrar {
   /// `success` and the message (`accepted` when it passes).
   void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
              const std::string& accepted) const;
+  /// The first `passes` passes of ICP (RegistrationOptions::icp_distances) of `source` (the ICP
+  /// cloud, or a sample of it) from result.T_target_source.
+  void refineWithIcp(const Points& source, const PreparedFrame& target, const PointKdTree& target_tree,
+                     RegistrationResult& result, size_t passes = std::numeric_limits<size_t>::max()) const;
+  /// The success test of a pose already refined (`target_tree`: over target.fine, or null without ICP).
+  void test(const PreparedFrame& source, const PreparedFrame& target, const PointKdTree* target_tree,
+            RegistrationResult& result, const std::string& accepted) const;
+  /// UniquenessOptions: rejects a passing result when a distinct pose passes as well.
+  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
   /// What ranks answers that passed the success test: the colour agreement (the

@@ -4,15 +4,13 @@
 #include <map>
 
 #include "cmhanet/estimators.hpp"
+#include "cmhanet/metrics.hpp"
 
 namespace cmhanet {
 namespace {
 
 bool distinct(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, const LgrOptions& options) {
-  const Eigen::Matrix3d R = a.topLeftCorner<3, 3>().transpose() * b.topLeftCorner<3, 3>();
-  const double degrees = Eigen::AngleAxisd(R).angle() * 180.0 / M_PI;
-  const double metres = (a.topRightCorner<3, 1>() - b.topRightCorner<3, 1>()).norm();
-  return degrees > options.distinct_deg || metres > options.distinct_m;
+  return posesApart(a, b, options.distinct_deg, options.distinct_m);
 }
 
 }  // namespace

@@ -17,6 +17,10 @@ double translationErrorM(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d&
   return (estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>()).norm();
 }
 
+bool posesApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b, double degrees, double metres) {
+  return rotationErrorDeg(a, b) > degrees || translationErrorM(a, b) > metres;
+}
+
 bool isRegistered(const Eigen::Matrix4d& estimate, const Eigen::Matrix4d& truth, double max_rot_deg,
                   double max_trans_m) {
   return rotationErrorDeg(estimate, truth) < max_rot_deg && translationErrorM(estimate, truth) < max_trans_m;

@@ -2,6 +2,8 @@
 
 #include <algorithm>
 #include <cmath>
+#include <iomanip>
+#include <sstream>
 
 #include "cmhanet/colour_agreement.hpp"
 #include "cmhanet/errors.hpp"
@@ -9,6 +11,7 @@
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/planes.hpp"
+#include "cmhanet/pose_probes.hpp"
 #include "cmhanet/stopwatch.hpp"
 #include "cmhanet/visibility.hpp"
 #include "cmhanet/voxel_grid.hpp"
@@ -28,6 +31,18 @@ constexpr double kOnPlaneDistance = 0.03;
 // slide runs): colour alone ranked the right one higher in 307 of 318 pairs,
 // free space alone in 316, colour - w x free space in all 318 for w from 5 to 10.
 constexpr double kHypothesisFreeSpaceWeight = 10.0;
+
+// The uniqueness check's first look at each start (Registrar::checkUniqueness):
+// ICP's first pass, at most 15 iterations, with every 8th source point; a start
+// that fits under 0.9 x the bar there (the accepted pose measured alike) is not
+// looked at again. Measured on redkitchen's train-tune pairs (network, session
+// 17): every 4th point and 30 iterations cost 174 ms a claimed pair (ICP itself
+// about 35), 4th / 15 132 ms, 8th / 15 72 ms, the same claims each; on the cabinet
+// the 8th / 15 look missed one rival of the nine the 4th found (a right answer
+// 9.9 deg off).
+constexpr Eigen::Index kSparseProbeStride = 8;
+constexpr int kSparseProbeIterations = 15;
+constexpr double kSparseProbeGate = 0.9;
 
 PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   cloud.normals = estimateNormals(cloud.points, radius, Eigen::Vector3f::Zero(), threads);
@@ -89,6 +104,13 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
   if (options_.threads < 1 || options_.threads > 256)
     throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
   if (!(options_.icp_anchor_weight >= 0.0)) throw InputError("icp_anchor_weight", "needs a value >= 0");
+  const UniquenessOptions& u = options_.uniqueness;
+  if (!(u.probe_deg >= 0.0 && u.probe_deg <= 90.0))
+    throw InputError("uniqueness_probe_deg", "needs a value in [0, 90] (degrees)");
+  if (!(u.probe_m >= 0.0)) throw InputError("uniqueness_probe_m", "needs a value >= 0 (metres)");
+  if (!(u.fitness_ratio >= 0.0)) throw InputError("uniqueness_fitness_ratio", "needs a value >= 0");
+  if (!(u.distinct_deg >= 0.0) || !(u.distinct_m >= 0.0))
+    throw InputError("uniqueness distinct_deg/distinct_m", "need values >= 0");
   if (!(options_.depth.depth_min >= 0.f) || !(options_.depth.depth_max > options_.depth.depth_min))
     throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
   if (options_.method == "cmhanet") {
@@ -249,6 +271,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   // beside it changed no answer, at twice the ICP).
   if (!result.success && !from_guess && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
+  checkUniqueness(source, target, result);
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result));
   return result;
@@ -326,27 +349,42 @@ RegistrationResult Registrar::refine(const PreparedFrame& source, const Prepared
 void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
                       const std::string& accepted) const {
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
-    const auto start = Clock::now();
-    IcpOptions pass = options_.icp;
-    pass.threads = options_.threads;
-    pass.anchors = &result.correspondences;
-    pass.anchor_weight = model_ ? options_.icp_anchor_weight : 0.0;
-    pass.anchor_radius = options_.ransac.inlier_threshold;
     const PointKdTree target_tree(target.fine.points);  // one for every pass
-    for (double distance : options_.icp_distances) {
-      pass.max_correspondence_distance = distance;
-      const IcpResult icp = pointToPlaneIcp(source.fine.points, target.fine, target_tree, result.T_target_source, pass);
-      result.T_target_source = icp.T_target_source;
-      result.covariance = icp.covariance;
-      result.fitness = icp.fitness;
-      result.rmse = icp.rmse;
-      result.conditioning = icp.conditioning;
-    }
-    result.timings.push_back({"icp", secondsSince(start)});
+    refineWithIcp(source.fine.points, target, target_tree, result);
+    test(source, target, &target_tree, result, accepted);
+  } else {
+    test(source, target, nullptr, result, accepted);
+  }
+}
+
+void Registrar::refineWithIcp(const Points& source, const PreparedFrame& target, const PointKdTree& target_tree,
+                              RegistrationResult& result, size_t passes) const {
+  const auto start = Clock::now();
+  IcpOptions pass = options_.icp;
+  if (passes == 1) pass.max_iterations = kSparseProbeIterations;
+  pass.threads = options_.threads;
+  pass.anchors = &result.correspondences;
+  pass.anchor_weight = model_ ? options_.icp_anchor_weight : 0.0;
+  pass.anchor_radius = options_.ransac.inlier_threshold;
+  for (size_t k = 0; k < std::min(passes, options_.icp_distances.size()); ++k) {
+    pass.max_correspondence_distance = options_.icp_distances[k];
+    const IcpResult icp = pointToPlaneIcp(source, target.fine, target_tree, result.T_target_source, pass);
+    result.T_target_source = icp.T_target_source;
+    result.covariance = icp.covariance;
+    result.fitness = icp.fitness;
+    result.rmse = icp.rmse;
+    result.conditioning = icp.conditioning;
+  }
+  result.timings.push_back({"icp", secondsSince(start)});
+}
+
+void Registrar::test(const PreparedFrame& source, const PreparedFrame& target, const PointKdTree* target_tree,
+                     RegistrationResult& result, const std::string& accepted) const {
+  if (target_tree) {
     if (!options_.icp_distances.empty()) {  // judged on the pairs of the last pass, at its distance
       const auto colour_start = Clock::now();
-      const ColourAgreement colour =
-          colourAgreement(source.fine, target.fine, target_tree, result.T_target_source, options_.icp_distances.back());
+      const ColourAgreement colour = colourAgreement(source.fine, target.fine, *target_tree, result.T_target_source,
+                                                     options_.icp_distances.back());
       if (colour.judged) result.colour_agreement = colour.correlation;
       result.timings.push_back({"colour", secondsSince(colour_start)});
     }
@@ -395,6 +433,61 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
         (std::isnan(result.colour_agreement) ? std::string("not judged") : std::to_string(result.colour_agreement)) +
         " (need " + std::to_string(options_.min_colour_agreement) + ")";
   }
+}
+
+void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame& target,
+                                RegistrationResult& result) const {
+  const UniquenessOptions& u = options_.uniqueness;
+  if (!result.success || !u.enabled || !options_.refine_icp || source.fine.empty() || target.fine.empty()) return;
+  const auto start = Clock::now();
+  const PointKdTree target_tree(target.fine.points);
+  const Eigen::Matrix4d& T = result.T_target_source;
+  const Eigen::Vector3d centre =
+      T.topLeftCorner<3, 3>() * source.fine.points.colwise().mean().transpose().cast<double>() +
+      T.topRightCorner<3, 1>();
+  result.rival_fitness_ratio = 0.0;
+  // Each start runs ICP's first pass alone with every kSparseProbeStride-th
+  // source point (the fitness of a sample is the fitness, near enough); only a
+  // start that settles apart and fits within kSparseProbeGate of the bar, the
+  // accepted pose measured alike, is refined with every point and judged whole.
+  Points sparse(static_cast<Eigen::Index>((source.fine.points.rows() + kSparseProbeStride - 1) / kSparseProbeStride),
+                3);
+  for (Eigen::Index k = 0; k < sparse.rows(); ++k) sparse.row(k) = source.fine.points.row(k * kSparseProbeStride);
+  RegistrationResult reference;
+  reference.T_target_source = T;
+  refineWithIcp(sparse, target, target_tree, reference, 1);
+  Correspondences lent = std::move(result.correspondences);  // to each start in turn, given back below
+  for (const Eigen::Matrix4d& from : probeStarts(T, centre, u.probe_deg, u.probe_m)) {
+    RegistrationResult rival;
+    rival.T_target_source = from;
+    refineWithIcp(sparse, target, target_tree, rival, 1);
+    if (!posesApart(rival.T_target_source, T, u.distinct_deg, u.distinct_m) ||
+        rival.fitness < kSparseProbeGate * u.fitness_ratio * reference.fitness)
+      continue;
+    rival.correspondences = std::move(lent);
+    const auto give_back = [&] { lent = std::move(rival.correspondences); };
+    refineWithIcp(source.fine.points, target, target_tree, rival);
+    // Only a distinct pose that fits about as well needs the whole test.
+    if (!posesApart(rival.T_target_source, T, u.distinct_deg, u.distinct_m) ||
+        rival.fitness < u.fitness_ratio * result.fitness) {
+      give_back();
+      continue;
+    }
+    test(source, target, &target_tree, rival, "ok");
+    give_back();
+    if (!rival.success) continue;
+    result.success = false;
+    result.rival_fitness_ratio = result.fitness > 0.0 ? rival.fitness / result.fitness : 0.0;
+    std::ostringstream why;
+    why << std::fixed << std::setprecision(2) << "rejected: ambiguous (ICP started " << u.probe_deg << " deg / "
+        << u.probe_m << " m away settled " << rotationErrorDeg(rival.T_target_source, T) << " deg and "
+        << translationErrorM(rival.T_target_source, T) << " m from this pose on one that passes as well, at "
+        << result.rival_fitness_ratio << " x its ICP fitness: the frames do not pin the pose down)";
+    result.message = why.str();
+    break;  // one rival is enough to reject: the rest are not worth their ICP
+  }
+  result.correspondences = std::move(lent);
+  result.timings.push_back({"uniqueness", secondsSince(start)});
 }
 
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,

@@ -10,8 +10,7 @@ KeyframeRegistration::KeyframeRegistration(const cmhanet::Registrar& registrar, 
     : registrar_(registrar), store_(store), options_(options) {}
 
 bool KeyframeRegistration::farApart(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) const {
-  return cmhanet::translationErrorM(a, b) > options_.max_disagreement_m ||
-         cmhanet::rotationErrorDeg(a, b) > options_.max_disagreement_deg;
+  return cmhanet::posesApart(a, b, options_.max_disagreement_deg, options_.max_disagreement_m);
 }
 
 std::shared_ptr<const cmhanet::PreparedFrame> KeyframeRegistration::prepared(const GlobalRequest& keyframe, Early early,

@@ -88,6 +88,10 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
   pnh.param("cross_check", r.cross_check, r.cross_check);
   pnh.param("register_cross_check", o.register_cross_check, o.register_cross_check);
+  pnh.param("uniqueness_check", r.uniqueness.enabled, r.uniqueness.enabled);
+  pnh.param("uniqueness_probe_deg", r.uniqueness.probe_deg, r.uniqueness.probe_deg);
+  pnh.param("uniqueness_probe_m", r.uniqueness.probe_m, r.uniqueness.probe_m);
+  pnh.param("uniqueness_fitness_ratio", r.uniqueness.fitness_ratio, r.uniqueness.fitness_ratio);
 
   auto& t = o.odometry;
   pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);

@@ -53,6 +53,14 @@ std::string registrationUsage() {
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
       << "  --cross-check     cmhanet: the classical front end runs on every pair; when both pass, the better\n"
       << "                    evidence (colour agreement less 10 x free space) stands\n"
+      << "  --no-uniqueness   claim a pose that passes even when ICP started nearby finds a distinct one that\n"
+      << "                    passes as well (the uniqueness check is on by default)\n"
+      << "  --uniqueness-probe-deg A, --uniqueness-probe-m D, --uniqueness-fitness-ratio R\n"
+      << "                    the check restarts ICP from the pose turned +-A degrees about each axis and moved\n"
+      << "                    +-D metres along each; a distinct pose (> " << d.uniqueness.distinct_deg << " deg or > "
+      << d.uniqueness.distinct_m << " m away) that passes with\n"
+      << "                    at least R x the ICP fitness makes the result ambiguous (default "
+      << d.uniqueness.probe_deg << ", " << d.uniqueness.probe_m << ", " << d.uniqueness.fitness_ratio << ")\n"
       << "  --no-mutual       one-way descriptor matches instead of mutual ones\n";
   return out.str();
 }
@@ -78,8 +86,11 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "lgr-refine-radius",
                                                  "lgr-hypotheses",
                                                  "hypothesis-min-overlap",
-                                                 "icp-anchor-weight"};
-const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback", "cross-check"};
+                                                 "icp-anchor-weight",
+                                                 "uniqueness-probe-deg",
+                                                 "uniqueness-probe-m",
+                                                 "uniqueness-fitness-ratio"};
+const std::set<std::string> kRegistrationSwitches{"no-icp", "no-mutual", "no-fallback", "cross-check", "no-uniqueness"};
 
 int runGuarded(const std::function<int()>& body) {
   try {
@@ -218,6 +229,10 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");
   o.cross_check = args.has("cross-check");
+  o.uniqueness.enabled = !args.has("no-uniqueness");
+  o.uniqueness.probe_deg = args.number("uniqueness-probe-deg", o.uniqueness.probe_deg, 0.0, 90.0);
+  o.uniqueness.probe_m = args.number("uniqueness-probe-m", o.uniqueness.probe_m, 0.0, 2.0);
+  o.uniqueness.fitness_ratio = args.number("uniqueness-fitness-ratio", o.uniqueness.fitness_ratio, 0.0, 10.0);
   return o;
 }
 

@@ -108,6 +108,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"free_space", r.free_space},
                           {"structure_overlap", r.structure_overlap},
                           {"colour_agreement", r.colour_agreement},
+                          {"rival_fitness_ratio", r.rival_fitness_ratio},
                           {"front_end", r.front_end},
                           {"hypothesis", r.hypothesis},
                           {"true_inlier_ratio", r.true_inlier_ratio},

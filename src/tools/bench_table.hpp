@@ -27,9 +27,10 @@ struct PairRecord {
   double free_space = 0.0;
   double structure_overlap = 0.0;
   double colour_agreement = 0.0;
-  std::string front_end;           ///< RegistrationResult::front_end
-  int hypothesis = 1;              ///< RegistrationResult::hypothesis
-  double true_inlier_ratio = 0.0;  ///< IR: share of the correspondences within 10 cm under the true T
+  double rival_fitness_ratio = 0.0;  ///< RegistrationResult::rival_fitness_ratio (NaN: not checked)
+  std::string front_end;             ///< RegistrationResult::front_end
+  int hypothesis = 1;                ///< RegistrationResult::hypothesis
+  double true_inlier_ratio = 0.0;    ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  ///< the answer (to compare front ends offline)
 };

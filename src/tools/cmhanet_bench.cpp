@@ -180,6 +180,7 @@ int main(int argc, char** argv) {
       record.free_space = result.free_space;
       record.structure_overlap = result.structure_overlap;
       record.colour_agreement = result.colour_agreement;
+      record.rival_fitness_ratio = result.rival_fitness_ratio;
       record.T_target_source = result.T_target_source;
       record.front_end = result.front_end;
       record.hypothesis = result.hypothesis;

@@ -41,7 +41,8 @@ nlohmann::json resultJson(const RegistrationResult& r) {
   j["rmse"] = r.rmse;
   j["free_space"] = r.free_space;
   j["structure_overlap"] = r.structure_overlap;
-  j["colour_agreement"] = r.colour_agreement;  // NaN (not judged) is written as null
+  j["colour_agreement"] = r.colour_agreement;        // NaN (not judged) is written as null
+  j["rival_fitness_ratio"] = r.rival_fitness_ratio;  // null: the uniqueness check did not run
   j["time_s"] = r.totalSeconds();
   for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
   return j;

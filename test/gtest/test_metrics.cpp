@@ -3,6 +3,7 @@
 #include "cmhanet/colour_agreement.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/planes.hpp"
+#include "cmhanet/pose_probes.hpp"
 #include "cmhanet/visibility.hpp"
 #include "test_helpers.hpp"
 
@@ -23,6 +24,34 @@ TEST(Metrics, RecallThresholds) {
   EXPECT_TRUE(isTightlyRegistered(test::makeTransform(1.9, {0, 1, 0}, {0.0, 0.049, 0}), I));
   EXPECT_FALSE(isTightlyRegistered(test::makeTransform(2.1, {0, 1, 0}, {0, 0, 0}), I));
   EXPECT_FALSE(isTightlyRegistered(test::makeTransform(0, {0, 1, 0}, {0.051, 0, 0}), I));
+}
+
+TEST(Metrics, PosesApartByEitherAngleOrDistance) {
+  const Eigen::Matrix4d I = Eigen::Matrix4d::Identity();
+  EXPECT_FALSE(posesApart(test::makeTransform(4.9, {0, 0, 1}, {0.09, 0, 0}), I, 5.0, 0.1));
+  EXPECT_TRUE(posesApart(test::makeTransform(5.1, {0, 0, 1}, {0, 0, 0}), I, 5.0, 0.1));
+  EXPECT_TRUE(posesApart(test::makeTransform(0, {0, 0, 1}, {0, 0.11, 0}), I, 5.0, 0.1));
+}
+
+TEST(PoseProbes, TwelveStartsEachTheAskedStepFromThePoseTurnedAboutTheCentre) {
+  const Eigen::Matrix4d T = test::makeTransform(30, {1, 2, 3}, {0.5, -0.2, 1.0});
+  const Eigen::Vector3d centre(0.3, 0.1, 2.0);
+  const std::vector<Eigen::Matrix4d> starts = probeStarts(T, centre, 20.0, 0.2);
+  ASSERT_EQ(starts.size(), 12u);
+  for (size_t k = 0; k < 6; ++k) {  // turns: 20 degrees each, the centre stays where it is
+    EXPECT_NEAR(rotationErrorDeg(starts[k], T), 20.0, 1e-9) << k;
+    const Eigen::Vector3d source_centre = T.inverse().topLeftCorner<3, 4>() * centre.homogeneous();
+    EXPECT_LT((starts[k].topLeftCorner<3, 4>() * source_centre.homogeneous() - centre).norm(), 1e-9) << k;
+  }
+  for (size_t k = 6; k < 12; ++k) {  // moves: 20 cm, no turn
+    EXPECT_NEAR(rotationErrorDeg(starts[k], T), 0.0, 1e-6) << k;
+    EXPECT_NEAR(translationErrorM(starts[k], T), 0.2, 1e-12) << k;
+  }
+  // Both ways about every axis: no two starts alike.
+  for (size_t a = 0; a < starts.size(); ++a)
+    for (size_t b = a + 1; b < starts.size(); ++b) EXPECT_TRUE(posesApart(starts[a], starts[b], 1.0, 0.01));
+  EXPECT_EQ(probeStarts(T, centre, 0.0, 0.2).size(), 6u);
+  EXPECT_TRUE(probeStarts(T, centre, 0.0, 0.0).empty());
 }
 
 TEST(Metrics, RmseInlierRatioAndRecall) {

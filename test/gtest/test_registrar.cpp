@@ -6,6 +6,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/planes.hpp"
 #include "cmhanet/registration.hpp"
 #include "test_helpers.hpp"
 
@@ -24,6 +25,48 @@ TEST(Registrar, ClassicalRegistersRealFramesTightly) {
   EXPECT_GT(r.overlap, 0.5);
   EXPECT_GT(inlierRatio(r.correspondences, truth), 0.1);
   EXPECT_GE(r.timings.size(), 4u);
+  // The uniqueness check ran (a kitchen corner pins the pose down) and found no rival.
+  EXPECT_EQ(r.rival_fitness_ratio, 0.0);
+  EXPECT_TRUE(
+      std::any_of(r.timings.begin(), r.timings.end(), [](const StageTiming& t) { return t.stage == "uniqueness"; }));
+}
+
+TEST(Registrar, ARepeatedStructureIsAmbiguous) {
+  // A real floor (frame 100's dominant plane) against the same floor beside a
+  // copy of itself 25 cm along the plane: two poses fit it, exactly alike.
+  // Every other term of the success test passes either (the structure test,
+  // which alone would reject a bare floor, is off here); ICP started 20 cm
+  // along settles on the copy, and the uniqueness check says it is ambiguous.
+  const Points points = test::shippedPoints(100, 0.01f);
+  const std::optional<Plane> plane = dominantPlane(points);
+  ASSERT_TRUE(plane);
+  ASSERT_GT(plane->inliers.size(), 2000u);
+  const Eigen::Index n = static_cast<Eigen::Index>(plane->inliers.size());
+  const Eigen::Vector3d along = (Eigen::Vector3d::UnitX() - plane->normal.x() * plane->normal).normalized();
+  const Eigen::RowVector3f step = (0.25 * along).transpose().cast<float>();
+  PointCloud floor, twice;
+  floor.points.resize(n, 3);
+  twice.points.resize(2 * n, 3);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    floor.points.row(k) = points.row(plane->inliers[static_cast<size_t>(k)]);
+    twice.points.row(k) = floor.points.row(k);
+    twice.points.row(n + k) = floor.points.row(k) + step;
+  }
+  RegistrationOptions options;
+  options.min_structure_overlap = 0.0;
+  const Eigen::Matrix4d identity = Eigen::Matrix4d::Identity();
+  const auto registerFloor = [&](const RegistrationOptions& o) {
+    const Registrar registrar(o);
+    return registrar.align(registrar.prepare(floor), registrar.prepare(twice), &identity);
+  };
+  const RegistrationResult ambiguous = registerFloor(options);
+  EXPECT_FALSE(ambiguous.success) << ambiguous.message;
+  EXPECT_NE(ambiguous.message.find("ambiguous"), std::string::npos) << ambiguous.message;
+  EXPECT_GE(ambiguous.rival_fitness_ratio, options.uniqueness.fitness_ratio);
+  options.uniqueness.enabled = false;
+  const RegistrationResult unchecked = registerFloor(options);
+  EXPECT_TRUE(unchecked.success) << unchecked.message;
+  EXPECT_TRUE(std::isnan(unchecked.rival_fitness_ratio));
 }
 
 TEST(Registrar, ReportsFailureOnUnrelatedClouds) {
@@ -49,6 +92,9 @@ TEST(Registrar, BadInputRaisesInputError) {
   options.method = "cmhanet";
   EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
   EXPECT_THROW(estimatorFromString("icp"), InputError);
+  RegistrationOptions bad_probe;
+  bad_probe.uniqueness.probe_deg = -1.0;
+  EXPECT_THROW(Registrar{bad_probe}, InputError);
 }
 
 TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {

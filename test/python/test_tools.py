@@ -15,7 +15,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 from bench_table import summarise  # noqa: E402
 
 RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "fitness", "rmse"}
-OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio", "hypothesis"}
+OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio", "hypothesis",
+                                  "rival_fitness_ratio"}
 
 
 def run(args, expect=0):
@@ -33,7 +34,13 @@ def test_register_json_is_a_rigid_transform_close_to_truth(tool, data):
     assert out["success"] is True
     assert out["ground_truth"]["rre_deg"] < 5.0
     assert out["ground_truth"]["rte_m"] < 0.1
-    assert {"points", "normals", "fpfh", "match", "ransac", "icp"} <= set(out["timings_s"])
+    assert {"points", "normals", "fpfh", "match", "ransac", "icp", "uniqueness"} <= set(out["timings_s"])
+    assert out["rival_fitness_ratio"] == 0.0  # the uniqueness check ran and found no rival
+    off = json.loads(run([tool("cmhanet_register"), "--frames", str(data), "--source", "110",
+                          "--target", "130", "--json", "--no-uniqueness"]).stdout)
+    assert off["success"] is True and off["rival_fitness_ratio"] is None
+    assert "uniqueness" not in off["timings_s"]
+    np.testing.assert_allclose(np.array(off["T_target_source"]), T, atol=1e-12)
 
 
 def test_register_bad_folder_names_the_field(tool, tmp_path):
@@ -101,6 +108,8 @@ def test_open3d_peer_writes_the_same_format(data, tmp_path):
     ("--depth-max", "0.05", "--depth-max must be in"),
     ("--lgr-hypotheses", "0", "--lgr-hypotheses must be in [1, 100]"),
     ("--hypothesis-min-overlap", "2", "--hypothesis-min-overlap must be in"),
+    ("--uniqueness-probe-deg", "120", "--uniqueness-probe-deg must be in [0, 90]"),
+    ("--uniqueness-fitness-ratio", "-1", "--uniqueness-fitness-ratio must be in"),
 ])
 def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, value, words):
     args = {"--source": "110", "--target": "130", option: value}
