@@ -217,9 +217,16 @@ class Registrar {
   /// registration failure: success = false with a message instead.
   RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
                            const Eigen::Matrix4d* initial_guess = nullptr) const;
-  /// Same, with RegistrationOptions::cross_check given for this call.
+  /// Same, with RegistrationOptions::cross_check given for this call, and the
+  /// uniqueness check (when enabled) left to the caller if `check_uniqueness` is
+  /// false: one who holds an independent estimate of the pose (the tracker's step)
+  /// need not probe an answer that agrees with it (checkUniqueness).
   RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
-                           const Eigen::Matrix4d* initial_guess, bool cross_check) const;
+                           const Eigen::Matrix4d* initial_guess, bool cross_check, bool check_uniqueness = true) const;
+  /// The uniqueness check (UniquenessOptions) of a passing result of align on these
+  /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
+  /// when the result did not pass or the check is off.
+  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
   RegistrationResult align(const RgbdFrame& source, const RgbdFrame& target) const;
 
   /// Refines a transform found elsewhere (ICP from it) and judges it with the
@@ -253,8 +260,6 @@ class Registrar {
   /// The success test of a pose already refined (`target_tree`: over target.fine, or null without ICP).
   void test(const PreparedFrame& source, const PreparedFrame& target, const PointKdTree* target_tree,
             RegistrationResult& result, const std::string& accepted) const;
-  /// UniquenessOptions: rejects a passing result when a distinct pose passes as well.
-  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
 
   /// What ranks answers that passed the success test: the colour agreement (the
@@ -265,7 +270,8 @@ class Registrar {
   RegistrationResult chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
                                       const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
-                                       const Eigen::Matrix4d* initial_guess, RegistrationResult network) const;
+                                       const Eigen::Matrix4d* initial_guess, RegistrationResult network,
+                                       bool check_uniqueness) const;
 
   RegistrationOptions options_;
   std::shared_ptr<const model::CmhanetModel> model_;

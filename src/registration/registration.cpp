@@ -230,7 +230,8 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
 }
 
 RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
-                                    const Eigen::Matrix4d* initial_guess, bool cross_check) const {
+                                    const Eigen::Matrix4d* initial_guess, bool cross_check,
+                                    bool check_uniqueness) const {
   RegistrationResult result = unregistered(source, target);
   if (!result.message.empty()) return result;
 
@@ -271,9 +272,9 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   // beside it changed no answer, at twice the ICP).
   if (!result.success && !from_guess && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-  checkUniqueness(source, target, result);
+  if (check_uniqueness) checkUniqueness(source, target, result);
   if (model_ && fallback_ && (!result.success || cross_check))
-    return alignWithFallback(source, target, initial_guess, std::move(result));
+    return alignWithFallback(source, target, initial_guess, std::move(result), check_uniqueness);
   return result;
 }
 
@@ -491,8 +492,8 @@ void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame
 }
 
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
-                                                const Eigen::Matrix4d* initial_guess,
-                                                RegistrationResult network) const {
+                                                const Eigen::Matrix4d* initial_guess, RegistrationResult network,
+                                                bool check_uniqueness) const {
   if (source.fine.empty() || target.fine.empty()) return network;
   std::vector<StageTiming> timings = network.timings;
   const auto append = [&](const std::vector<StageTiming>& from) {
@@ -511,7 +512,7 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   };
   const std::shared_ptr<const PreparedFrame> s = classicalOf(source);
   const std::shared_ptr<const PreparedFrame> t = classicalOf(target);
-  RegistrationResult classical = fallback_->align(*s, *t, initial_guess);
+  RegistrationResult classical = fallback_->align(*s, *t, initial_guess, false, check_uniqueness);
   append(classical.timings);
   // One of the two answers, labelled, with every stage both took.
   const auto keep = [&](bool take_classical, const std::string& classical_label, std::string message) {

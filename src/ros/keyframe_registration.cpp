@@ -70,7 +70,14 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
   const auto previous = request.previous_id >= 0 ? store_.get(request.previous_id) : std::nullopt;
   if (previous && previous->T_odom_keyframe) {
     check.T_odom_previous = *previous->T_odom_keyframe;
-    check.result = registrar_.align(*keyframe.frame, *previous->frame);
+    // An answer that agrees with the tracked step is confirmed by it (two
+    // independent estimates); only one that would correct it must first show that
+    // it is the only pose the frames support (the uniqueness check, its ICP
+    // restarts the dearest part of a check).
+    const cmhanet::RegistrationOptions& r = registrar_.options();
+    check.result = registrar_.align(*keyframe.frame, *previous->frame, nullptr, r.cross_check, false);
+    if (check.result.success && farApart(check.result.T_target_source, check.T_previous_tracked))
+      registrar_.checkUniqueness(*keyframe.frame, *previous->frame, check.result);
     check.registered = check.result.success;
     check.disagreement_m = cmhanet::translationErrorM(check.result.T_target_source, check.T_previous_tracked);
     check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);

@@ -311,6 +311,8 @@ TEST(KeyframeRegistration, ChecksKeyframesAndRelocalisesAgainstTheStore) {
     // The shipped frames are easy: FPFH + RANSAC + ICP finds the same step as the tracker.
     EXPECT_TRUE(check.registered) << request.keyframe_id << ": " << check.message;
     EXPECT_FALSE(check.disagrees) << request.keyframe_id << ": " << check.disagreement_m << " m";
+    // Confirmed by the tracked step, the answer is not probed for uniqueness.
+    EXPECT_TRUE(std::isnan(check.result.rival_fitness_ratio)) << request.keyframe_id;
   }
   EXPECT_GE(checked, 2);
   EXPECT_EQ(static_cast<int>(store.size()), checked + 1);
@@ -377,6 +379,7 @@ TEST(KeyframeRegistration, CorrectsATrackedStepTheFramesDoNotSupport) {
   ASSERT_TRUE(check.registered) << check.message;
   EXPECT_TRUE(check.disagrees);
   EXPECT_FALSE(check.tracked_supported) << check.message;
+  EXPECT_EQ(check.result.rival_fitness_ratio, 0.0);  // about to correct: probed, the only pose
   EXPECT_LT(translationErrorM(check.T_odom_keyframe, truth(100, 120)), 0.05);
   EXPECT_LT(rotationErrorDeg(check.T_odom_keyframe, truth(100, 120)), 2.0);
 }
