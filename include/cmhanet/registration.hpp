@@ -253,10 +253,11 @@ class Registrar {
   /// `success` and the message (`accepted` when it passes).
   void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
              const std::string& accepted) const;
-  /// The first `passes` passes of ICP (RegistrationOptions::icp_distances) of `source` (the ICP
-  /// cloud, or a sample of it) from result.T_target_source.
+  /// ICP of `source` (the ICP cloud, or a sample of it) from result.T_target_source, one
+  /// pass per correspondence distance (judge: RegistrationOptions::icp_distances), each
+  /// of at most `max_iterations`.
   void refineWithIcp(const Points& source, const PreparedFrame& target, const PointKdTree& target_tree,
-                     RegistrationResult& result, size_t passes = std::numeric_limits<size_t>::max()) const;
+                     RegistrationResult& result, const std::vector<double>& distances, int max_iterations) const;
   /// The success test of a pose already refined (`target_tree`: over target.fine, or null without ICP).
   void test(const PreparedFrame& source, const PreparedFrame& target, const PointKdTree* target_tree,
             RegistrationResult& result, const std::string& accepted) const;

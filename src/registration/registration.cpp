@@ -351,7 +351,7 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
                       const std::string& accepted) const {
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
     const PointKdTree target_tree(target.fine.points);  // one for every pass
-    refineWithIcp(source.fine.points, target, target_tree, result);
+    refineWithIcp(source.fine.points, target, target_tree, result, options_.icp_distances, options_.icp.max_iterations);
     test(source, target, &target_tree, result, accepted);
   } else {
     test(source, target, nullptr, result, accepted);
@@ -359,16 +359,17 @@ void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, 
 }
 
 void Registrar::refineWithIcp(const Points& source, const PreparedFrame& target, const PointKdTree& target_tree,
-                              RegistrationResult& result, size_t passes) const {
+                              RegistrationResult& result, const std::vector<double>& distances,
+                              int max_iterations) const {
   const auto start = Clock::now();
   IcpOptions pass = options_.icp;
-  if (passes == 1) pass.max_iterations = kSparseProbeIterations;
+  pass.max_iterations = max_iterations;
   pass.threads = options_.threads;
   pass.anchors = &result.correspondences;
   pass.anchor_weight = model_ ? options_.icp_anchor_weight : 0.0;
   pass.anchor_radius = options_.ransac.inlier_threshold;
-  for (size_t k = 0; k < std::min(passes, options_.icp_distances.size()); ++k) {
-    pass.max_correspondence_distance = options_.icp_distances[k];
+  for (double distance : distances) {
+    pass.max_correspondence_distance = distance;
     const IcpResult icp = pointToPlaneIcp(source, target.fine, target_tree, result.T_target_source, pass);
     result.T_target_source = icp.T_target_source;
     result.covariance = icp.covariance;
@@ -454,20 +455,26 @@ void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame
   Points sparse(static_cast<Eigen::Index>((source.fine.points.rows() + kSparseProbeStride - 1) / kSparseProbeStride),
                 3);
   for (Eigen::Index k = 0; k < sparse.rows(); ++k) sparse.row(k) = source.fine.points.row(k * kSparseProbeStride);
+  const std::vector<double> first_pass(
+      options_.icp_distances.begin(),
+      options_.icp_distances.begin() + std::min<size_t>(1, options_.icp_distances.size()));
+  const auto look = [&](RegistrationResult& pose) {
+    refineWithIcp(sparse, target, target_tree, pose, first_pass, kSparseProbeIterations);
+  };
   RegistrationResult reference;
   reference.T_target_source = T;
-  refineWithIcp(sparse, target, target_tree, reference, 1);
+  look(reference);
   Correspondences lent = std::move(result.correspondences);  // to each start in turn, given back below
   for (const Eigen::Matrix4d& from : probeStarts(T, centre, u.probe_deg, u.probe_m)) {
     RegistrationResult rival;
     rival.T_target_source = from;
-    refineWithIcp(sparse, target, target_tree, rival, 1);
+    look(rival);
     if (!posesApart(rival.T_target_source, T, u.distinct_deg, u.distinct_m) ||
         rival.fitness < kSparseProbeGate * u.fitness_ratio * reference.fitness)
       continue;
     rival.correspondences = std::move(lent);
     const auto give_back = [&] { lent = std::move(rival.correspondences); };
-    refineWithIcp(source.fine.points, target, target_tree, rival);
+    refineWithIcp(source.fine.points, target, target_tree, rival, options_.icp_distances, options_.icp.max_iterations);
     // Only a distinct pose that fits about as well needs the whole test.
     if (!posesApart(rival.T_target_source, T, u.distinct_deg, u.distinct_m) ||
         rival.fitness < u.fitness_ratio * result.fitness) {
