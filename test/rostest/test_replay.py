@@ -213,7 +213,7 @@ class Replay(unittest.TestCase):
         self.assertEqual(len(timed[-1].stage_names), len(timed[-1].stage_seconds))
 
     def test_e2_every_processed_frame_is_tracked_and_keyframes_are_checked(self):
-        """Played slowly (rate 0.25): the frame-rate tracker tracks every frame it
+        """Played slowly (rate 0.2): the frame-rate tracker tracks every frame it
         takes, and the global front end (its own thread) checks the keyframes
         against each other and agrees with the tracked steps on these easy frames."""
         for statuses in (self.status, self.status_cloud):
