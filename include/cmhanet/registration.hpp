@@ -262,6 +262,9 @@ class Registrar {
   void test(const PreparedFrame& source, const PreparedFrame& target, const PointKdTree* target_tree,
             RegistrationResult& result, const std::string& accepted) const;
   PreparedFrame prepareGeometry(const PointCloud& cloud, bool describe) const;
+  /// The classical preparation of a frame from its ICP cloud (`fine`, with normals)
+  /// as it is: the same grids the classical front end makes from the frame itself.
+  PreparedFrame prepareFromIcpCloud(const PointCloud& fine) const;
 
   /// What ranks answers that passed the success test: the colour agreement (the
   /// least that passes when unjudged) less 10 x the free-space violation.

@@ -49,6 +49,43 @@ PointCloud withNormals(PointCloud cloud, float radius, int threads) {
   return cloud;
 }
 
+void checkCloud(const PointCloud& cloud) {
+  if (cloud.empty()) throw InputError("points", "cloud is empty");
+  if (!cloud.points.allFinite()) throw InputError("points", "cloud contains NaN or infinite coordinates");
+}
+
+// Times a preparation's stages one after another into its timings.
+class StageClock {
+ public:
+  explicit StageClock(std::vector<StageTiming>& into) : into_(into) {}
+  void lap(const char* stage) {
+    into_.push_back({stage, secondsSince(start_)});
+    start_ = Clock::now();
+  }
+
+ private:
+  std::vector<StageTiming>& into_;
+  Clock::time_point start_ = Clock::now();
+};
+
+// The feature grid `coarse` with (describe: for FPFH) its normals and FPFH, and its
+// dominant plane, into `prepared`.
+void describeFeatureGrid(PreparedFrame& prepared, PointCloud coarse, bool describe, const RegistrationOptions& options,
+                         StageClock& clock) {
+  // Feature-grid normals only feed FPFH; the network brings its own features.
+  prepared.coarse = describe
+                        ? withNormals(std::move(coarse), options.normal_radius_factor * options.voxel, options.threads)
+                        : std::move(coarse);
+  clock.lap("normals");
+  prepared.plane = dominantPlane(prepared.coarse.points);
+  prepared.structure = prepared.plane ? offPlane(prepared.coarse.points, *prepared.plane) : prepared.coarse.points;
+  clock.lap("planes");
+  if (describe) {
+    prepared.descriptors = computeFpfh(prepared.coarse, options.fpfh_radius_factor * options.voxel, options.threads);
+    clock.lap("fpfh");
+  }
+}
+
 }  // namespace
 
 Estimator estimatorFromString(const std::string& name) {
@@ -135,34 +172,33 @@ PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
 }
 
 PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe) const {
-  if (cloud.empty()) throw InputError("points", "cloud is empty");
-  if (!cloud.points.allFinite()) throw InputError("points", "cloud contains NaN or infinite coordinates");
+  checkCloud(cloud);
   PreparedFrame prepared;
-  const int threads = options_.threads;
-  auto start = Clock::now();
-  auto lap = [&](const char* stage) {
-    prepared.timings.push_back({stage, secondsSince(start)});
-    start = Clock::now();
-  };
+  StageClock clock(prepared.timings);
   // The ICP grid is finer than the feature grid: subsample the full cloud once
   // onto it, then the (much smaller) result onto the feature grid.
   const bool fine_first = options_.refine_icp && options_.icp_voxel < options_.voxel;
   PointCloud fine = options_.refine_icp ? voxelDownsample(cloud, options_.icp_voxel) : PointCloud{};
   PointCloud coarse = voxelDownsample(fine_first ? fine : cloud, options_.voxel);
-  lap("voxel");
-  // Feature-grid normals only feed FPFH; the network brings its own features.
-  prepared.coarse = describe ? withNormals(std::move(coarse), options_.normal_radius_factor * options_.voxel, threads)
-                             : std::move(coarse);
+  clock.lap("voxel");
   if (options_.refine_icp)
-    prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, threads);
-  lap("normals");
-  prepared.plane = dominantPlane(prepared.coarse.points);
-  prepared.structure = prepared.plane ? offPlane(prepared.coarse.points, *prepared.plane) : prepared.coarse.points;
-  lap("planes");
-  if (describe) {
-    prepared.descriptors = computeFpfh(prepared.coarse, options_.fpfh_radius_factor * options_.voxel, threads);
-    lap("fpfh");
-  }
+    prepared.fine = withNormals(std::move(fine), options_.normal_radius_factor * options_.icp_voxel, options_.threads);
+  describeFeatureGrid(prepared, std::move(coarse), describe, options_, clock);
+  return prepared;
+}
+
+PreparedFrame Registrar::prepareFromIcpCloud(const PointCloud& fine) const {
+  // Gridding the ICP cloud again would move a few of its voxel means across a
+  // voxel's edge (float rounding: cabinet frame 13 loses 2 of 12719 points), and
+  // FPFH + RANSAC at low overlap turns so small a change into another answer: the
+  // fallback then disagreed with the classical front end run on the same frames.
+  checkCloud(fine);
+  PreparedFrame prepared;
+  StageClock clock(prepared.timings);
+  PointCloud coarse = voxelDownsample(fine, options_.voxel);
+  clock.lap("voxel");
+  if (options_.refine_icp) prepared.fine = fine;
+  describeFeatureGrid(prepared, std::move(coarse), true, options_, clock);
   return prepared;
 }
 
@@ -512,7 +548,7 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   const auto classicalOf = [&](const PreparedFrame& frame) {
     std::lock_guard<std::mutex> lock(frame.fallback_cache->mutex);
     if (!frame.fallback_cache->frame) {
-      frame.fallback_cache->frame = std::make_shared<const PreparedFrame>(fallback_->prepare(frame.fine));
+      frame.fallback_cache->frame = std::make_shared<const PreparedFrame>(fallback_->prepareFromIcpCloud(frame.fine));
       append(frame.fallback_cache->frame->timings);
     }
     return frame.fallback_cache->frame;

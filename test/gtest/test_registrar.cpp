@@ -193,3 +193,24 @@ TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
   EXPECT_TRUE(again.T_target_source.isApprox(first.T_target_source, 1e-9));
   EXPECT_EQ(again.front_end, first.front_end);
 }
+
+TEST(Registrar, TheFallbackJudgesAsTheClassicalFrontEndOnTheSameFrames) {
+  // The fallback prepares its classical frames from the network's ICP clouds; they
+  // must be the clouds the classical front end makes itself, or FPFH + RANSAC can
+  // answer otherwise (gridding them again merged 2 of 12719 points on a cabinet frame).
+  RegistrationOptions options;
+  options.min_overlap = 2.0;  // every result is rejected: the message lists the classical answer's evidence
+  const RgbdFrame source = test::shippedFrame(100), target = test::shippedFrame(120);
+  const Registrar classical(options);
+  const RegistrationResult alone = classical.align(classical.prepare(source), classical.prepare(target));
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  const Registrar network(options);
+  const RegistrationResult fallback = network.align(network.prepare(source), network.prepare(target));
+  ASSERT_FALSE(alone.success);
+  ASSERT_FALSE(fallback.success);
+  const std::string said = "; classical " + alone.message;
+  ASSERT_GE(fallback.message.size(), said.size()) << fallback.message;
+  EXPECT_EQ(fallback.message.substr(fallback.message.size() - said.size()), said);
+}
