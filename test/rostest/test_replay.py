@@ -242,12 +242,21 @@ class Replay(unittest.TestCase):
         # Every pose of the path is a published odometry pose (of base_link, in odom),
         # and the path is out every 5th pose (latched): all but the last few are in it.
         self.assertGreaterEqual(len(self.path.poses), len(odom) - 5)
+        self.assertTrue(odom, "no /odom")
+        # The node may publish its first poses before this test's /odom subscriber is
+        # connected (the latched path still holds them): those are not checked.
+        first_heard = min(odom)
+        checked = 0
         for pose in self.path.poses:
             stamp = round(pose.header.stamp.to_sec(), 4)
+            if stamp < first_heard:
+                continue
+            checked += 1
             self.assertIn(stamp, odom)
             p, q = pose.pose.position, odom[stamp].pose.pose.position
             self.assertAlmostEqual(p.x, q.x, places=6)
             self.assertAlmostEqual(p.z, q.z, places=6)
+        self.assertGreaterEqual(checked, len(odom) - 5)
         cloud = self.keyframe_cloud
         self.assertIsNotNone(cloud, "no ~keyframe_cloud")
         self.assertEqual(cloud.header.frame_id, "odom")
