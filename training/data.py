@@ -9,7 +9,7 @@ from typing import Dict, List, Tuple
 
 import numpy as np
 import torch
-from PIL import Image
+from PIL import Image, ImageFilter
 
 import cmhanet_py
 
@@ -90,6 +90,17 @@ def augment_frame(depth: np.ndarray, color: np.ndarray, K: np.ndarray, aug: Dict
     return depth, color, K
 
 
+def without_texture(color: np.ndarray, aug: Dict, rng: random.Random) -> np.ndarray:
+    """The colour image blurred to its low frequencies and its contrast lowered: the
+    look of a room with structure but little texture, where the image can only say
+    which large surface is which and the geometry must do the rest."""
+    sigma = float(aug["textureless_blur"]) * color.shape[1] / 640
+    blurred = np.asarray(Image.fromarray(color).filter(ImageFilter.GaussianBlur(sigma)), np.float32)
+    contrast = rng.uniform(0.3, 1.0)
+    mean = blurred.mean(axis=(0, 1), keepdims=True)
+    return np.clip(mean + (blurred - mean) * contrast, 0, 255).astype(np.uint8)
+
+
 def frame_inputs(depth: np.ndarray, color: np.ndarray, K: np.ndarray, T_points_cam: np.ndarray, cfg: Dict):
     """Depth (metres) + colour -> the encoder's inputs. Points are moved by
     T_points_cam (augmentation); the model projects them back with its inverse."""
@@ -150,6 +161,8 @@ class PairDataset:
                 dj, cj = loader.load(j)
             di, ci, Ki = augment_frame(di, ci, loader.K, aug, self.rng)
             dj, cj, Kj = augment_frame(dj, cj, loader.K, aug, self.rng)
+            if self.rng.random() < float(aug.get("textureless", 0.0)):  # the scene, so both views
+                ci, cj = without_texture(ci, aug, self.rng), without_texture(cj, aug, self.rng)
             T_aug = random_rotation(float(aug["source_rotation_deg"]), self.rng)
         else:
             dj, cj = loader.load(j)

@@ -70,3 +70,18 @@ def test_sensor_noise_keeps_holes_and_stays_small(frame, kind):
     error = np.abs(noisy - depth)[both]
     assert both.mean() > 0.5 * (depth > 0).mean()
     assert 0 < np.median(error) < 0.02
+
+
+def test_a_textureless_view_keeps_the_colours_and_loses_the_detail(frame):
+    from training.data import without_texture
+    _, color, _ = frame
+    plain = without_texture(color, {"textureless_blur": 12.0}, random.Random(0))
+    assert plain.shape == color.shape and plain.dtype == np.uint8
+    # The large surfaces keep their colour on average (contrast lowered about it) ...
+    assert np.abs(plain.reshape(-1, 3).mean(0) - color.reshape(-1, 3).mean(0)).max() < 5.0
+
+    # ... while the fine texture a descriptor could match goes.
+    def detail(image):
+        return np.abs(np.diff(image.astype(np.float32), axis=1)).mean()
+
+    assert detail(plain) < detail(color) / 4
