@@ -23,7 +23,7 @@ augmentation:
     max_translation: 0.5     # m
     min_overlap: 0.2         # share of source pixels the new view must see
   color_jitter: 0.2          # brightness / contrast
-  textureless: 0.0           # share of pairs whose two colour images are blurred to their low frequencies (data.without_texture; session 18 tried 0.3, see models/README.md)
+  textureless: 0.3           # share of pairs whose two colour images are blurred to their low frequencies (data.without_texture; from session 18)
   textureless_blur: 12.0     # that blur's Gaussian sigma, pixels at 640 width
   drop_patches: 3            # random rectangles of depth set to 0
   drop_patch_size: 60        # pixels at 640 width
