@@ -1,7 +1,9 @@
 """Hybrid attention: geometric self-attention (distance and angle embeddings in
 the key), geometric aggregation-attention (superpoints query the image features
 at their patch pixels, with 3-D and 2-D positional embeddings; invalid pixels
-are masked out) and cross-attention between source and target."""
+are masked out) and cross-attention between source and target (optionally with
+the paper's geometric term: absolute 3-D position embeddings in its queries and
+keys, model.cross_geometry)."""
 import math
 from typing import Dict, List, Optional, Tuple
 
@@ -131,8 +133,14 @@ class AttentionLayer(nn.Module):
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
 
-    def cross_attention(self, x: torch.Tensor, memory: torch.Tensor) -> torch.Tensor:
-        q, k, v = self.split(self.q(x)), self.split(self.k(memory)), self.split(self.v(memory))
+    def cross_attention(self, x: torch.Tensor, memory: torch.Tensor, x_offset: Optional[torch.Tensor] = None,
+                        memory_offset: Optional[torch.Tensor] = None) -> torch.Tensor:
+        """x (M, D) attends to memory (N, D). The offsets (E W_g, the paper's geometric
+        term) are added to the query and to the key when given."""
+        q, k = self.q(x), self.k(memory)
+        if x_offset is not None and memory_offset is not None:
+            q, k = q + x_offset, k + memory_offset
+        q, k, v = self.split(q), self.split(k), self.split(self.v(memory))
         attn = torch.softmax(torch.matmul(q, k.transpose(-1, -2)) / math.sqrt(self.dim // self.heads), dim=-1)
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
@@ -173,7 +181,7 @@ class AttentionLayer(nn.Module):
 
 class HybridAttention(nn.Module):
     def __init__(self, dim: int, heads: int, rounds: int, sigma_d: float, sigma_a: float, angle_k: int,
-                 image_branch: bool, aggregation: bool = True):
+                 image_branch: bool, aggregation: bool = True, cross_geometry: bool = False):
         super().__init__()
         self.embedding = GeometricEmbedding(dim, sigma_d, sigma_a, angle_k)
         self.self_layers = nn.ModuleList([AttentionLayer(dim, heads) for _ in range(rounds)])
@@ -183,6 +191,20 @@ class HybridAttention(nn.Module):
         # aggregation the image still trains the geometry (the cross-modal loss).
         self.image_branch = image_branch and aggregation
         self.dim = dim
+        # The paper's cross-attention term (E^P W_g in the query, E^Q W_g in the key,
+        # one W_g per round for both frames). The two frames share no coordinates, so
+        # E can only be each superpoint's absolute position in its own camera frame.
+        # Zero-initialised: a model warm-started with it on begins as the one without.
+        self.cross_geometry = cross_geometry
+        self.cross_positions = nn.ModuleList([nn.Linear(dim, dim) for _ in range(rounds if cross_geometry else 0)])
+        for layer in self.cross_positions:
+            nn.init.zeros_(layer.weight)
+            nn.init.zeros_(layer.bias)
+
+    def cross_offsets(self, points: torch.Tensor) -> torch.Tensor:
+        """(rounds, M, D): E W_g per round for superpoints in camera-frame coordinates."""
+        positions = position_embedding(points, self.dim, 100.0)  # cm scale, as the aggregation's
+        return torch.stack([layer(positions) for layer in self.cross_positions])
 
     def image_memory(self, points: torch.Tensor, pixels: torch.Tensor, samples: torch.Tensor) -> Dict[str, torch.Tensor]:
         """The aggregation layers' per-frame inputs: the superpoints' 3-D query offsets,
@@ -213,5 +235,9 @@ class HybridAttention(nn.Module):
                 b = aggregation_layer.aggregation_attention(b, b_frame["image_query_offsets"][r],
                                                             b_frame["image_samples"], b_frame["token_features"],
                                                             b_frame["token_mask"], token_weight, token_bias)
-            a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
+            if self.cross_geometry:
+                oa, ob = a_frame["cross_offsets"][r], b_frame["cross_offsets"][r]
+                a, b = cross_layer.cross_attention(a, b, oa, ob), cross_layer.cross_attention(b, a, ob, oa)
+            else:
+                a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
         return a, b

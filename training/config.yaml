@@ -56,6 +56,7 @@ model:
   image_branch: true         # ablation switch: images off
   aggregation_attention: true  # ablation switch: superpoints do not attend to the image (the image still trains them: cross-modal loss)
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
+  cross_geometry: false      # the paper's E^P, E^Q term in the cross-attention (absolute positions; measured in session 19, models/README.md)
 matching:
   sinkhorn_iterations: 20   # paper: L = 50; 20 ranks the same top-k at 2/5 of the time
   superpoint_matches: 128

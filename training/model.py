@@ -25,6 +25,7 @@ class CMHANet(nn.Module):
         self.hybrid_attention = bool(m["hybrid_attention"])
         # Models exported before the switch existed have no key: aggregation on.
         self.aggregation_attention = bool(m.get("aggregation_attention", True))
+        self.cross_geometry = bool(m.get("cross_geometry", False))
         self.hidden = int(m["hidden_dim"])
         self.backbone = KPConvFPN(m["backbone_dims"], int(m["dense_dim"]), float(p["voxel"]),
                                   float(p["radius_factor"]), float(m["kpconv_sigma"]),
@@ -35,7 +36,7 @@ class CMHANet(nn.Module):
         self.token_proj = nn.Linear(int(m["image_dim"]), self.hidden)
         self.attention = HybridAttention(self.hidden, int(m["num_heads"]), int(m["rounds"]), float(m["sigma_d"]),
                                          float(m["sigma_a"]), int(m["angle_k"]), self.image_branch,
-                                         self.aggregation_attention)
+                                         self.aggregation_attention, self.cross_geometry)
         self.superpoint_matching = SuperpointMatching(int(mt["superpoint_matches"]), int(mt["sinkhorn_iterations"]),
                                                       float(cfg["loss"]["temperature"]))
         self.dense_matching = DenseMatching(int(mt["sinkhorn_iterations"]), int(mt["fine_topk"]),
@@ -106,7 +107,8 @@ class CMHANet(nn.Module):
 
     def frame_memory(self, enc: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
         """The attention's per-frame inputs that encode does not keep: the geometric
-        embedding and, with the image branch, the aggregation layers' query offsets and
+        embedding, the cross-attention's position offsets (model.cross_geometry) and,
+        with the image branch, the aggregation layers' query offsets and
         the token features (HybridAttention.image_memory).
         What the encoding already holds is used as it is (a test swaps one in)."""
         if not self.hybrid_attention:
@@ -114,6 +116,8 @@ class CMHANet(nn.Module):
         memory = enc.copy()
         if "geometry" not in enc:
             memory["geometry"] = self.attention.embedding(enc["superpoints"])
+        if self.attention.cross_geometry and "cross_offsets" not in enc:
+            memory["cross_offsets"] = self.attention.cross_offsets(enc["superpoints"])
         if self.attention.image_branch and "token_features" not in enc:
             memory.update(self.attention.image_memory(enc["superpoints"], enc["image_pixels"], enc["image_samples"]))
         return memory

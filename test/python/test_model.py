@@ -115,6 +115,50 @@ def test_without_aggregation_the_image_trains_but_does_not_steer_the_features(cf
         assert "cross_modal" in terms and torch.isfinite(terms["cross_modal"])
 
 
+def test_the_cross_geometry_term_starts_as_the_model_without_it_and_trains(cfg, data):
+    """model.cross_geometry warm-started from a model without it: the same features at
+    first (its W_g starts at zero), a training step moves every round's W_g, and with
+    a W_g the features depend on where the target's superpoints sit in their frame."""
+    sample = PairDataset([shipped_pair(data, 100, 110)], cfg, augment=False).sample(0)
+    torch.manual_seed(6)
+    plain = CMHANet(cfg).eval()
+    variant_cfg = json.loads(json.dumps(cfg))
+    variant_cfg["model"]["cross_geometry"] = True
+    variant = CMHANet(variant_cfg)
+    stages = int(cfg["pyramid"]["num_stages"])
+    copied, fresh = warm_start(variant, plain.state_dict(), stages, stages)
+    assert fresh and all(k.startswith("attention.cross_positions.") for k in fresh), fresh
+    variant.eval()
+    with torch.no_grad():
+        a, b = encode(plain, sample["source"]), encode(plain, sample["target"])
+        same = [float((x - y).abs().max()) for x, y in zip(plain.attend(a, b), variant.attend(a, b))]
+    assert max(same) < 1e-6, same
+
+    def position_shift() -> float:
+        """How far the features move when the target's superpoints move 0.5 m in its
+        camera frame and nothing else does (the rest of its frame memory is kept from
+        before, so only the cross-attention's offsets read the move)."""
+        with torch.no_grad():
+            a, b = encode(variant, sample["source"]), encode(variant, sample["target"])
+            moved = variant.frame_memory(b)
+            moved.pop("cross_offsets")
+            moved["superpoints"] = b["superpoints"] + torch.tensor([0.5, 0.0, 0.0])
+            return max(float((x - y).abs().max()) for x, y in zip(variant.attend(a, b), variant.attend(a, moved)))
+
+    assert position_shift() < 1e-6
+    variant.train()
+    optimizer = torch.optim.SGD(variant.parameters(), lr=0.1)
+    loss, _, _ = total_loss(variant, sample, variant_cfg)
+    loss.backward()
+    optimizer.step()
+    assert all(float(layer.weight.abs().max()) > 0 for layer in variant.attention.cross_positions)
+    with torch.no_grad():  # a W_g of trained size, to see that the offsets reach the features
+        for layer in variant.attention.cross_positions:
+            torch.nn.init.normal_(layer.weight, std=0.1)
+    variant.eval()
+    assert position_shift() > 1e-3
+
+
 def test_folded_geometry_matches_the_projected_one(cfg, data):
     """With one angle neighbour the encoder caches the raw sinusoids and the keys
     fold the projections in: the same attention output as building the (M, M, D)
