@@ -201,9 +201,14 @@ class HybridAttention(nn.Module):
             nn.init.zeros_(layer.weight)
             nn.init.zeros_(layer.bias)
 
+    def point_positions(self, points: torch.Tensor) -> torch.Tensor:
+        """(M, D): the absolute position embedding of superpoints in camera-frame
+        coordinates (cm scale), the E^P of both the aggregation and the cross-attention."""
+        return position_embedding(points, self.dim, 100.0)
+
     def cross_offsets(self, points: torch.Tensor) -> torch.Tensor:
         """(rounds, M, D): E W_g per round for superpoints in camera-frame coordinates."""
-        positions = position_embedding(points, self.dim, 100.0)  # cm scale, as the aggregation's
+        positions = self.point_positions(points)
         return torch.stack([layer(positions) for layer in self.cross_positions])
 
     def image_memory(self, points: torch.Tensor, pixels: torch.Tensor, samples: torch.Tensor) -> Dict[str, torch.Tensor]:
@@ -211,7 +216,7 @@ class HybridAttention(nn.Module):
         stacked over rounds (points: superpoints in camera-frame coordinates), and
         their tokens' features: the image samples (M, T, C) beside the 2-D embeddings
         of their pixels (M, T, 2, normalised)."""
-        positions = position_embedding(points, self.dim, 100.0)  # cm scale
+        positions = self.point_positions(points)
         offsets = [layer.g(positions) for layer in self.aggregation_layers]
         token_pos = position_embedding(pixels, self.dim, 100.0)
         return {"image_query_offsets": torch.stack(offsets), "token_features": torch.cat([samples, token_pos], dim=2)}
@@ -235,9 +240,7 @@ class HybridAttention(nn.Module):
                 b = aggregation_layer.aggregation_attention(b, b_frame["image_query_offsets"][r],
                                                             b_frame["image_samples"], b_frame["token_features"],
                                                             b_frame["token_mask"], token_weight, token_bias)
-            if self.cross_geometry:
-                oa, ob = a_frame["cross_offsets"][r], b_frame["cross_offsets"][r]
-                a, b = cross_layer.cross_attention(a, b, oa, ob), cross_layer.cross_attention(b, a, ob, oa)
-            else:
-                a, b = cross_layer.cross_attention(a, b), cross_layer.cross_attention(b, a)
+            oa: Optional[torch.Tensor] = a_frame["cross_offsets"][r] if self.cross_geometry else None
+            ob: Optional[torch.Tensor] = b_frame["cross_offsets"][r] if self.cross_geometry else None
+            a, b = cross_layer.cross_attention(a, b, oa, ob), cross_layer.cross_attention(b, a, ob, oa)
         return a, b

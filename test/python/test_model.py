@@ -126,7 +126,7 @@ def test_the_cross_geometry_term_starts_as_the_model_without_it_and_trains(cfg, 
     variant_cfg["model"]["cross_geometry"] = True
     variant = CMHANet(variant_cfg)
     stages = int(cfg["pyramid"]["num_stages"])
-    copied, fresh = warm_start(variant, plain.state_dict(), stages, stages)
+    _, fresh = warm_start(variant, plain.state_dict(), stages, stages)
     assert fresh and all(k.startswith("attention.cross_positions.") for k in fresh), fresh
     variant.eval()
     with torch.no_grad():
