@@ -48,6 +48,19 @@ struct UniquenessOptions {
   double fitness_ratio = 0.9;
 };
 
+/// An independent estimate of the pose a caller holds (a tracker's step): an
+/// answer within `degrees` and `metres` of it is confirmed by it, so the
+/// uniqueness check, the dearest part of the success test, is spent only on an
+/// answer that would correct it. Whichever front end answers (the network or its
+/// classical fallback) applies it to its own answer on its own frames.
+struct UniquenessWaiver {
+  Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
+  double degrees = 0.0;
+  double metres = 0.0;
+  /// Whether a result at `T` still needs the check (it is apart from this estimate).
+  bool needsCheck(const Eigen::Matrix4d& T) const;
+};
+
 struct RegistrationOptions {
   std::string method = "classical";  ///< "classical" (FPFH) or "cmhanet" (needs model_path)
   std::string model_path;            ///< TorchScript model for "cmhanet"
@@ -217,16 +230,13 @@ class Registrar {
   /// registration failure: success = false with a message instead.
   RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
                            const Eigen::Matrix4d* initial_guess = nullptr) const;
-  /// Same, with RegistrationOptions::cross_check given for this call, and the
-  /// uniqueness check (when enabled) left to the caller if `check_uniqueness` is
-  /// false: one who holds an independent estimate of the pose (the tracker's step)
-  /// need not probe an answer that agrees with it (checkUniqueness).
+  /// Same, with RegistrationOptions::cross_check given for this call, and, when
+  /// `waiver` is given, the uniqueness check (when enabled) skipped for an answer
+  /// that agrees with the caller's own estimate (UniquenessWaiver). An answer
+  /// rejected as ambiguous goes to the classical fallback like any rejection.
   RegistrationResult align(const PreparedFrame& source, const PreparedFrame& target,
-                           const Eigen::Matrix4d* initial_guess, bool cross_check, bool check_uniqueness = true) const;
-  /// The uniqueness check (UniquenessOptions) of a passing result of align on these
-  /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
-  /// when the result did not pass or the check is off.
-  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
+                           const Eigen::Matrix4d* initial_guess, bool cross_check,
+                           const UniquenessWaiver* waiver = nullptr) const;
   RegistrationResult align(const RgbdFrame& source, const RgbdFrame& target) const;
 
   /// Refines a transform found elsewhere (ICP from it) and judges it with the
@@ -273,9 +283,13 @@ class Registrar {
   /// and returns the one kept.
   RegistrationResult chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
                                       const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
+  /// The uniqueness check (UniquenessOptions) of a passing result of align on these
+  /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
+  /// when the result did not pass or the check is off.
+  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                        const Eigen::Matrix4d* initial_guess, RegistrationResult network,
-                                       bool check_uniqueness) const;
+                                       const UniquenessWaiver* waiver) const;
 
   RegistrationOptions options_;
   std::shared_ptr<const model::CmhanetModel> model_;

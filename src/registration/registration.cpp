@@ -265,9 +265,13 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   return align(source, target, initial_guess, options_.cross_check);
 }
 
+bool UniquenessWaiver::needsCheck(const Eigen::Matrix4d& T) const {
+  return posesApart(T, T_target_source, degrees, metres);
+}
+
 RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedFrame& target,
                                     const Eigen::Matrix4d* initial_guess, bool cross_check,
-                                    bool check_uniqueness) const {
+                                    const UniquenessWaiver* waiver) const {
   RegistrationResult result = unregistered(source, target);
   if (!result.message.empty()) return result;
 
@@ -308,9 +312,9 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   // beside it changed no answer, at twice the ICP).
   if (!result.success && !from_guess && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-  if (check_uniqueness) checkUniqueness(source, target, result);
+  if (!waiver || waiver->needsCheck(result.T_target_source)) checkUniqueness(source, target, result);
   if (model_ && fallback_ && (!result.success || cross_check))
-    return alignWithFallback(source, target, initial_guess, std::move(result), check_uniqueness);
+    return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
 }
 
@@ -536,7 +540,7 @@ void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame
 
 RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                                 const Eigen::Matrix4d* initial_guess, RegistrationResult network,
-                                                bool check_uniqueness) const {
+                                                const UniquenessWaiver* waiver) const {
   if (source.fine.empty() || target.fine.empty()) return network;
   std::vector<StageTiming> timings = network.timings;
   const auto append = [&](const std::vector<StageTiming>& from) {
@@ -555,7 +559,7 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   };
   const std::shared_ptr<const PreparedFrame> s = classicalOf(source);
   const std::shared_ptr<const PreparedFrame> t = classicalOf(target);
-  RegistrationResult classical = fallback_->align(*s, *t, initial_guess, false, check_uniqueness);
+  RegistrationResult classical = fallback_->align(*s, *t, initial_guess, false, waiver);
   append(classical.timings);
   // One of the two answers, labelled, with every stage both took.
   const auto keep = [&](bool take_classical, const std::string& classical_label, std::string message) {

@@ -73,11 +73,12 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
     // An answer that agrees with the tracked step is confirmed by it (two
     // independent estimates); only one that would correct it must first show that
     // it is the only pose the frames support (the uniqueness check, its ICP
-    // restarts the dearest part of a check).
-    const cmhanet::RegistrationOptions& r = registrar_.options();
-    check.result = registrar_.align(*keyframe.frame, *previous->frame, nullptr, r.cross_check, false);
-    if (check.result.success && farApart(check.result.T_target_source, check.T_previous_tracked))
-      registrar_.checkUniqueness(*keyframe.frame, *previous->frame, check.result);
+    // restarts the dearest part of a check). A network answer rejected so goes to
+    // the classical fallback, whose own answer is waived or checked alike.
+    const cmhanet::UniquenessWaiver tracked_step{check.T_previous_tracked, options_.max_disagreement_deg,
+                                                 options_.max_disagreement_m};
+    check.result =
+        registrar_.align(*keyframe.frame, *previous->frame, nullptr, registrar_.options().cross_check, &tracked_step);
     check.registered = check.result.success;
     check.disagreement_m = cmhanet::translationErrorM(check.result.T_target_source, check.T_previous_tracked);
     check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);

@@ -214,3 +214,40 @@ TEST(Registrar, TheFallbackJudgesAsTheClassicalFrontEndOnTheSameFrames) {
   ASSERT_GE(fallback.message.size(), said.size()) << fallback.message;
   EXPECT_EQ(fallback.message.substr(fallback.message.size() - said.size()), said);
 }
+
+TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFrontEnd) {
+  // A caller holding its own estimate (the tracker's step) waives the uniqueness
+  // check for answers that agree with it; the network and its classical fallback
+  // (cross-checking here, so both answer every pair) honour it alike, each on its
+  // own answer and its own frames.
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  const Registrar registrar(options);
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const auto probes = [](const RegistrationResult& r, const std::string& stage) {
+    return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
+  };
+  const UniquenessWaiver agrees{truth, 5.0, 0.1};
+  const RegistrationResult confirmed = registrar.align(s, t, nullptr, true, &agrees);
+  ASSERT_TRUE(confirmed.success) << confirmed.message;
+  EXPECT_LT(rotationErrorDeg(confirmed.T_target_source, truth), 5.0);
+  EXPECT_TRUE(std::isnan(confirmed.rival_fitness_ratio));
+  EXPECT_EQ(probes(confirmed, "uniqueness"), 0);
+  EXPECT_EQ(probes(confirmed, "fallback uniqueness"), 0);
+
+  Eigen::Matrix4d elsewhere = truth;
+  elsewhere(0, 3) += 1.0;  // an estimate the answers would correct: both are probed
+  const UniquenessWaiver disagrees{elsewhere, 5.0, 0.1};
+  EXPECT_TRUE(disagrees.needsCheck(truth));
+  EXPECT_FALSE(agrees.needsCheck(truth));
+  const RegistrationResult probed = registrar.align(s, t, nullptr, true, &disagrees);
+  ASSERT_TRUE(probed.success) << probed.message;
+  EXPECT_EQ(probed.rival_fitness_ratio, 0.0);
+  EXPECT_EQ(probes(probed, "uniqueness"), 1);
+  EXPECT_EQ(probes(probed, "fallback uniqueness"), 1);
+  EXPECT_TRUE(probed.T_target_source.isApprox(confirmed.T_target_source, 1e-9));
+}
