@@ -59,7 +59,7 @@ model:
   cross_geometry: false      # the paper's E^P, E^Q term in the cross-attention (absolute positions; measured in session 19, models/README.md)
 matching:
   sinkhorn_iterations: 20   # paper: L = 50; 20 ranks the same top-k at 2/5 of the time
-  superpoint_matches: 128
+  superpoint_matches: 128   # 192 / 256 (GeoTransformer: 256) measured in session 20 on the training scenes: 382 / 379 of 431 pairs against 381, fewer inliers (models/README.md)
   fine_topk: 3
   fine_confidence: 0.05
   acceptance_radius: 0.1
