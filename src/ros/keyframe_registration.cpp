@@ -82,7 +82,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
     check.registered = check.result.success;
     check.disagreement_m = cmhanet::translationErrorM(check.result.T_target_source, check.T_previous_tracked);
     check.disagreement_deg = cmhanet::rotationErrorDeg(check.result.T_target_source, check.T_previous_tracked);
-    check.disagrees = check.registered && farApart(check.result.T_target_source, check.T_previous_tracked);
+    check.disagrees = check.registered && tracked_step.needsCheck(check.result.T_target_source);
     if (check.disagrees) {
       // Two answers. Judge the tracked step by the same success test (ICP from
       // it, against the same matches) before trusting the global one: when the

@@ -12,6 +12,15 @@
 
 using namespace cmhanet;
 
+namespace {
+
+// How many times a result's timings list `stage` (a stage that ran).
+long stageCount(const RegistrationResult& r, const std::string& stage) {
+  return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
+}
+
+}  // namespace
+
 TEST(Registrar, ClassicalRegistersRealFramesTightly) {
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
@@ -179,17 +188,14 @@ TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
   options.min_overlap = 2.0;  // no result can pass: both front ends reject, the fallback runs every time
   const Registrar registrar(options);
   const PreparedFrame s = registrar.prepare(test::shippedFrame(100)), t = registrar.prepare(test::shippedFrame(120));
-  const auto count = [](const RegistrationResult& r, const std::string& stage) {
-    return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
-  };
   const RegistrationResult first = registrar.align(s, t);
   EXPECT_FALSE(first.success);
-  EXPECT_EQ(count(first, "fallback fpfh"), 2);  // source and target, built now
-  EXPECT_EQ(count(first, "fallback match"), 1);
+  EXPECT_EQ(stageCount(first, "fallback fpfh"), 2);  // source and target, built now
+  EXPECT_EQ(stageCount(first, "fallback match"), 1);
   // A keyframe met again (as relocalisation does): its FPFH is kept, not rebuilt.
   const RegistrationResult again = registrar.align(s, t);
-  EXPECT_EQ(count(again, "fallback fpfh"), 0);
-  EXPECT_EQ(count(again, "fallback match"), 1);
+  EXPECT_EQ(stageCount(again, "fallback fpfh"), 0);
+  EXPECT_EQ(stageCount(again, "fallback match"), 1);
   EXPECT_TRUE(again.T_target_source.isApprox(first.T_target_source, 1e-9));
   EXPECT_EQ(again.front_end, first.front_end);
 }
@@ -228,16 +234,13 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
-  const auto probes = [](const RegistrationResult& r, const std::string& stage) {
-    return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
-  };
   const UniquenessWaiver agrees{truth, 5.0, 0.1};
   const RegistrationResult confirmed = registrar.align(s, t, nullptr, true, &agrees);
   ASSERT_TRUE(confirmed.success) << confirmed.message;
   EXPECT_LT(rotationErrorDeg(confirmed.T_target_source, truth), 5.0);
   EXPECT_TRUE(std::isnan(confirmed.rival_fitness_ratio));
-  EXPECT_EQ(probes(confirmed, "uniqueness"), 0);
-  EXPECT_EQ(probes(confirmed, "fallback uniqueness"), 0);
+  EXPECT_EQ(stageCount(confirmed, "uniqueness"), 0);
+  EXPECT_EQ(stageCount(confirmed, "fallback uniqueness"), 0);
 
   Eigen::Matrix4d elsewhere = truth;
   elsewhere(0, 3) += 1.0;  // an estimate the answers would correct: both are probed
@@ -247,7 +250,7 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
   const RegistrationResult probed = registrar.align(s, t, nullptr, true, &disagrees);
   ASSERT_TRUE(probed.success) << probed.message;
   EXPECT_EQ(probed.rival_fitness_ratio, 0.0);
-  EXPECT_EQ(probes(probed, "uniqueness"), 1);
-  EXPECT_EQ(probes(probed, "fallback uniqueness"), 1);
+  EXPECT_EQ(stageCount(probed, "uniqueness"), 1);
+  EXPECT_EQ(stageCount(probed, "fallback uniqueness"), 1);
   EXPECT_TRUE(probed.T_target_source.isApprox(confirmed.T_target_source, 1e-9));
 }
