@@ -34,6 +34,7 @@ voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x vo
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
 icp_anchor_weight: 0.0     # cmhanet: the network's matches pull ICP too, at this share against the geometry (0: point-to-plane alone)
+icp_degeneracy: 0.0        # ICP takes no step along a motion whose eigenvalue is below this share of the largest (0: every motion steps; README says why 0)
 depth_min: 0.1             # m, nearer depth is invalid
 depth_max: 4.0             # m, farther depth is invalid
 threads: 1                 # threads of the global front end (libtorch, OpenMP); the frame-rate tracker has a core of its own

@@ -32,6 +32,13 @@ struct IcpOptions {
   /// (both averaged per pair).
   double anchor_weight = 0.0;
   double anchor_radius = 0.075;  ///< metres
+  /// Motions the pairs barely see (an eigenvalue of J^T J below this share of the
+  /// largest, rotations about the pairs' centroid scaled by their RMS radius: as
+  /// IcpResult::conditioning) get no step, so the pose stays where the front end put
+  /// it along them: on a floor, a wall or a box seen from one side point-to-plane ICP
+  /// otherwise slides along the flat valley on the sensor's noise. 0: every direction
+  /// steps (plain Gauss-Newton). Without anchors only.
+  double degeneracy_ratio = 0.0;
 };
 
 struct IcpResult {

@@ -56,9 +56,10 @@ NormalEquations anchorEquations(const Correspondences& anchors, const Eigen::Mat
 
 // The Gauss-Newton step of the geometric pairs, plus the anchors at their share.
 detail::Vector6d step(const NormalEquations& geometric, const Eigen::Matrix4d& T, const IcpOptions& options) {
-  if (!options.anchors || !(options.anchor_weight > 0.0)) return detail::solveStep(geometric);
+  if (!options.anchors || !(options.anchor_weight > 0.0))
+    return detail::solveWellConditionedStep(geometric, options.degeneracy_ratio);
   const NormalEquations anchors = anchorEquations(*options.anchors, T, options.anchor_radius);
-  if (anchors.count == 0) return detail::solveStep(geometric);
+  if (anchors.count == 0) return detail::solveWellConditionedStep(geometric, options.degeneracy_ratio);
   // Per-pair averages mixed at anchor_weight : 1, as (1 - w) geometric + w anchors.
   const double per_pair = options.anchor_weight * geometric.count / anchors.count;
   return detail::solveStep(geometric, anchors, per_pair / (1.0 + per_pair));

@@ -47,26 +47,57 @@ Vector6d solveStep(const NormalEquations& eq, const NormalEquations& other, doub
   return JtJ.ldlt().solve(-((1.0 - w) * eq.Jtr + w * other.Jtr));
 }
 
+namespace {
+
 // With J = [p x n; n] about the origin, moving the rotation centre to the
-// centroid c replaces p x n by p x n - S n (S = [c]x): the blocks
-// A = sum (p x n)(p x n)^T, B = sum (p x n) n^T and C = sum n n^T of J^T J become
-// A - S B^T - B S^T + S C S^T and B - S C.
-double conditioning(const NormalEquations& eq) {
-  if (eq.count < 6) return 0.0;
+// centroid c and measuring rotations as arcs at the RMS radius s makes the six
+// motions comparable. In those coordinates z = (s omega', tau') a step is
+// xi = M z with M = [I / s, 0; S / s, I] (S = [c]x), and J^T J becomes
+// H = M^T J^T J M: the blocks A = sum (p x n)(p x n)^T, B = sum (p x n) n^T and
+// C = sum n n^T become (A - S B^T - B S^T + S C S^T) / s^2, (B - S C) / s and C.
+struct CentredFrame {
+  Matrix6d M = Matrix6d::Identity();
+  Matrix6d H = Matrix6d::Zero();
+};
+
+bool centredFrame(const NormalEquations& eq, CentredFrame& out) {
+  if (eq.count < 6) return false;
   const double count = static_cast<double>(eq.count);
   const Eigen::Vector3d c = eq.sum_p / count;
   const double radius_sq = eq.sum_p_sq / count - c.squaredNorm();
-  if (!(radius_sq > 0.0)) return 0.0;
+  if (!(radius_sq > 0.0)) return false;
+  const double s = std::sqrt(radius_sq);
   Eigen::Matrix3d S;
   S << 0, -c.z(), c.y(), c.z(), 0, -c.x(), -c.y(), c.x(), 0;
-  const Eigen::Matrix3d A = eq.JtJ.topLeftCorner<3, 3>(), B = eq.JtJ.topRightCorner<3, 3>(),
-                        C = eq.JtJ.bottomRightCorner<3, 3>();
-  Matrix6d H;
-  H.topLeftCorner<3, 3>() = (A - S * B.transpose() - B * S.transpose() + S * C * S.transpose()) / radius_sq;
-  H.topRightCorner<3, 3>() = (B - S * C) / std::sqrt(radius_sq);
-  H.bottomLeftCorner<3, 3>() = H.topRightCorner<3, 3>().transpose();
-  H.bottomRightCorner<3, 3>() = C;
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(H, Eigen::EigenvaluesOnly);
+  out.M.setIdentity();
+  out.M.topLeftCorner<3, 3>() = Eigen::Matrix3d::Identity() / s;
+  out.M.bottomLeftCorner<3, 3>() = S / s;
+  out.H = out.M.transpose() * eq.JtJ * out.M;
+  return true;
+}
+
+}  // namespace
+
+Vector6d solveWellConditionedStep(const NormalEquations& eq, double ratio) {
+  CentredFrame frame;
+  if (!(ratio > 0.0) || !centredFrame(eq, frame)) return solveStep(eq);
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(frame.H);
+  const auto& values = eigen.eigenvalues();  // ascending
+  if (!(values(5) > 0.0)) return solveStep(eq);
+  const Vector6d gradient = frame.M.transpose() * eq.Jtr;
+  Vector6d z = Vector6d::Zero();
+  for (int k = 0; k < 6; ++k) {
+    if (values(k) < ratio * values(5)) continue;  // a motion the pairs cannot see stays where it is
+    const Vector6d v = eigen.eigenvectors().col(k);
+    z -= v * (v.dot(gradient) / values(k));
+  }
+  return frame.M * z;
+}
+
+double conditioning(const NormalEquations& eq) {
+  CentredFrame frame;
+  if (!centredFrame(eq, frame)) return 0.0;
+  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(frame.H, Eigen::EigenvaluesOnly);
   const auto& values = eigen.eigenvalues();  // ascending
   return values(5) > 0.0 ? std::max(0.0, values(0)) / values(5) : 0.0;
 }

@@ -73,6 +73,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   r.depth.depth_max = static_cast<float>(value);
   pnh.param("refine_icp", r.refine_icp, r.refine_icp);
   pnh.param("icp_anchor_weight", r.icp_anchor_weight, r.icp_anchor_weight);
+  pnh.param("icp_degeneracy", r.icp.degeneracy_ratio, r.icp.degeneracy_ratio);
   pnh.param("threads", r.threads, r.threads);
   pnh.param("min_inliers", r.min_inliers, r.min_inliers);
   pnh.param("min_overlap", r.min_overlap, r.min_overlap);

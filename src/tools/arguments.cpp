@@ -41,6 +41,9 @@ std::string registrationUsage() {
       << "  --icp-anchor-weight W\n"
       << "                    cmhanet: the network's matches pull ICP too, at this share against the geometry\n"
       << "                    (default " << d.icp_anchor_weight << "; 0: point-to-plane alone)\n"
+      << "  --icp-degeneracy R\n"
+      << "                    ICP takes no step along a motion whose eigenvalue is below R x the largest\n"
+      << "                    (default " << d.icp.degeneracy_ratio << ": every motion steps)\n"
       << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
       << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
       << "  --threads N       worker threads (default " << d.threads << ")\n"
@@ -87,6 +90,7 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "lgr-hypotheses",
                                                  "hypothesis-min-overlap",
                                                  "icp-anchor-weight",
+                                                 "icp-degeneracy",
                                                  "uniqueness-probe-deg",
                                                  "uniqueness-probe-m",
                                                  "uniqueness-fitness-ratio"};
@@ -225,6 +229,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.hypothesis_min_overlap = args.number("hypothesis-min-overlap", o.hypothesis_min_overlap, 0.0, 1.0);
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);
   o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
+  o.icp.degeneracy_ratio = args.number("icp-degeneracy", o.icp.degeneracy_ratio, 0.0, 1.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

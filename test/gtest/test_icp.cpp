@@ -125,3 +125,37 @@ TEST(Icp, MatchesPinWhatAPlaneLetsSlide) {
   EXPECT_LT(translationErrorM(held.T_target_source, Eigen::Matrix4d::Identity()), 0.002);
   EXPECT_LT(rotationErrorDeg(held.T_target_source, Eigen::Matrix4d::Identity()), 0.1);
 }
+
+TEST(Icp, AMotionThePairsCannotSeeTakesNoStep) {
+  // Started 4 cm along a plane and 1 cm off it, 3 deg about its normal: with the
+  // degeneracy ratio the slide and the turn the plane cannot see stay exactly as
+  // started, the distance it can see is corrected; on a corner every motion is seen
+  // and the ratio changes nothing; nor on real kitchen frames.
+  const PointCloud plane = planes(false), corner = planes(true);
+  const Eigen::Matrix4d start = test::makeTransform(3.0, {0, 0, 1}, {0.04, 0.0, 0.01});
+  IcpOptions options;
+  options.max_correspondence_distance = 0.05;
+  options.degeneracy_ratio = 0.01;
+  const IcpResult held = pointToPlaneIcp(plane.points, plane, start, options);
+  const Eigen::Matrix4d moved = held.T_target_source * start.inverse();  // what ICP did
+  EXPECT_NEAR(rotationErrorDeg(held.T_target_source, start), 0.0, 1e-6);
+  EXPECT_NEAR(moved(0, 3), 0.0, 1e-6);
+  EXPECT_NEAR(moved(1, 3), 0.0, 1e-6);
+  EXPECT_NEAR(held.T_target_source(2, 3), 0.0, 1e-4);  // on the plane again
+
+  const IcpResult in_corner = pointToPlaneIcp(corner.points, corner, start, options);
+  EXPECT_LT(translationErrorM(in_corner.T_target_source, Eigen::Matrix4d::Identity()), 1e-3);
+  EXPECT_LT(rotationErrorDeg(in_corner.T_target_source, Eigen::Matrix4d::Identity()), 0.05);
+
+  const RgbdFrame a = test::shippedFrame(130), b = test::shippedFrame(135);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  PointCloud target;
+  target.points = test::shippedPoints(135, 0.025f);
+  target.normals = estimateNormals(target.points, 0.05f);
+  options.max_correspondence_distance = 0.15;
+  options.max_iterations = 50;
+  const Eigen::Matrix4d off = test::makeTransform(5.0, {1, -1, 0.5}, {0.03, -0.03, 0.025}) * truth;
+  const IcpResult real = pointToPlaneIcp(test::shippedPoints(130, 0.025f), target, off, options);
+  EXPECT_LT(rotationErrorDeg(real.T_target_source, truth), 1.0);
+  EXPECT_LT(translationErrorM(real.T_target_source, truth), 0.02);
+}
