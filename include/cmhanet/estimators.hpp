@@ -41,6 +41,9 @@ struct RansacOptions {
   double confidence = 0.999;
   unsigned seed = 42;
   int threads = 2;
+  /// What a match with Correspondence::on_planes counts for in a model's support
+  /// (as LgrOptions::plane_vote); 1: every inlier counts alike.
+  double plane_vote = 1.0;
 };
 
 /// RANSAC over 3-correspondence samples; a sample whose edge lengths disagree

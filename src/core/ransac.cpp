@@ -38,12 +38,21 @@ bool edgeLengthsAgree(const Correspondences& c, const int sample[3], double rati
   return true;
 }
 
-int countInliers(const Correspondences& c, const Eigen::Matrix4d& T, float threshold_sq) {
+struct Support {
+  int count = 0;       // inliers
+  double score = 0.0;  // inliers, plane matches counting plane_vote
+};
+
+Support support(const Correspondences& c, const Eigen::Matrix4d& T, float threshold_sq, double plane_vote) {
   const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
   const Eigen::Vector3f t = T.topRightCorner<3, 1>().cast<float>();
-  int count = 0;
-  for (const auto& m : c) count += (R * m.source + t - m.target).squaredNorm() < threshold_sq;
-  return count;
+  Support s;
+  for (const auto& m : c) {
+    if (!((R * m.source + t - m.target).squaredNorm() < threshold_sq)) continue;
+    ++s.count;
+    s.score += m.on_planes ? plane_vote : 1.0;
+  }
+  return s;
 }
 
 }  // namespace
@@ -56,6 +65,7 @@ EstimateResult ransac(const Correspondences& correspondences, const RansacOption
   const int batch = 256;
 
   int best_count = 0;
+  double best_score = 0.0;
   long best_iteration = -1;
   Eigen::Matrix4d best = Eigen::Matrix4d::Identity();
   long required = options.max_iterations;
@@ -69,10 +79,11 @@ EstimateResult ransac(const Correspondences& correspondences, const RansacOption
       if (!edgeLengthsAgree(correspondences, sample, options.edge_length_ratio)) continue;
       const auto T = weightedSvd(correspondences, {sample[0], sample[1], sample[2]});
       if (!T) continue;
-      const int count = countInliers(correspondences, *T, threshold_sq);
+      const Support s = support(correspondences, *T, threshold_sq, options.plane_vote);
 #pragma omp critical(cmhanet_ransac_best)
-      if (count > best_count || (count == best_count && count > 0 && it < best_iteration)) {
-        best_count = count;
+      if (s.score > best_score || (s.score == best_score && s.count > 0 && it < best_iteration)) {
+        best_score = s.score;
+        best_count = s.count;
         best_iteration = it;
         best = *T;
       }

@@ -235,6 +235,9 @@ EstimateResult Registrar::estimate(const Correspondences& correspondences) const
     case Estimator::Ransac: {
       RansacOptions ransac_options = options_.ransac;
       ransac_options.threads = options_.threads;
+      // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
+      // the classical front end lost a train-tune pair: README).
+      ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
       return ransac(correspondences, ransac_options);
     }
     case Estimator::Lgr:

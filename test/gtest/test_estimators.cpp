@@ -146,35 +146,62 @@ TEST(LocalToGlobal, AShrinkingRefinementRadiusDropsNearMisses) {
   EXPECT_GE(tight.inliers.size(), 100u);
 }
 
-TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
-  // A floor matched to the floor fits many poses: here 120 such matches agree on
-  // a wrong pose (the right one turned 20 deg and slid 0.4 m) and 40 off the plane
-  // on the right one.
+namespace {
+
+// A floor matched to the floor fits many poses: here 120 such matches agree on
+// `wrong` (the right pose turned 20 deg and slid 0.4 m) and 40 off the plane on the
+// right one, in eight groups of 20 each spread over the frame.
+Correspondences planeMatchesOutnumberingTheStructure(const Eigen::Matrix4d& wrong) {
   std::mt19937 rng(6);
   const Points source = test::shippedPoints(160, 0.05f);
-  const Eigen::Matrix4d wrong = kTruth * test::makeTransform(20.0, {0.0, 1.0, 0.0}, {0.4, 0.0, 0.0});
   Correspondences c;
   for (int g = 1; g <= 8; ++g) {
     const bool on_planes = g > 2;
     for (int k = 0; k < 20; ++k) {
-      const int i = (k * 8 + g - 1) % static_cast<int>(source.rows());  // each group spread over the frame
+      const int i = (k * 8 + g - 1) % static_cast<int>(source.rows());
       Correspondence m = exactMatches(source.middleRows(i, 1), on_planes ? wrong : kTruth, 0.005f, rng)[0];
       m.group = g;
       m.on_planes = on_planes;
       c.push_back(m);
     }
   }
+  return c;
+}
+
+const Eigen::Matrix4d kFloorTurn = kTruth * test::makeTransform(20.0, {0.0, 1.0, 0.0}, {0.4, 0.0, 0.0});
+
+}  // namespace
+
+TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
+  const Correspondences c = planeMatchesOutnumberingTheStructure(kFloorTurn);
   LgrOptions as_any_other;
   as_any_other.plane_vote = 1.0;
   const EstimateResult outvoted = localToGlobal(c, as_any_other);
   ASSERT_TRUE(outvoted.valid);
-  EXPECT_LT(rotationErrorDeg(outvoted.T_target_source, wrong), 1.0);
+  EXPECT_LT(rotationErrorDeg(outvoted.T_target_source, kFloorTurn), 1.0);
 
   const EstimateResult r = localToGlobal(c, LgrOptions{});
   ASSERT_TRUE(r.valid);
   EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
   EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
   EXPECT_EQ(r.inliers.size(), 40u);  // the refinement keeps to the structure's pose
+}
+
+TEST(Ransac, PlaneMatchesCountedForLessDoNotOutvoteTheStructure) {
+  // RANSAC's default counts every inlier alike: the plane matches win. At the
+  // network's plane_vote (0.01) the 40 matches off the plane pick the pose.
+  const Correspondences c = planeMatchesOutnumberingTheStructure(kFloorTurn);
+  const EstimateResult outvoted = ransac(c, RansacOptions{});
+  ASSERT_TRUE(outvoted.valid);
+  EXPECT_LT(rotationErrorDeg(outvoted.T_target_source, kFloorTurn), 1.0);
+
+  RansacOptions counted_less;
+  counted_less.plane_vote = LgrOptions{}.plane_vote;
+  const EstimateResult r = ransac(c, counted_less);
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_EQ(r.inliers.size(), 40u);
 }
 
 TEST(LocalToGlobal, RunnersUpAreDistinctPosesBestSupportedFirst) {
