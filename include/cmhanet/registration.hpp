@@ -124,6 +124,13 @@ struct RegistrationOptions {
   /// (the success test asks min_overlap after it). 0.05 judged 20 % fewer than 0
   /// with the same answers on the training scenes; 0.1 lost a right claim there.
   double hypothesis_min_overlap = 0.05;
+  /// Network path with LGR: when LGR's pose is rejected (by the success test or
+  /// as ambiguous), RANSAC over the same matches, plane matches counting
+  /// lgr.plane_vote, gives a second pose, judged and probed alike; it stands when
+  /// it passes, else LGR's rejected result does. LGR and RANSAC each win pairs the
+  /// other loses: on the training scenes this gained 3 of 431 pairs, no wrong
+  /// claim (README, session 21). Before any classical fallback.
+  bool ransac_second_opinion = true;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -259,6 +266,7 @@ class Registrar {
   RegistrationResult unregistered(const PreparedFrame& source, const PreparedFrame& target) const;
   Correspondences matches(const PreparedFrame& source, const PreparedFrame& target) const;
   EstimateResult estimate(const Correspondences& correspondences) const;
+  RansacOptions ransacOptions() const;
   /// ICP from result.T_target_source, then the success test: fills the evidence,
   /// `success` and the message (`accepted` when it passes).
   void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
@@ -287,6 +295,10 @@ class Registrar {
   /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
   /// when the result did not pass or the check is off.
   void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
+  /// ransac_second_opinion: RANSAC's pose over `rejected`'s matches, judged and
+  /// probed; returned when it passes, else `rejected` as it was.
+  RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
+                                   RegistrationResult rejected, const UniquenessWaiver* waiver) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                        const Eigen::Matrix4d* initial_guess, RegistrationResult network,
                                        const UniquenessWaiver* waiver) const;

@@ -230,16 +230,19 @@ Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFr
   return matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
 }
 
+RansacOptions Registrar::ransacOptions() const {
+  RansacOptions ransac_options = options_.ransac;
+  ransac_options.threads = options_.threads;
+  // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
+  // the classical front end lost a train-tune pair: README).
+  ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
+  return ransac_options;
+}
+
 EstimateResult Registrar::estimate(const Correspondences& correspondences) const {
   switch (options_.estimator) {
-    case Estimator::Ransac: {
-      RansacOptions ransac_options = options_.ransac;
-      ransac_options.threads = options_.threads;
-      // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
-      // the classical front end lost a train-tune pair: README).
-      ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
-      return ransac(correspondences, ransac_options);
-    }
+    case Estimator::Ransac:
+      return ransac(correspondences, ransacOptions());
     case Estimator::Lgr:
       return localToGlobal(correspondences, options_.lgr);
     case Estimator::WeightedSvd: {
@@ -297,30 +300,54 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   const EstimateResult estimate = this->estimate(result.correspondences);
   result.timings.push_back({toString(options_.estimator), secondsSince(start)});
 
-  bool from_guess = false;
-  if (estimate.valid) {
-    result.T_target_source = estimate.T_target_source;
+  const bool from_guess = !estimate.valid && initial_guess;
+  if (estimate.valid || from_guess) {
+    result.T_target_source = from_guess ? *initial_guess : estimate.T_target_source;
     result.inlier_indices = estimate.inliers;
-  } else if (initial_guess) {
-    result.T_target_source = *initial_guess;
-    from_guess = true;
+    judge(source, target, result, from_guess ? "ok (ICP from the initial guess)" : "ok");
+    // A rejected estimate need not be LGR's last word: its runners-up
+    // (LgrOptions::hypotheses, off by default) are judged alike before any
+    // fallback (an accepted estimate stands: on the training scenes judging them
+    // beside it changed no answer, at twice the ICP).
+    if (!result.success && !from_guess && !estimate.alternatives.empty())
+      result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
+    if (!waiver || waiver->needsCheck(result.T_target_source)) checkUniqueness(source, target, result);
   } else {
     result.message =
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
-    return result;
   }
-
-  judge(source, target, result, from_guess ? "ok (ICP from the initial guess)" : "ok");
-  // A rejected estimate need not be LGR's last word: its runners-up
-  // (LgrOptions::hypotheses, off by default) are judged alike before any
-  // fallback (an accepted estimate stands: on the training scenes judging them
-  // beside it changed no answer, at twice the ICP).
-  if (!result.success && !from_guess && !estimate.alternatives.empty())
-    result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-  if (!waiver || waiver->needsCheck(result.T_target_source)) checkUniqueness(source, target, result);
+  // The network's answer is rejected or missing: RANSAC over its matches, then the
+  // classical front end, may still register the frames.
+  if (!result.success && !from_guess && model_ && options_.ransac_second_opinion &&
+      options_.estimator == Estimator::Lgr)
+    result = secondOpinion(source, target, std::move(result), waiver);
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
+}
+
+RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
+                                            RegistrationResult rejected, const UniquenessWaiver* waiver) const {
+  auto start = Clock::now();
+  const EstimateResult estimate = ransac(rejected.correspondences, ransacOptions());
+  rejected.timings.push_back({"second opinion ransac", secondsSince(start)});
+  if (!estimate.valid) return rejected;
+  RegistrationResult second;
+  second.front_end = rejected.front_end;
+  second.correspondences = std::move(rejected.correspondences);
+  second.T_target_source = estimate.T_target_source;
+  second.inlier_indices = estimate.inliers;
+  judge(source, target, second, "ok (RANSAC over the network's matches; LGR's pose: " + rejected.message + ")");
+  if (!waiver || waiver->needsCheck(second.T_target_source)) checkUniqueness(source, target, second);
+  for (auto& timing : second.timings) timing.stage = "second opinion " + timing.stage;
+  accumulateTimings(rejected.timings, second.timings);
+  if (second.success) {
+    second.timings = std::move(rejected.timings);
+    return second;
+  }
+  rejected.correspondences = std::move(second.correspondences);
+  rejected.message += "; RANSAC over the same matches: " + second.message;
+  return rejected;
 }
 
 double Registrar::evidence(const RegistrationResult& result) const {

@@ -86,6 +86,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
   pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
+  pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);
   pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
   pnh.param("cross_check", r.cross_check, r.cross_check);
   pnh.param("register_cross_check", o.register_cross_check, o.register_cross_check);

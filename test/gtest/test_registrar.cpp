@@ -254,3 +254,40 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
   EXPECT_EQ(stageCount(probed, "fallback uniqueness"), 1);
   EXPECT_TRUE(probed.T_target_source.isApprox(confirmed.T_target_source, 1e-9));
 }
+
+TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
+  // LGR made to find nothing (no group is large enough): the network's matches
+  // still hold the pose, and RANSAC over them (ransac_second_opinion) registers the
+  // real frames; without it, the classical fallback does; with neither, the answer
+  // says why there is none.
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  options.lgr.min_group_size = 1000000;
+  options.classical_fallback = false;
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
+  const Registrar second(options);
+  const RegistrationResult r = second.align(second.prepare(a), second.prepare(b));
+  ASSERT_TRUE(r.success) << r.message;
+  EXPECT_EQ(r.front_end, "cmhanet");
+  EXPECT_NE(r.message.find("RANSAC over the network's matches"), std::string::npos) << r.message;
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, truth), 5.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, truth), 0.1);
+  EXPECT_EQ(stageCount(r, "second opinion ransac"), 1);
+
+  options.ransac_second_opinion = false;
+  const Registrar none(options);
+  const RegistrationResult nothing = none.align(none.prepare(a), none.prepare(b));
+  EXPECT_FALSE(nothing.success);
+  EXPECT_NE(nothing.message.find("no consensus"), std::string::npos) << nothing.message;
+  EXPECT_EQ(stageCount(nothing, "second opinion ransac"), 0);
+
+  options.classical_fallback = true;
+  const Registrar fallback(options);
+  const RegistrationResult classical = fallback.align(fallback.prepare(a), fallback.prepare(b));
+  ASSERT_TRUE(classical.success) << classical.message;
+  EXPECT_EQ(classical.front_end, "classical (fallback)");
+  EXPECT_LT(rotationErrorDeg(classical.T_target_source, truth), 5.0);
+}
