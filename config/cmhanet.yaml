@@ -30,7 +30,7 @@ estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac f
 plane_vote: 0.01           # lgr: what a match of dominant plane to dominant plane counts for in a pose's support (1: as any other)
 lgr_hypotheses: 1          # lgr: distinct poses kept; when the best fails the success test the others are judged alike (1: the best alone; README says why 1)
 hypothesis_min_overlap: 0.05  # a runner-up is judged only if it lays this share of the source on the target before ICP
-ransac_second_opinion: true   # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback
+ransac_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback (models/README.md says why off)
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)

@@ -127,10 +127,12 @@ struct RegistrationOptions {
   /// Network path with LGR: when LGR's pose is rejected (by the success test or
   /// as ambiguous), RANSAC over the same matches, plane matches counting
   /// lgr.plane_vote, gives a second pose, judged and probed alike; it stands when
-  /// it passes, else LGR's rejected result does. LGR and RANSAC each win pairs the
-  /// other loses: on the training scenes this gained 3 of 431 pairs, no wrong
-  /// claim (README, session 21). Before any classical fallback.
-  bool ransac_second_opinion = true;
+  /// it passes, else LGR's rejected result does. Before any classical fallback.
+  /// Off: on the training scenes it gained 3 of 431 pairs with no wrong claim, but
+  /// on the unseen cabinet it added a wrong claim in five of the seven ablation
+  /// rows of `make bench` (other weights), and with the fallback it changed no
+  /// validation answer of the shipped model (models/README.md, session 21).
+  bool ransac_second_opinion = false;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;

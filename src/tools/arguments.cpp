@@ -54,8 +54,8 @@ std::string registrationUsage() {
       << d.max_free_space << ", " << d.min_structure_overlap << ", " << d.min_colour_agreement << ")\n"
       << "  --no-icp          skip point-to-plane ICP refinement\n"
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
-      << "  --no-second-opinion\n"
-      << "                    cmhanet with lgr: no RANSAC over the network's matches when LGR's pose is rejected\n"
+      << "  --second-opinion  cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries\n"
+      << "                    before any fallback (off by default)\n"
       << "  --cross-check     cmhanet: the classical front end runs on every pair; when both pass, the better\n"
       << "                    evidence (colour agreement less 10 x free space) stands\n"
       << "  --no-uniqueness   claim a pose that passes even when ICP started nearby finds a distinct one that\n"
@@ -97,7 +97,7 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "uniqueness-probe-m",
                                                  "uniqueness-fitness-ratio"};
 const std::set<std::string> kRegistrationSwitches{"no-icp",      "no-mutual",     "no-fallback",
-                                                  "cross-check", "no-uniqueness", "no-second-opinion"};
+                                                  "cross-check", "no-uniqueness", "second-opinion"};
 
 int runGuarded(const std::function<int()>& body) {
   try {
@@ -236,7 +236,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");
-  o.ransac_second_opinion = !args.has("no-second-opinion");
+  o.ransac_second_opinion = args.has("second-opinion");
   o.cross_check = args.has("cross-check");
   o.uniqueness.enabled = !args.has("no-uniqueness");
   o.uniqueness.probe_deg = args.number("uniqueness-probe-deg", o.uniqueness.probe_deg, 0.0, 90.0);

@@ -266,6 +266,7 @@ TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
   options.estimator = Estimator::Lgr;
   options.lgr.min_group_size = 1000000;
   options.classical_fallback = false;
+  options.ransac_second_opinion = true;
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
   const Registrar second(options);
