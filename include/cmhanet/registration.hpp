@@ -295,8 +295,10 @@ class Registrar {
                                       const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
   /// The uniqueness check (UniquenessOptions) of a passing result of align on these
   /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
-  /// when the result did not pass or the check is off.
-  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result) const;
+  /// when the result did not pass, the check is off, or `waiver` (may be null)
+  /// says the pose agrees with the caller's own estimate.
+  void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
+                       const UniquenessWaiver* waiver) const;
   /// ransac_second_opinion: RANSAC's pose over `rejected`'s matches, judged and
   /// probed; returned when it passes, else `rejected` as it was.
   RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,

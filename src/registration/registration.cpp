@@ -311,7 +311,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     // beside it changed no answer, at twice the ICP).
     if (!result.success && !from_guess && !estimate.alternatives.empty())
       result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-    if (!waiver || waiver->needsCheck(result.T_target_source)) checkUniqueness(source, target, result);
+    checkUniqueness(source, target, result, waiver);
   } else {
     result.message =
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
@@ -338,7 +338,7 @@ RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const P
   second.T_target_source = estimate.T_target_source;
   second.inlier_indices = estimate.inliers;
   judge(source, target, second, "ok (RANSAC over the network's matches; LGR's pose: " + rejected.message + ")");
-  if (!waiver || waiver->needsCheck(second.T_target_source)) checkUniqueness(source, target, second);
+  checkUniqueness(source, target, second, waiver);
   for (auto& timing : second.timings) timing.stage = "second opinion " + timing.stage;
   accumulateTimings(rejected.timings, second.timings);
   if (second.success) {
@@ -509,10 +509,11 @@ void Registrar::test(const PreparedFrame& source, const PreparedFrame& target, c
   }
 }
 
-void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame& target,
-                                RegistrationResult& result) const {
+void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
+                                const UniquenessWaiver* waiver) const {
   const UniquenessOptions& u = options_.uniqueness;
   if (!result.success || !u.enabled || !options_.refine_icp || source.fine.empty() || target.fine.empty()) return;
+  if (waiver && !waiver->needsCheck(result.T_target_source)) return;  // the caller's estimate already agrees
   const auto start = Clock::now();
   const PointKdTree target_tree(target.fine.points);
   const Eigen::Matrix4d& T = result.T_target_source;
