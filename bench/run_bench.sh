@@ -8,12 +8,19 @@ root=$(cd "$(dirname "$0")/.." && pwd)
 bin="$root/build/ws/devel/lib/cmhanet_ros"
 data=${1:-}
 threads=${THREADS:-2}
-# Each set: name, frames folder, pairs file. Validation sets only: redkitchen
+# Each set: name, frames folder, pairs file. The validation sets: redkitchen
 # 700-999 (the kitchen the network trained in, other frames) and TUM fr3
-# cabinet (another room and Kinect, never trained on).
+# cabinet (another room and Kinect, never trained on); then the synthetic views.
 if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
   sets=("redkitchen-val $data/7scenes-redkitchen $data/pairs/redkitchen-val.txt"
         "tum-fr3-cabinet-val $data/tum-fr3-cabinet $data/pairs/tum-fr3-cabinet-val.txt")
+  # Synthetic second views of training frames (other lenses and sensors, exact
+  # ground truth): not validation, the kind of pair other sensors' checks use.
+  synthetic="$root/bench/results/synthetic-views"
+  "$root/bench/make_synthetic_sets.sh" "$data" "$synthetic"
+  for name in rk rk-lens rpy rpy-lens; do
+    sets+=("synthetic-$name $synthetic/$name $synthetic/$name/pairs.txt")
+  done
 else
   sets=("shipped $root/test/data $root/test/data/pairs.txt")
 fi
@@ -22,7 +29,7 @@ for set in "${sets[@]}"; do
   out="$root/bench/results/$name"
   mkdir -p "$out"
   echo "== $name"
-  echo "pairs: $pairs ($(wc -l <"$pairs") pairs), frames: $frames, threads: $threads"
+  echo "pairs: $pairs ($(grep -vc "^#" "$pairs") pairs), frames: $frames, threads: $threads"
   "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --json "$out/classical.json" >/dev/null
   OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
     --threads "$threads" --json "$out/open3d.json" >/dev/null
@@ -36,7 +43,7 @@ for set in "${sets[@]}"; do
     "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
       --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
     runs+=("$out/cmhanet-network-only.json")
-    if [ "${ABLATIONS:-0}" = "1" ]; then
+    if [ "${ABLATIONS:-0}" = "1" ] && [[ $name != synthetic-* ]]; then
       # Retrained ablations (make ablations: the full model and each switch off, the
       # same steps from the same checkpoint) when they are there, and always the
       # same weights as the default model with a switch off at inference.

@@ -103,11 +103,16 @@ def look_around(depth: np.ndarray, K: np.ndarray, view: Dict, rng: random.Random
 
 
 def render_view(depth: np.ndarray, color: np.ndarray, K: np.ndarray,
-                T_new_old: np.ndarray) -> Tuple[np.ndarray, np.ndarray, float]:
-    """Re-renders a frame from another pose: every valid pixel becomes a 2x2-pixel
+                T_new_old: np.ndarray, max_splat: int = 8) -> Tuple[np.ndarray, np.ndarray, float]:
+    """Re-renders a frame from another pose: every valid pixel becomes a square
     surface element, z-buffered (the nearest surface wins), so occlusions and
     disocclusions are those of a real second camera. Colour comes along with its
-    pixel. Returns depth, colour and the share of the old frame's pixels seen."""
+    pixel. An element is as wide as its pixel's footprint in the new view (z_old /
+    z_new pixels, rounded up after adding half a pixel; at least 2, the size of all
+    of them until session 22), as a surface mesh would be drawn: with fixed 2x2
+    splats a camera that moved closer saw the surface as a grid of dots with holes,
+    which no real sensor returns. Returns depth, colour and the share of the old
+    frame's pixels seen."""
     h, w = depth.shape
     v, u = np.nonzero(depth > 0)
     z = depth[v, u].astype(np.float64)
@@ -116,18 +121,22 @@ def render_view(depth: np.ndarray, color: np.ndarray, K: np.ndarray,
     rgb = color[v, u] if color.shape[:2] == depth.shape else color[(v * color.shape[0]) // h,
                                                                   (u * color.shape[1]) // w]
     front = cam[:, 2] > 0.1
-    cam, rgb = cam[front], rgb[front]
+    cam, rgb, z = cam[front], rgb[front], z[front]
     pu = K[0, 0] * cam[:, 0] / cam[:, 2] + K[0, 2]
     pv = K[1, 1] * cam[:, 1] / cam[:, 2] + K[1, 2]
-    u0, v0 = np.floor(pu).astype(np.int64), np.floor(pv).astype(np.int64)
+    size = np.clip(np.ceil(z / cam[:, 2] + 0.5), 2, max_splat).astype(np.int64)
+    u0 = np.floor(pu - (size - 2) / 2).astype(np.int64)
+    v0 = np.floor(pv - (size - 2) / 2).astype(np.int64)
     pixel, depth_of, source = [], [], []
-    for du in (0, 1):
-        for dv in (0, 1):
-            uu, vv = u0 + du, v0 + dv
-            ok = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
-            pixel.append(vv[ok] * w + uu[ok])
-            depth_of.append(cam[ok, 2])
-            source.append(np.nonzero(ok)[0])
+    for s in np.unique(size):
+        group = np.nonzero(size == s)[0]
+        for du in range(s):
+            for dv in range(s):
+                uu, vv = u0[group] + du, v0[group] + dv
+                ok = (uu >= 0) & (uu < w) & (vv >= 0) & (vv < h)
+                pixel.append(vv[ok] * w + uu[ok])
+                depth_of.append(cam[group[ok], 2])
+                source.append(group[ok])
     pixel, depth_of, source = np.concatenate(pixel), np.concatenate(depth_of), np.concatenate(source)
     order = np.lexsort((depth_of, pixel))
     pixel, depth_of, source = pixel[order], depth_of[order], source[order]
@@ -137,5 +146,5 @@ def render_view(depth: np.ndarray, color: np.ndarray, K: np.ndarray,
     out_color = np.zeros((h * w, 3), np.uint8)
     out_depth[pixel[first]] = depth_of[first]
     out_color[pixel[first]] = rgb[source[first]]
-    seen = len(np.unique(source[first])) / max(len(z), 1)
+    seen = len(np.unique(source[first])) / max(len(v), 1)
     return out_depth.reshape(h, w), out_color.reshape(h, w, 3), seen
