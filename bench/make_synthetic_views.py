@@ -27,7 +27,6 @@ import sys
 
 import numpy as np
 from PIL import Image
-from scipy.spatial import cKDTree
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
 import cmhanet_py  # noqa: E402  (the workspace's module: run through scripts/with_ros.sh)
@@ -43,15 +42,14 @@ ORBITS = ({"max_angle_deg": 35.0, "max_translation": 0.3}, {"max_angle_deg": 60.
 
 
 def overlap(depth_i, depth_j, K, T_j_i):
-    """The data README's overlap, with the runtime's depth range and voxels."""
+    """The data README's overlap, by the core's own overlapRatio (as cmhanet_make_pairs
+    computes it), with the runtime's depth range and voxels."""
     try:
-        pi = np.asarray(cmhanet_py.grid_subsample(cmhanet_py.depth_to_points(depth_i, K), 0.05))
-        pj = np.asarray(cmhanet_py.grid_subsample(cmhanet_py.depth_to_points(depth_j, K), 0.05))
+        pi = cmhanet_py.grid_subsample(cmhanet_py.depth_to_points(depth_i, K), 0.05)
+        pj = cmhanet_py.grid_subsample(cmhanet_py.depth_to_points(depth_j, K), 0.05)
     except ValueError:  # a view that sees nothing in range: no overlap
         return 0.0
-    moved = pi @ T_j_i[:3, :3].T + T_j_i[:3, 3]
-    d, _ = cKDTree(pj).query(moved, distance_upper_bound=0.05)
-    return float(np.mean(d <= 0.05))
+    return cmhanet_py.overlap_ratio(pi, pj, T_j_i)
 
 
 def write_frame(out, number, depth, color, pose):

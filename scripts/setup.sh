@@ -13,7 +13,7 @@ PACKAGES=(
   python3-rostopic python3-tf2-ros python3-tf2-msgs python3-sensor-msgs python3-nav-msgs python3-geometry-msgs
   python3-std-srvs python3-visualization-msgs python3-diagnostic-msgs python3-pil python3-matplotlib
   python3-torch libtorch-dev pybind11-dev python3-dev python3-yaml python3-tqdm
-  libgtest-dev googletest python3-pytest python3-numpy python3-scipy python3-open3d catkin-lint
+  libgtest-dev googletest python3-pytest python3-numpy python3-open3d catkin-lint
   rviz xvfb imagemagick libgl1-mesa-dri  # RViz, and make demo's screenshot of it on a virtual display
 )
 # `setup.sh fuzz`: what `make fuzz` needs beside (clang with libFuzzer and the sanitizer runtimes).

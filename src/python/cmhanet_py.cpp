@@ -8,6 +8,7 @@
 #include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/kpconv_pyramid.hpp"
+#include "cmhanet/metrics.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
 namespace py = pybind11;
@@ -61,6 +62,10 @@ PYBIND11_MODULE(cmhanet_py, m) {
         py::arg("depth_max") = 4.0f, "Back-projects valid depth pixels (row-major order) to N x 3 float32 points.");
   m.def("grid_subsample", &gridSubsample, py::arg("points"), py::arg("voxel"),
         "One centroid per occupied voxel, voxels in order of first appearance.");
+  m.def("overlap_ratio", &overlapRatio, py::arg("source"), py::arg("target"), py::arg("T_target_source"),
+        py::arg("radius") = 0.05,
+        "Share of source points with a target point within radius after T_target_source (the benchmark's "
+        "overlap).");
   m.def("build_pyramid", &buildPyramidPy, py::arg("points"), py::arg("num_stages"), py::arg("voxel"),
         py::arg("radius_factor"), py::arg("neighbor_limits"),
         "KPConv inputs: per-stage points and neighbour/subsampling/upsampling index lists (padded with the "
