@@ -31,6 +31,8 @@ plane_vote: 0.01           # lgr: what a match of dominant plane to dominant pla
 lgr_hypotheses: 1          # lgr: distinct poses kept; when the best fails the success test the others are judged alike (1: the best alone; README says why 1)
 hypothesis_min_overlap: 0.05  # a runner-up is judged only if it lays this share of the source on the target before ICP
 ransac_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback (models/README.md says why off)
+ransac_score: matches      # classical: RANSAC ranks poses by agreeing matches | geometry (the share of the source grid laid on the target; README says why matches)
+ransac_free_space_penalty: 3.0  # ransac_score geometry: a source point put in front of what the target saw costs this many fitting points
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)

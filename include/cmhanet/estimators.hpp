@@ -6,6 +6,9 @@
 #include <vector>
 
 #include "cmhanet/correspondence.hpp"
+#include "cmhanet/kdtree.hpp"
+#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/visibility.hpp"
 
 namespace cmhanet {
 
@@ -44,12 +47,39 @@ struct RansacOptions {
   /// What a match with Correspondence::on_planes counts for in a model's support
   /// (as LgrOptions::plane_vote); 1: every inlier counts alike.
   double plane_vote = 1.0;
+  /// With a RansacGeometry: a model scores the share of the source grid it lays
+  /// within inlier_threshold of the target grid (Open3D's fitness, ties by the
+  /// smaller residual), not its count of agreeing matches, and a sample whose
+  /// model leaves one of its own matches beyond the threshold is dropped. The
+  /// correspondence inlier ratio still sets the adaptive stop. Through another
+  /// lens, or at low overlap, FPFH's few true matches lose a count to chance
+  /// consensus among the wrong ones, while the pose they give explains the most
+  /// geometry (models/README.md, session 23).
+  bool geometric_score = false;
+  /// With the geometric score and RansacGeometry::target_seen: each source grid
+  /// point the model puts clearly in front of what the target camera saw (space it
+  /// saw through: FreeSpaceGrid) costs this many fitting points. Fitness alone
+  /// prefers a pose that lays the big planes onto each other (a floor slid along
+  /// itself, a wall turned over), and such a pose puts the rest in free space:
+  /// on the training scenes 0 lost 11 of 331 pairs, 3 gained 6, 10 gained 7 but
+  /// 2 fewer on the synthetic views (models/README.md, session 23).
+  double free_space_penalty = 3.0;
+};
+
+/// What RansacOptions::geometric_score scores against: the two frames' feature
+/// grids (the correspondences' points come from them).
+struct RansacGeometry {
+  const Points& source;
+  const PointKdTree& target;                   ///< over the target's grid
+  const FreeSpaceGrid* target_seen = nullptr;  ///< what the target camera saw (free_space_penalty)
 };
 
 /// RANSAC over 3-correspondence samples; a sample whose edge lengths disagree
 /// (ratio below edge_length_ratio) is dropped before any model is fitted. The
-/// best model is refitted on its inliers.
-EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options = {});
+/// best model is refitted on its inliers. `geometry` is read only with
+/// RansacOptions::geometric_score.
+EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options = {},
+                      const RansacGeometry* geometry = nullptr);
 
 struct LgrOptions {
   double acceptance_radius = 0.05;  ///< tau_a: inlier threshold over all correspondences

@@ -31,6 +31,10 @@ enum class Estimator { Ransac, Lgr, WeightedSvd };
 Estimator estimatorFromString(const std::string& name);
 std::string toString(Estimator estimator);
 
+/// Parses RANSAC's score, "matches" or "geometry" (RansacOptions::geometric_score);
+/// throws InputError("ransac_score", ...) otherwise.
+bool geometricScoreFromString(const std::string& name);
+
 /// Whether an accepted pose is the only one the frames support. ICP is started
 /// again from the pose turned by +-probe_deg about each axis (through the
 /// source's centre) and moved by +-probe_m along each: when a start settles on a
@@ -267,7 +271,8 @@ class Registrar {
   /// A result that says why the frames cannot be registered (message empty when they can).
   RegistrationResult unregistered(const PreparedFrame& source, const PreparedFrame& target) const;
   Correspondences matches(const PreparedFrame& source, const PreparedFrame& target) const;
-  EstimateResult estimate(const Correspondences& correspondences) const;
+  EstimateResult estimate(const PreparedFrame& source, const PreparedFrame& target,
+                          const Correspondences& correspondences) const;
   RansacOptions ransacOptions() const;
   /// ICP from result.T_target_source, then the success test: fills the evidence,
   /// `success` and the message (`accepted` when it passes).

@@ -107,6 +107,12 @@ std::string toString(Estimator estimator) {
   return "unknown";
 }
 
+bool geometricScoreFromString(const std::string& name) {
+  if (name == "geometry") return true;
+  if (name == "matches") return false;
+  throw InputError("ransac_score", "expected matches or geometry, got '" + name + "'");
+}
+
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from) {
   for (const auto& stage : from) {
     auto it = std::find_if(into.begin(), into.end(), [&](const StageTiming& t) { return t.stage == stage.stage; });
@@ -236,13 +242,27 @@ RansacOptions Registrar::ransacOptions() const {
   // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
   // the classical front end lost a train-tune pair: README).
   ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
+  // The geometric score reads the feature grids FPFH's matches come from; the
+  // network's matches lie on its own pyramid, and its RANSAC counts them.
+  ransac_options.geometric_score = !model_ && options_.ransac.geometric_score;
   return ransac_options;
 }
 
-EstimateResult Registrar::estimate(const Correspondences& correspondences) const {
+EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFrame& target,
+                                   const Correspondences& correspondences) const {
   switch (options_.estimator) {
-    case Estimator::Ransac:
-      return ransac(correspondences, ransacOptions());
+    case Estimator::Ransac: {
+      const RansacOptions ransac_options = ransacOptions();
+      if (!ransac_options.geometric_score) return ransac(correspondences, ransac_options);
+      const PointKdTree target_tree(target.coarse.points);
+      // What the target camera saw, from its denser ICP cloud when there is one
+      // (as the success test judges free space).
+      std::optional<FreeSpaceGrid> seen;
+      if (ransac_options.free_space_penalty > 0.0)
+        seen.emplace(target.fine.empty() ? target.coarse.points : target.fine.points);
+      const RansacGeometry geometry{source.coarse.points, target_tree, seen ? &*seen : nullptr};
+      return ransac(correspondences, ransac_options, &geometry);
+    }
     case Estimator::Lgr:
       return localToGlobal(correspondences, options_.lgr);
     case Estimator::WeightedSvd: {
@@ -297,7 +317,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     for (auto& c : result.correspondences) c.on_planes = on(*source.plane, c.source) && on(*target.plane, c.target);
   }
   start = Clock::now();
-  const EstimateResult estimate = this->estimate(result.correspondences);
+  const EstimateResult estimate = this->estimate(source, target, result.correspondences);
   result.timings.push_back({toString(options_.estimator), secondsSince(start)});
 
   const bool from_guess = !estimate.valid && initial_guess;

@@ -44,6 +44,12 @@ std::string registrationUsage() {
       << "  --icp-degeneracy R\n"
       << "                    ICP takes no step along a motion whose eigenvalue is below R x the largest\n"
       << "                    (default " << d.icp.degeneracy_ratio << ": every motion steps)\n"
+      << "  --ransac-score S  classical: RANSAC ranks its models by geometry (the share of the source grid laid\n"
+      << "                    on the target) or matches (how many correspondences agree; default "
+      << (d.ransac.geometric_score ? "geometry" : "matches") << ")\n"
+      << "  --ransac-free-space-penalty L\n"
+      << "                    classical, geometry score: a source point put in front of what the target saw\n"
+      << "                    costs L fitting points (default " << d.ransac.free_space_penalty << ")\n"
       << "  --depth-min Z     nearest valid depth in metres (default " << d.depth.depth_min << ")\n"
       << "  --depth-max Z     farthest valid depth in metres (default " << d.depth.depth_max << ")\n"
       << "  --threads N       worker threads (default " << d.threads << ")\n"
@@ -95,7 +101,9 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "icp-degeneracy",
                                                  "uniqueness-probe-deg",
                                                  "uniqueness-probe-m",
-                                                 "uniqueness-fitness-ratio"};
+                                                 "uniqueness-fitness-ratio",
+                                                 "ransac-score",
+                                                 "ransac-free-space-penalty"};
 const std::set<std::string> kRegistrationSwitches{"no-icp",      "no-mutual",     "no-fallback",
                                                   "cross-check", "no-uniqueness", "second-opinion"};
 
@@ -233,6 +241,9 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);
   o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
   o.icp.degeneracy_ratio = args.number("icp-degeneracy", o.icp.degeneracy_ratio, 0.0, 1.0);
+  o.ransac.geometric_score =
+      geometricScoreFromString(args.text("ransac-score", o.ransac.geometric_score ? "geometry" : "matches"));
+  o.ransac.free_space_penalty = args.number("ransac-free-space-penalty", o.ransac.free_space_penalty, 0.0, 1000.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");

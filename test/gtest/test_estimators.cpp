@@ -94,6 +94,40 @@ TEST(Ransac, IsDeterministicAcrossThreadCounts) {
   EXPECT_TRUE(ransac(c, one).T_target_source.isApprox(ransac(c, two).T_target_source));
 }
 
+TEST(Ransac, TheGeometricScorePicksThePoseThatLaysTheFrameOnTheOther) {
+  // A real frame and itself seen under kTruth. 25 true matches; 45 that agree with
+  // a pose turned 40 deg away, which lays little of the frame onto the other (a
+  // repeated structure matched to its twin), and 30 outliers. Counting matches
+  // picks the turn; the share of the grid laid on the target picks the truth.
+  std::mt19937 rng(11);
+  const Points source = test::shippedPoints(100, 0.05f);
+  const Points target = transformPoints(source, kTruth);
+  const Eigen::Matrix4d turned = kTruth * test::makeTransform(40.0, {0.0, 1.0, 0.0}, {0.2, 0.0, 0.0});
+  Correspondences c = exactMatches(source.topRows(25), kTruth, 0.005f, rng);
+  const Correspondences twins = exactMatches(source.middleRows(200, 45), turned, 0.005f, rng);
+  c.insert(c.end(), twins.begin(), twins.end());
+  for (int k = 0; k < 30; ++k) c.push_back(randomOutlier(source, rng));
+  std::shuffle(c.begin(), c.end(), rng);
+
+  RansacOptions options;
+  options.inlier_threshold = 0.075;
+  const EstimateResult counted = ransac(c, options);
+  ASSERT_TRUE(counted.valid);
+  EXPECT_GT(rotationErrorDeg(counted.T_target_source, kTruth), 30.0);
+
+  options.geometric_score = true;
+  const PointKdTree target_tree(target);
+  const RansacGeometry geometry{source, target_tree};
+  const EstimateResult r = ransac(c, options, &geometry);
+  ASSERT_TRUE(r.valid);
+  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
+  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+
+  RansacOptions one_thread = options;  // cutting hopeless models short keeps the answer thread-independent
+  one_thread.threads = 1;
+  EXPECT_TRUE(ransac(c, one_thread, &geometry).T_target_source.isApprox(r.T_target_source));
+}
+
 TEST(LocalToGlobal, PicksTheConsistentGroup) {
   std::mt19937 rng(5);
   const Points source = test::shippedPoints(100, 0.08f);

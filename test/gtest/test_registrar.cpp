@@ -101,6 +101,7 @@ TEST(Registrar, BadInputRaisesInputError) {
   options.method = "cmhanet";
   EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
   EXPECT_THROW(estimatorFromString("icp"), InputError);
+  EXPECT_THROW(geometricScoreFromString("fitness"), InputError);
   RegistrationOptions bad_probe;
   bad_probe.uniqueness.probe_deg = -1.0;
   EXPECT_THROW(Registrar{bad_probe}, InputError);
