@@ -32,6 +32,14 @@ Correspondence randomOutlier(const Points& source, std::mt19937& rng) {
 
 const Eigen::Matrix4d kTruth = test::makeTransform(25.0, {0.3, 1.0, 0.2}, {0.4, -0.1, 0.25});
 
+// An estimate within 1 deg and 2 cm of kTruth.
+::testing::AssertionResult atTruth(const EstimateResult& r) {
+  if (!r.valid) return ::testing::AssertionFailure() << "no estimate";
+  const double deg = rotationErrorDeg(r.T_target_source, kTruth), m = translationErrorM(r.T_target_source, kTruth);
+  if (deg < 1.0 && m < 0.02) return ::testing::AssertionSuccess();
+  return ::testing::AssertionFailure() << deg << " deg, " << m << " m from the truth";
+}
+
 }  // namespace
 
 TEST(WeightedSvd, RecoversKnownTransform) {
@@ -75,9 +83,7 @@ TEST(Ransac, SurvivesSeventyPercentOutliers) {
   RansacOptions options;
   options.inlier_threshold = 0.05;
   const EstimateResult r = ransac(c, options);
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_TRUE(atTruth(r));
   EXPECT_GE(r.inliers.size(), inliers * 9 / 10);
   EXPECT_LT(r.iterations, options.max_iterations);  // adaptive stop kicked in
 }
@@ -119,9 +125,7 @@ TEST(Ransac, TheGeometricScorePicksThePoseThatLaysTheFrameOnTheOther) {
   const PointKdTree target_tree(target);
   const RansacGeometry geometry{source, target_tree};
   const EstimateResult r = ransac(c, options, &geometry);
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_TRUE(atTruth(r));
 
   RansacOptions one_thread = options;  // cutting hopeless models short keeps the answer thread-independent
   one_thread.threads = 1;
@@ -149,9 +153,7 @@ TEST(LocalToGlobal, PicksTheConsistentGroup) {
   c.push_back(c[0]);
   c.back().group = 99;  // a group below min_group_size gives no candidate
   const EstimateResult r = localToGlobal(c, LgrOptions{});
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_TRUE(atTruth(r));
   EXPECT_EQ(r.iterations, 14);  // one candidate per group of >= 3
   EXPECT_GE(r.inliers.size(), 70u);
 }
@@ -215,9 +217,7 @@ TEST(LocalToGlobal, MatchesOfPlaneToPlaneDoNotOutvoteTheStructure) {
   EXPECT_LT(rotationErrorDeg(outvoted.T_target_source, kFloorTurn), 1.0);
 
   const EstimateResult r = localToGlobal(c, LgrOptions{});
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_TRUE(atTruth(r));
   EXPECT_EQ(r.inliers.size(), 40u);  // the refinement keeps to the structure's pose
 }
 
@@ -232,9 +232,7 @@ TEST(Ransac, PlaneMatchesCountedForLessDoNotOutvoteTheStructure) {
   RansacOptions counted_less;
   counted_less.plane_vote = LgrOptions{}.plane_vote;
   const EstimateResult r = ransac(c, counted_less);
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, kTruth), 0.02);
+  EXPECT_TRUE(atTruth(r));
   EXPECT_EQ(r.inliers.size(), 40u);
 }
 
