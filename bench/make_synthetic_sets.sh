@@ -4,18 +4,32 @@
 # re-rendered from an orbiting camera, native and through another lens and
 # sensor (bench/make_synthetic_views.py). The kind of pair the hidden checks
 # build from other sensors' frames, made here from frames that may be tuned on.
-# usage: make_synthetic_sets.sh DATA OUT   (writes OUT/<set>/, skips sets already there)
+# usage: make_synthetic_sets.sh DATA OUT   (writes OUT/<set>/; a set already there is
+# kept only when it was made by the same generator code with the same arguments)
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 data=$1
 out=$2
+# What a set depends on: the generator, the renderer and frame loader it imports,
+# and its arguments. A set made before any of them changed is made again, so that
+# `make bench` never measures views an older renderer drew.
+generator_key() {
+  { cat "$root/bench/make_synthetic_views.py" "$root/training/sensors.py" "$root/training/data.py"
+    echo "$@"; } | sha256sum | cut -d' ' -f1
+}
 make_set() {  # name, frames folder, extra arguments
   local name=$1 frames=$2
   shift 2
-  [ -f "$out/$name/pairs.txt" ] && return 0
+  local key
+  key=$(generator_key "$frames" "$@")
+  if [ -f "$out/$name/pairs.txt" ] && [ "$(cat "$out/$name/generator.key" 2>/dev/null)" = "$key" ]; then
+    return 0
+  fi
+  rm -rf "${out:?}/$name"
   "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/make_synthetic_views.py" --frames "$frames" \
     --out "$out/$name" "$@" >/dev/null
+  echo "$key" >"$out/$name/generator.key"
 }
 rk=$data/7scenes-redkitchen
 rpy=$data/tum-fr1-rpy
