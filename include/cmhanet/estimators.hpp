@@ -54,15 +54,18 @@ struct RansacOptions {
   /// correspondence inlier ratio still sets the adaptive stop. Through another
   /// lens, or at low overlap, FPFH's few true matches lose a count to chance
   /// consensus among the wrong ones, while the pose they give explains the most
-  /// geometry (models/README.md, session 23).
+  /// geometry. Off: it registered more of every set this project may tune on, but
+  /// on the unseen cabinet (flat faces, no texture) poses sliding the faces along
+  /// each other explain as much and the front end fell from 73.5 to 40.8 %
+  /// (models/README.md, session 23).
   bool geometric_score = false;
   /// With the geometric score and RansacGeometry::target_seen: each source grid
   /// point the model puts clearly in front of what the target camera saw (space it
   /// saw through: FreeSpaceGrid) costs this many fitting points. Fitness alone
   /// prefers a pose that lays the big planes onto each other (a floor slid along
-  /// itself, a wall turned over), and such a pose puts the rest in free space:
-  /// on the training scenes 0 lost 11 of 331 pairs, 3 gained 6, 10 gained 7 but
-  /// 2 fewer on the synthetic views (models/README.md, session 23).
+  /// itself, a wall turned over), and such a pose puts the rest in free space. On
+  /// the training scenes (331 of 431 registered counting matches) a penalty of 0
+  /// registered 320, 3 registered 337 and 10 338 (but 2 synthetic views fewer).
   double free_space_penalty = 3.0;
 };
 
