@@ -147,6 +147,8 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
   if (options_.threads < 1 || options_.threads > 256)
     throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
   if (!(options_.icp_anchor_weight >= 0.0)) throw InputError("icp_anchor_weight", "needs a value >= 0");
+  if (!(options_.ransac.free_space_penalty >= 0.0))
+    throw InputError("ransac_free_space_penalty", "needs a value >= 0 (fitting points per point in free space)");
   if (!(options_.icp.degeneracy_ratio >= 0.0 && options_.icp.degeneracy_ratio < 1.0))
     throw InputError("icp_degeneracy", "needs a value in [0, 1)");
   const UniquenessOptions& u = options_.uniqueness;

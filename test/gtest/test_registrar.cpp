@@ -105,6 +105,9 @@ TEST(Registrar, BadInputRaisesInputError) {
   RegistrationOptions bad_probe;
   bad_probe.uniqueness.probe_deg = -1.0;
   EXPECT_THROW(Registrar{bad_probe}, InputError);
+  RegistrationOptions rewarding_free_space;
+  rewarding_free_space.ransac.free_space_penalty = -1.0;
+  EXPECT_THROW(Registrar{rewarding_free_space}, InputError);
 }
 
 TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
