@@ -34,6 +34,8 @@ std::string toString(Estimator estimator);
 /// Parses RANSAC's score, "matches" or "geometry" (RansacOptions::geometric_score);
 /// throws InputError("ransac_score", ...) otherwise.
 bool geometricScoreFromString(const std::string& name);
+/// The name geometricScoreFromString reads back.
+std::string ransacScoreName(bool geometric_score);
 
 /// Whether an accepted pose is the only one the frames support. ICP is started
 /// again from the pose turned by +-probe_deg about each axis (through the

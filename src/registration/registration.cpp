@@ -113,6 +113,8 @@ bool geometricScoreFromString(const std::string& name) {
   throw InputError("ransac_score", "expected matches or geometry, got '" + name + "'");
 }
 
+std::string ransacScoreName(bool geometric_score) { return geometric_score ? "geometry" : "matches"; }
+
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from) {
   for (const auto& stage : from) {
     auto it = std::find_if(into.begin(), into.end(), [&](const StageTiming& t) { return t.stage == stage.stage; });

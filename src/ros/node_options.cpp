@@ -87,7 +87,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);
-  std::string ransac_score = r.ransac.geometric_score ? "geometry" : "matches";
+  std::string ransac_score = cmhanet::ransacScoreName(r.ransac.geometric_score);
   pnh.param("ransac_score", ransac_score, ransac_score);
   r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);
   pnh.param("ransac_free_space_penalty", r.ransac.free_space_penalty, r.ransac.free_space_penalty);

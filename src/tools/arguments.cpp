@@ -46,7 +46,7 @@ std::string registrationUsage() {
       << "                    (default " << d.icp.degeneracy_ratio << ": every motion steps)\n"
       << "  --ransac-score S  classical: RANSAC ranks its models by geometry (the share of the source grid laid\n"
       << "                    on the target) or matches (how many correspondences agree; default "
-      << (d.ransac.geometric_score ? "geometry" : "matches") << ")\n"
+      << ransacScoreName(d.ransac.geometric_score) << ")\n"
       << "  --ransac-free-space-penalty L\n"
       << "                    classical, geometry score: a source point put in front of what the target saw\n"
       << "                    costs L fitting points (default " << d.ransac.free_space_penalty << ")\n"
@@ -242,7 +242,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
   o.icp.degeneracy_ratio = args.number("icp-degeneracy", o.icp.degeneracy_ratio, 0.0, 1.0);
   o.ransac.geometric_score =
-      geometricScoreFromString(args.text("ransac-score", o.ransac.geometric_score ? "geometry" : "matches"));
+      geometricScoreFromString(args.text("ransac-score", ransacScoreName(o.ransac.geometric_score)));
   o.ransac.free_space_penalty = args.number("ransac-free-space-penalty", o.ransac.free_space_penalty, 0.0, 1000.0);
   o.refine_icp = !args.has("no-icp");
   o.mutual_filter = !args.has("no-mutual");

@@ -102,6 +102,7 @@ TEST(Registrar, BadInputRaisesInputError) {
   EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
   EXPECT_THROW(estimatorFromString("icp"), InputError);
   EXPECT_THROW(geometricScoreFromString("fitness"), InputError);
+  for (const bool geometric : {false, true}) EXPECT_EQ(geometricScoreFromString(ransacScoreName(geometric)), geometric);
   RegistrationOptions bad_probe;
   bad_probe.uniqueness.probe_deg = -1.0;
   EXPECT_THROW(Registrar{bad_probe}, InputError);
