@@ -13,6 +13,7 @@ from PIL import Image, ImageFilter
 
 import cmhanet_py
 
+from .planar_scene import planes_only
 from .sensors import look_around, render_view, resample_camera, sensor_noise
 
 
@@ -148,6 +149,13 @@ class PairDataset:
                 return d, c, T, seen
         return depth.copy(), color.copy(), np.eye(4), 1.0
 
+    def planes_of(self, depth, K):
+        """The frame's 3 or 4 largest planes only (training/planar_scene.py): the
+        cabinet set's kind of scene, a few flat faces that pin a pose down only where
+        they meet."""
+        count = self.rng.choice((3, 4))
+        return planes_only(depth, K, np.random.default_rng(self.rng.randrange(2**32)), count)[0]
+
     def sample(self, index: int):
         loader, i, j, overlap, T_j_i = self.pairs[index]
         di, ci = loader.load(i)
@@ -155,13 +163,19 @@ class PairDataset:
         T_aug = np.eye(4)
         if self.augment:
             aug = self.cfg["augmentation"]
+            share = float(aug.get("planar", 0.0))
+            planar = share > 0 and self.rng.random() < share  # the scene, so both views (no draw at 0: old runs replay)
+            if planar:
+                di = self.planes_of(di, loader.K)
             if self.rng.random() < float(aug["synthetic_view"]["probability"]):
                 dj, cj, T_j_i, overlap = self.synthetic_target(di, ci, loader.K)
             else:
                 dj, cj = loader.load(j)
+                if planar:
+                    dj = self.planes_of(dj, loader.K)
             di, ci, Ki = augment_frame(di, ci, loader.K, aug, self.rng)
             dj, cj, Kj = augment_frame(dj, cj, loader.K, aug, self.rng)
-            if self.rng.random() < float(aug.get("textureless", 0.0)):  # the scene, so both views
+            if planar or self.rng.random() < float(aug.get("textureless", 0.0)):
                 ci, cj = without_texture(ci, aug, self.rng), without_texture(cj, aug, self.rng)
             T_aug = random_rotation(float(aug["source_rotation_deg"]), self.rng)
         else:
