@@ -25,10 +25,9 @@ import shutil
 import sys
 
 import numpy as np
-from PIL import Image
 
 sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
-from bench.make_synthetic_views import overlap  # noqa: E402  (imports cmhanet_py: run through scripts/with_ros.sh)
+from bench.make_synthetic_views import overlap, write_frame, write_pairs  # noqa: E402  (imports cmhanet_py: run through scripts/with_ros.sh)
 from training.data import FrameLoader, without_texture  # noqa: E402
 from training.planar_scene import planes_only  # noqa: E402
 
@@ -61,10 +60,7 @@ def main():
             depth, color = loader.load(number)
             depth, _ = planes_only(depth, loader.K, np.random.default_rng(number), a.planes)
             color = without_texture(color, TEXTURELESS, random.Random(number))
-            base = os.path.join(a.out, f"frame-{number:06d}")
-            Image.fromarray(np.round(depth * 1000.0).astype(np.uint16)).save(base + ".depth.png")
-            Image.fromarray(color).save(base + ".color.png")
-            shutil.copy(os.path.join(a.frames, f"frame-{number:06d}.pose.txt"), base + ".pose.txt")
+            write_frame(a.out, number, depth, color, np.loadtxt(os.path.join(a.frames, f"frame-{number:06d}.pose.txt")))
             cropped[number] = depth
         return cropped[number]
 
@@ -74,9 +70,7 @@ def main():
         ov = overlap(frame(i), frame(j), loader.K, T)
         if ov >= a.min_overlap:
             lines.append(f"{i} {j} {ov:.3f} " + " ".join(row[3:19]))
-    with open(os.path.join(a.out, "pairs.txt"), "w") as f:
-        f.write(f"# plane-only ({a.planes} planes, textureless) pairs of {a.pairs}, every {a.every}\n")
-        f.write("\n".join(lines) + "\n")
+    write_pairs(a.out, f"plane-only ({a.planes} planes, textureless) pairs of {a.pairs}, every {a.every}", lines)
     print(f"{len(lines)} of {len(rows)} pairs in {a.out}/pairs.txt")
 
 

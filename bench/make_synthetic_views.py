@@ -59,6 +59,13 @@ def write_frame(out, number, depth, color, pose):
     np.savetxt(base + ".pose.txt", pose, fmt="%.9f")
 
 
+def write_pairs(out, header, lines):
+    """pairs.txt as cmhanet_bench reads it: one comment line, then one pair per line."""
+    with open(os.path.join(out, "pairs.txt"), "w") as f:
+        f.write(f"# {header}\n")
+        f.write("\n".join(lines) + "\n")
+
+
 def main():
     ap = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     ap.add_argument("--frames", required=True)
@@ -108,9 +115,8 @@ def main():
         if any(left):
             print(f"source {number}: bands short by {left} after 200 draws", file=sys.stderr)
     np.savetxt(os.path.join(a.out, "camera-intrinsics.txt"), K_out, fmt="%.6f")
-    with open(os.path.join(a.out, "pairs.txt"), "w") as f:
-        f.write(f"# synthetic views of {a.frames} frames {a.sources}, lens '{a.lens}', noise {a.noise}, seed {a.seed}\n")
-        f.write("\n".join(lines) + "\n")
+    write_pairs(a.out, f"synthetic views of {a.frames} frames {a.sources}, lens '{a.lens}', noise {a.noise}, "
+                f"seed {a.seed}", lines)
     print(f"{len(lines)} pairs in {a.out}/pairs.txt")
 
 

@@ -101,6 +101,14 @@ struct LgrOptions {
   /// 89.8 -> 90.7 % (redkitchen train-tune) and 89.0 -> 91.0 % (fr1/rpy, every
   /// third pair) with it at 0 instead of 1, all claims still right.
   double plane_vote = 0.01;
+  /// Refine every candidate (the refinement below) before ranking them, instead
+  /// of ranking the groups' raw local poses and refining the winner. A group's
+  /// pose comes from one patch pair (about 16 points, often on one flat face) and
+  /// can be tens of degrees off even when its matches are right; refined over its
+  /// inliers among all matches it collects the support the truth has. Costs one
+  /// refinement per group instead of per kept pose.
+  bool refine_candidates = false;
+  int threads = 1;  ///< refine_candidates: candidates are refined on this many threads (the same answers on any number)
   /// How many distinct poses to return (the estimate and hypotheses - 1
   /// alternatives), each refined alike. Two poses are distinct when they differ
   /// by more than distinct_deg or distinct_m. The Registrar judges the

@@ -139,6 +139,11 @@ struct RegistrationOptions {
   /// rows of `make bench` (other weights), and with the fallback it changed no
   /// validation answer of the shipped model (models/README.md, session 21).
   bool ransac_second_opinion = false;
+  /// Network path with LGR: when LGR's pose is rejected or missing (and the RANSAC
+  /// second opinion, when on, did not pass), LGR again over the same matches with
+  /// every candidate refined before ranking (LgrOptions::refine_candidates), judged
+  /// and probed alike; it stands when it passes. See models/README.md, session 24.
+  bool refined_second_opinion = false;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -306,10 +311,12 @@ class Registrar {
   /// says the pose agrees with the caller's own estimate.
   void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
                        const UniquenessWaiver* waiver) const;
-  /// ransac_second_opinion: RANSAC's pose over `rejected`'s matches, judged and
-  /// probed; returned when it passes, else `rejected` as it was.
+  /// A second estimator's pose over `rejected`'s matches (RANSAC for
+  /// ransac_second_opinion, LGR with refined candidates for refined_second_opinion),
+  /// judged and probed; returned when it passes, else `rejected` as it was.
+  ///
   RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
-                                   RegistrationResult rejected, const UniquenessWaiver* waiver) const;
+                                   RegistrationResult rejected, const UniquenessWaiver* waiver, bool refined_lgr) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                        const Eigen::Matrix4d* initial_guess, RegistrationResult network,
                                        const UniquenessWaiver* waiver) const;

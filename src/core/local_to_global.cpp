@@ -26,24 +26,6 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     for (int k : inliers) sum += correspondences[k].on_planes ? options.plane_vote : 1.0;
     return sum;
   };
-  struct Candidate {
-    double support;
-    PoseHypothesis pose;
-  };
-  std::vector<Candidate> candidates;
-  for (const auto& [group, members] : groups) {
-    if (static_cast<int>(members.size()) < options.min_group_size) continue;
-    const auto T = weightedSvd(correspondences, members);
-    if (!T) continue;
-    ++result.iterations;
-    auto inliers = inlierIndices(correspondences, *T, options.acceptance_radius);
-    const double votes = support(inliers);
-    if (votes > 0.0) candidates.push_back({votes, {*T, std::move(inliers)}});
-  }
-  // Most support first; equal support keeps group order.
-  std::stable_sort(candidates.begin(), candidates.end(),
-                   [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
-
   // Global refinement: weighted SVD over the inliers of the current estimate.
   const double shrink =
       options.refinement_radius > 0.0 && options.refinement_steps > 1
@@ -56,11 +38,42 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
       if (!refit) break;
       auto inliers = inlierIndices(correspondences, *refit, radius);
       if (inliers.size() < 3) break;  // keep the last estimate with enough support
+      // At a fixed radius, the same inliers refit to the same pose: every later step
+      // would repeat this one, so stopping changes no answer.
+      const bool converged = shrink == 1.0 && inliers == pose.inliers;
       pose.T_target_source = *refit;
       pose.inliers = std::move(inliers);
+      if (converged) break;
     }
     return pose;
   };
+
+  struct Candidate {
+    double support;
+    PoseHypothesis pose;
+  };
+  std::vector<PoseHypothesis> poses;  // one per group large enough, in group order
+  for (const auto& [group, members] : groups) {
+    if (static_cast<int>(members.size()) < options.min_group_size) continue;
+    const auto T = weightedSvd(correspondences, members);
+    if (!T) continue;
+    ++result.iterations;
+    poses.push_back({*T, inlierIndices(correspondences, *T, options.acceptance_radius)});
+  }
+  if (options.refine_candidates) {
+    // Each pose is refined on its own, so the thread count changes no answer.
+#pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic, 4)
+    for (int k = 0; k < static_cast<int>(poses.size()); ++k)
+      if (poses[k].inliers.size() >= 3) poses[k] = refine(std::move(poses[k]));
+  }
+  std::vector<Candidate> candidates;
+  for (auto& pose : poses) {
+    const double votes = support(pose.inliers);
+    if (votes > 0.0) candidates.push_back({votes, std::move(pose)});
+  }
+  // Most support first; equal support keeps group order.
+  std::stable_sort(candidates.begin(), candidates.end(),
+                   [](const Candidate& a, const Candidate& b) { return a.support > b.support; });
 
   std::vector<PoseHypothesis> kept;  // best first, refined, pairwise distinct
   const auto far_from_kept = [&](const Eigen::Matrix4d& T) {
@@ -71,7 +84,7 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     if (static_cast<int>(kept.size()) >= std::max(1, options.hypotheses)) break;
     if (candidate.pose.inliers.size() < 3) break;  // sorted: no later one has more support
     if (!far_from_kept(candidate.pose.T_target_source)) continue;
-    PoseHypothesis refined = refine(candidate.pose);
+    PoseHypothesis refined = options.refine_candidates ? candidate.pose : refine(candidate.pose);
     if (kept.empty() || far_from_kept(refined.T_target_source)) kept.push_back(std::move(refined));
   }
   if (kept.empty()) {

@@ -267,8 +267,11 @@ EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFr
       const RansacGeometry geometry{source.coarse.points, target_tree, seen ? &*seen : nullptr};
       return ransac(correspondences, ransac_options, &geometry);
     }
-    case Estimator::Lgr:
-      return localToGlobal(correspondences, options_.lgr);
+    case Estimator::Lgr: {
+      LgrOptions lgr = options_.lgr;
+      lgr.threads = options_.threads;
+      return localToGlobal(correspondences, lgr);
+    }
     case Estimator::WeightedSvd: {
       EstimateResult result;
       if (const auto T = weightedSvd(correspondences)) {
@@ -342,26 +345,35 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   }
   // The network's answer is rejected or missing: RANSAC over its matches, then the
   // classical front end, may still register the frames.
-  if (!result.success && !from_guess && model_ && options_.ransac_second_opinion &&
-      options_.estimator == Estimator::Lgr)
-    result = secondOpinion(source, target, std::move(result), waiver);
+  if (!result.success && !from_guess && model_ && options_.estimator == Estimator::Lgr) {
+    if (options_.ransac_second_opinion) result = secondOpinion(source, target, std::move(result), waiver, false);
+    if (!result.success && options_.refined_second_opinion && !options_.lgr.refine_candidates)
+      result = secondOpinion(source, target, std::move(result), waiver, true);
+  }
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
 }
 
 RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
-                                            RegistrationResult rejected, const UniquenessWaiver* waiver) const {
+                                            RegistrationResult rejected, const UniquenessWaiver* waiver,
+                                            bool refined_lgr) const {
   auto start = Clock::now();
-  const EstimateResult estimate = ransac(rejected.correspondences, ransacOptions());
-  rejected.timings.push_back({"second opinion ransac", secondsSince(start)});
+  LgrOptions lgr = options_.lgr;
+  lgr.refine_candidates = true;
+  lgr.threads = options_.threads;
+  const EstimateResult estimate =
+      refined_lgr ? localToGlobal(rejected.correspondences, lgr) : ransac(rejected.correspondences, ransacOptions());
+  const std::string kind = refined_lgr ? "refined lgr" : "ransac";
+  rejected.timings.push_back({"second opinion " + kind, secondsSince(start)});
   if (!estimate.valid) return rejected;
   RegistrationResult second;
   second.front_end = rejected.front_end;
   second.correspondences = std::move(rejected.correspondences);
   second.T_target_source = estimate.T_target_source;
   second.inlier_indices = estimate.inliers;
-  judge(source, target, second, "ok (RANSAC over the network's matches; LGR's pose: " + rejected.message + ")");
+  const std::string name = refined_lgr ? "LGR with refined candidates" : "RANSAC";
+  judge(source, target, second, "ok (" + name + " over the network's matches; LGR's pose: " + rejected.message + ")");
   checkUniqueness(source, target, second, waiver);
   for (auto& timing : second.timings) timing.stage = "second opinion " + timing.stage;
   accumulateTimings(rejected.timings, second.timings);
@@ -370,7 +382,7 @@ RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const P
     return second;
   }
   rejected.correspondences = std::move(second.correspondences);
-  rejected.message += "; RANSAC over the same matches: " + second.message;
+  rejected.message += "; " + name + " over the same matches: " + second.message;
   return rejected;
 }
 

@@ -27,6 +27,9 @@ std::string registrationUsage() {
       << "  --lgr-refine-radius R\n"
       << "                    lgr: the refinement's inlier radius shrinks to R (default " << d.lgr.refinement_radius
       << ": stays at the model's acceptance radius)\n"
+      << "  --lgr-refine-candidates\n"
+      << "                    lgr: refine every group's pose over its inliers before ranking them\n"
+      << "                    (default: only the winner is refined)\n"
       << "  --lgr-hypotheses N\n"
       << "                    lgr: when its best pose fails the success test, judge up to N - 1 distinct\n"
       << "                    runners-up before any fallback (default " << d.lgr.hypotheses << ")\n"
@@ -62,6 +65,9 @@ std::string registrationUsage() {
       << "  --no-fallback     cmhanet: no classical retry when the network's result is rejected\n"
       << "  --second-opinion  cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries\n"
       << "                    before any fallback (off by default)\n"
+      << "  --refined-second-opinion\n"
+      << "                    cmhanet with lgr: when LGR's pose is rejected, LGR with refined candidates\n"
+      << "                    (--lgr-refine-candidates) over the same matches tries before any fallback (off)\n"
       << "  --cross-check     cmhanet: the classical front end runs on every pair; when both pass, the better\n"
       << "                    evidence (colour agreement less 10 x free space) stands\n"
       << "  --no-uniqueness   claim a pose that passes even when ICP started nearby finds a distinct one that\n"
@@ -104,8 +110,9 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "uniqueness-fitness-ratio",
                                                  "ransac-score",
                                                  "ransac-free-space-penalty"};
-const std::set<std::string> kRegistrationSwitches{"no-icp",      "no-mutual",     "no-fallback",
-                                                  "cross-check", "no-uniqueness", "second-opinion"};
+const std::set<std::string> kRegistrationSwitches{
+    "no-icp",        "no-mutual",      "no-fallback",           "cross-check",
+    "no-uniqueness", "second-opinion", "lgr-refine-candidates", "refined-second-opinion"};
 
 int runGuarded(const std::function<int()>& body) {
   try {
@@ -237,6 +244,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.lgr.plane_vote = args.number("plane-vote", o.lgr.plane_vote, 0.0, 1.0);
   o.lgr.refinement_radius = args.number("lgr-refine-radius", o.lgr.refinement_radius, 0.0, 1.0);
   o.lgr.hypotheses = args.integer("lgr-hypotheses", o.lgr.hypotheses, 1, 100);
+  o.lgr.refine_candidates = o.lgr.refine_candidates || args.has("lgr-refine-candidates");
   o.hypothesis_min_overlap = args.number("hypothesis-min-overlap", o.hypothesis_min_overlap, 0.0, 1.0);
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);
   o.icp_anchor_weight = args.number("icp-anchor-weight", o.icp_anchor_weight, 0.0, 100.0);
@@ -248,6 +256,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.mutual_filter = !args.has("no-mutual");
   o.classical_fallback = !args.has("no-fallback");
   o.ransac_second_opinion = args.has("second-opinion");
+  o.refined_second_opinion = o.refined_second_opinion || args.has("refined-second-opinion");
   o.cross_check = args.has("cross-check");
   o.uniqueness.enabled = !args.has("no-uniqueness");
   o.uniqueness.probe_deg = args.number("uniqueness-probe-deg", o.uniqueness.probe_deg, 0.0, 90.0);

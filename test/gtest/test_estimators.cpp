@@ -271,3 +271,49 @@ TEST(LocalToGlobal, RunnersUpAreDistinctPosesBestSupportedFirst) {
   EXPECT_LT(translationErrorM(r.alternatives[1].T_target_source, slid), 0.02);
   EXPECT_EQ(r.alternatives[1].inliers.size(), 20u);
 }
+
+TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
+  // 30 patches of 4 right matches whose own pose is 25 deg off (each patch's targets
+  // turned about its centre, as a small flat patch's pose is), and one group of 60
+  // that agree on a wrong pose. Ranked raw, the wrong group has the most support;
+  // each patch's pose refined over its inliers first gathers all 120 right matches.
+  std::mt19937 rng(11);
+  const Points source = test::shippedPoints(100, 0.05f);
+  ASSERT_GE(source.rows(), 400);
+  Correspondences c;
+  std::uniform_real_distribution<double> axis(-1.0, 1.0);
+  for (int g = 0; g < 30; ++g) {
+    const Eigen::Index seed = g * (source.rows() / 40);
+    std::vector<std::pair<float, Eigen::Index>> nearest;  // the seed and its 3 nearest points: a patch
+    for (Eigen::Index i = 0; i < source.rows(); ++i) nearest.push_back({(source.row(i) - source.row(seed)).norm(), i});
+    std::partial_sort(nearest.begin(), nearest.begin() + 4, nearest.end());
+    const Eigen::Vector3d centre = (kTruth * source.row(seed).transpose().cast<double>().homogeneous()).head<3>();
+    const Eigen::Matrix3d turn =
+        Eigen::AngleAxisd(25.0 * M_PI / 180.0, Eigen::Vector3d(axis(rng), axis(rng), axis(rng)).normalized())
+            .toRotationMatrix();
+    for (int k = 0; k < 4; ++k) {
+      Correspondence m = exactMatches(source.middleRows(nearest[k].second, 1), kTruth, 0.0f, rng)[0];
+      m.target = (turn * (m.target.cast<double>() - centre) + centre).cast<float>();
+      m.group = g;
+      c.push_back(m);
+    }
+  }
+  const Eigen::Matrix4d wrong = test::makeTransform(55.0, {0.3, 1.0, 0.2}, {0.9, -0.1, 0.25});
+  for (Eigen::Index i = 0; i < 60; ++i) {
+    Correspondence m = exactMatches(source.middleRows(source.rows() - 1 - 6 * i, 1), wrong, 0.005f, rng)[0];
+    m.group = 100;
+    c.push_back(m);
+  }
+  LgrOptions raw;
+  raw.acceptance_radius = 0.1;  // the shipped model's
+  LgrOptions refined = raw;
+  refined.refine_candidates = true;
+  EXPECT_FALSE(atTruth(localToGlobal(c, raw)));
+  const EstimateResult r = localToGlobal(c, refined);
+  EXPECT_TRUE(atTruth(r));
+  EXPECT_GE(r.inliers.size(), 110u);
+  refined.threads = 2;  // each candidate is refined on its own: the same answer on any thread count
+  const EstimateResult two = localToGlobal(c, refined);
+  EXPECT_EQ(two.T_target_source, r.T_target_source);
+  EXPECT_EQ(two.inliers, r.inliers);
+}

@@ -297,3 +297,31 @@ TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
   EXPECT_EQ(classical.front_end, "classical (fallback)");
   EXPECT_LT(rotationErrorDeg(classical.T_target_source, truth), 5.0);
 }
+
+TEST(Registrar, ARejectedLgrPoseGetsARefinedLgrSecondOpinionThatIsJudgedAlike) {
+  // The success test made impossible to pass (min_inliers): LGR's pose on real
+  // frames is rejected, so LGR with refined candidates (refined_second_opinion)
+  // tries over the same matches, is judged by the same test, and its rejection is
+  // reported beside the first; off, it never runs.
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  options.classical_fallback = false;
+  options.min_inliers = 1000000;
+  options.refined_second_opinion = true;
+  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
+  const Registrar second(options);
+  const RegistrationResult r = second.align(second.prepare(a), second.prepare(b));
+  EXPECT_FALSE(r.success);
+  EXPECT_NE(r.message.find("LGR with refined candidates over the same matches: rejected"), std::string::npos)
+      << r.message;
+  EXPECT_EQ(stageCount(r, "second opinion refined lgr"), 1);
+
+  options.refined_second_opinion = false;
+  const Registrar none(options);
+  const RegistrationResult plain = none.align(none.prepare(a), none.prepare(b));
+  EXPECT_FALSE(plain.success);
+  EXPECT_EQ(plain.message.find("refined candidates"), std::string::npos) << plain.message;
+  EXPECT_EQ(stageCount(plain, "second opinion refined lgr"), 0);
+}
