@@ -25,7 +25,7 @@ augmentation:
   color_jitter: 0.2          # brightness / contrast
   textureless: 0.3           # share of pairs whose two colour images are blurred to their low frequencies (data.without_texture; from session 18)
   textureless_blur: 12.0     # that blur's Gaussian sigma, pixels at 640 width
-  planar: 0.0                # share of pairs whose frames keep only their 3-4 largest planes, textureless (training/planar_scene.py; session 24)
+  planar: 0.25               # share of pairs whose frames keep only their 3-4 largest planes, textureless (training/planar_scene.py; session 24)
   drop_patches: 3            # random rectangles of depth set to 0
   drop_patch_size: 60        # pixels at 640 width
 pyramid:
