@@ -343,8 +343,9 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     result.message =
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
   }
-  // The network's answer is rejected or missing: RANSAC over its matches, then the
-  // classical front end, may still register the frames.
+  // The network's answer is rejected or missing: RANSAC over its matches
+  // (ransac_second_opinion), LGR with refined candidates (refined_second_opinion),
+  // then the classical front end, may still register the frames.
   if (!result.success && !from_guess && model_ && options_.estimator == Estimator::Lgr) {
     if (options_.ransac_second_opinion) result = secondOpinion(source, target, std::move(result), waiver, false);
     if (!result.success && options_.refined_second_opinion && !options_.lgr.refine_candidates)
