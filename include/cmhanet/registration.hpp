@@ -281,6 +281,8 @@ class Registrar {
   EstimateResult estimate(const PreparedFrame& source, const PreparedFrame& target,
                           const Correspondences& correspondences) const;
   RansacOptions ransacOptions() const;
+  /// options.lgr with the registrar's thread count (LgrOptions::threads).
+  LgrOptions lgrOptions() const;
   /// ICP from result.T_target_source, then the success test: fills the evidence,
   /// `success` and the message (`accepted` when it passes).
   void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
@@ -314,7 +316,6 @@ class Registrar {
   /// A second estimator's pose over `rejected`'s matches (RANSAC for
   /// ransac_second_opinion, LGR with refined candidates for refined_second_opinion),
   /// judged and probed; returned when it passes, else `rejected` as it was.
-  ///
   RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
                                    RegistrationResult rejected, const UniquenessWaiver* waiver, bool refined_lgr) const;
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,

@@ -252,6 +252,12 @@ RansacOptions Registrar::ransacOptions() const {
   return ransac_options;
 }
 
+LgrOptions Registrar::lgrOptions() const {
+  LgrOptions lgr = options_.lgr;
+  lgr.threads = options_.threads;
+  return lgr;
+}
+
 EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFrame& target,
                                    const Correspondences& correspondences) const {
   switch (options_.estimator) {
@@ -267,11 +273,8 @@ EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFr
       const RansacGeometry geometry{source.coarse.points, target_tree, seen ? &*seen : nullptr};
       return ransac(correspondences, ransac_options, &geometry);
     }
-    case Estimator::Lgr: {
-      LgrOptions lgr = options_.lgr;
-      lgr.threads = options_.threads;
-      return localToGlobal(correspondences, lgr);
-    }
+    case Estimator::Lgr:
+      return localToGlobal(correspondences, lgrOptions());
     case Estimator::WeightedSvd: {
       EstimateResult result;
       if (const auto T = weightedSvd(correspondences)) {
@@ -360,20 +363,26 @@ RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const P
                                             RegistrationResult rejected, const UniquenessWaiver* waiver,
                                             bool refined_lgr) const {
   auto start = Clock::now();
-  LgrOptions lgr = options_.lgr;
-  lgr.refine_candidates = true;
-  lgr.threads = options_.threads;
-  const EstimateResult estimate =
-      refined_lgr ? localToGlobal(rejected.correspondences, lgr) : ransac(rejected.correspondences, ransacOptions());
-  const std::string kind = refined_lgr ? "refined lgr" : "ransac";
-  rejected.timings.push_back({"second opinion " + kind, secondsSince(start)});
+  EstimateResult estimate;
+  std::string name, stage;
+  if (refined_lgr) {
+    LgrOptions lgr = lgrOptions();
+    lgr.refine_candidates = true;
+    estimate = localToGlobal(rejected.correspondences, lgr);
+    name = "LGR with refined candidates";
+    stage = "refined lgr";
+  } else {
+    estimate = ransac(rejected.correspondences, ransacOptions());
+    name = "RANSAC";
+    stage = "ransac";
+  }
+  rejected.timings.push_back({"second opinion " + stage, secondsSince(start)});
   if (!estimate.valid) return rejected;
   RegistrationResult second;
   second.front_end = rejected.front_end;
   second.correspondences = std::move(rejected.correspondences);
   second.T_target_source = estimate.T_target_source;
   second.inlier_indices = estimate.inliers;
-  const std::string name = refined_lgr ? "LGR with refined candidates" : "RANSAC";
   judge(source, target, second, "ok (" + name + " over the network's matches; LGR's pose: " + rejected.message + ")");
   checkUniqueness(source, target, second, waiver);
   for (auto& timing : second.timings) timing.stage = "second opinion " + timing.stage;
