@@ -19,6 +19,15 @@ long stageCount(const RegistrationResult& r, const std::string& stage) {
   return std::count_if(r.timings.begin(), r.timings.end(), [&](const StageTiming& t) { return t.stage == stage; });
 }
 
+// The shipped network with LGR (the node's front end): what the network tests vary.
+RegistrationOptions networkLgrOptions() {
+  RegistrationOptions options;
+  options.method = "cmhanet";
+  options.model_path = CMHANET_SOURCE_MODEL;
+  options.estimator = Estimator::Lgr;
+  return options;
+}
+
 }  // namespace
 
 TEST(Registrar, ClassicalRegistersRealFramesTightly) {
@@ -186,10 +195,7 @@ TEST(Registrar, OfCandidatesThatPassTheOneWhoseColoursAgreeIsKept) {
 }
 
 TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
-  RegistrationOptions options;
-  options.method = "cmhanet";
-  options.model_path = CMHANET_SOURCE_MODEL;
-  options.estimator = Estimator::Lgr;
+  RegistrationOptions options = networkLgrOptions();
   options.min_overlap = 2.0;  // no result can pass: both front ends reject, the fallback runs every time
   const Registrar registrar(options);
   const PreparedFrame s = registrar.prepare(test::shippedFrame(100)), t = registrar.prepare(test::shippedFrame(120));
@@ -231,10 +237,7 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
   // check for answers that agree with it; the network and its classical fallback
   // (cross-checking here, so both answer every pair) honour it alike, each on its
   // own answer and its own frames.
-  RegistrationOptions options;
-  options.method = "cmhanet";
-  options.model_path = CMHANET_SOURCE_MODEL;
-  options.estimator = Estimator::Lgr;
+  RegistrationOptions options = networkLgrOptions();
   const Registrar registrar(options);
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
@@ -265,12 +268,9 @@ TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
   // still hold the pose, and RANSAC over them (ransac_second_opinion) registers the
   // real frames; without it, the classical fallback does; with neither, the answer
   // says why there is none.
-  RegistrationOptions options;
-  options.method = "cmhanet";
-  options.model_path = CMHANET_SOURCE_MODEL;
-  options.estimator = Estimator::Lgr;
-  options.lgr.min_group_size = 1000000;
+  RegistrationOptions options = networkLgrOptions();
   options.classical_fallback = false;
+  options.lgr.min_group_size = 1000000;
   options.ransac_second_opinion = true;
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
@@ -303,10 +303,7 @@ TEST(Registrar, ARejectedLgrPoseGetsARefinedLgrSecondOpinionThatIsJudgedAlike) {
   // frames is rejected, so LGR with refined candidates (refined_second_opinion)
   // tries over the same matches, is judged by the same test, and its rejection is
   // reported beside the first; off, it never runs.
-  RegistrationOptions options;
-  options.method = "cmhanet";
-  options.model_path = CMHANET_SOURCE_MODEL;
-  options.estimator = Estimator::Lgr;
+  RegistrationOptions options = networkLgrOptions();
   options.classical_fallback = false;
   options.min_inliers = 1000000;
   options.refined_second_opinion = true;
