@@ -4,10 +4,18 @@ Inputs are the pyramid built by the C++ core (cmhanet_py.build_pyramid): per
 stage points and neighbour / subsampling / upsampling index lists padded with
 the size of the support set they index."""
 import math
-from typing import List
+from typing import List, Tuple
 
 import torch
 from torch import nn
+
+# A KPConv's geometry over one neighbour set, kept sparse (about 5 % of the
+# (query, neighbour, kernel point) weights are non-zero): for each non-zero weight
+# the row (support point * K + kernel point) of the kernel features it takes and the
+# weight; where each query's weights start; each query's count of real neighbours.
+# It depends on the points alone, so the convolutions that share a neighbour set
+# share it (KPConvFPN: the three at stage 0).
+Influence = Tuple[torch.Tensor, torch.Tensor, torch.Tensor, torch.Tensor]
 
 
 def kernel_points(count: int) -> torch.Tensor:
@@ -47,19 +55,37 @@ class KPConv(nn.Module):
         self.sigma = sigma
         self.out_dim = out_dim
 
-    def forward(self, q_points: torch.Tensor, s_points: torch.Tensor, s_feats: torch.Tensor,
-                neighbors: torch.Tensor) -> torch.Tensor:
+    def influence(self, q_points: torch.Tensor, s_points: torch.Tensor, neighbors: torch.Tensor) -> Influence:
+        """Each neighbour's weight for each kernel point, 1 - distance / sigma, clamped at
+        0 (padding neighbours sit far away and weigh 0)."""
         far = torch.full_like(s_points[:1], 1e6)
         s_padded = torch.cat([s_points, far], dim=0)
         offsets = s_padded[neighbors] - q_points.unsqueeze(1)  # (M, H, 3)
-        m, h = neighbors.shape[0], neighbors.shape[1]
-        dist = torch.cdist(offsets.reshape(m * h, 3), self.kernel).reshape(m, h, -1)  # (M, H, K)
-        influence = torch.clamp(1.0 - dist / self.sigma, min=0.0)
-        neighbor_feats = gather(s_feats, neighbors)  # (M, H, C)
-        weighted = torch.matmul(influence.transpose(1, 2), neighbor_feats)  # (M, K, C)
-        out = torch.einsum("mkc,kcd->md", weighted, self.weights)
+        m, h, k = neighbors.shape[0], neighbors.shape[1], self.kernel.shape[0]
+        dist = torch.cdist(offsets.reshape(m * h, 3), self.kernel).reshape(m, h * k)
+        weights = torch.clamp(1.0 - dist / self.sigma, min=0.0)
+        nonzero = weights.nonzero()  # row-major: grouped by query
+        rows, cols = nonzero[:, 0], nonzero[:, 1]
+        neighbor = neighbors.reshape(-1)[rows * h + torch.div(cols, k, rounding_mode="floor")]
+        counts = torch.bincount(rows, minlength=m)
         valid = (neighbors < s_points.shape[0]).sum(1, keepdim=True).clamp(min=1).float()
+        return neighbor * k + cols % k, weights[rows, cols], counts.cumsum(0) - counts, valid
+
+    def aggregate(self, s_feats: torch.Tensor, influence: Influence) -> torch.Tensor:
+        """sum over neighbours and kernel points of weight * (feature @ W[kernel point]),
+        over the real neighbours: the support features go through every kernel point's
+        W in one matmul, and embedding_bag sums the weighted rows each query takes.
+        The dense form (a (K, H) x (H, C) product per query) costs per-query calls that
+        made the KPConvs most of the encoder's time on 2 cores."""
+        rows, weights, starts, valid = influence
+        k, c, d = self.weights.shape[0], self.weights.shape[1], self.weights.shape[2]
+        kernel_feats = torch.matmul(s_feats, self.weights.permute(1, 0, 2).reshape(c, k * d)).reshape(-1, d)
+        out = nn.functional.embedding_bag(rows, kernel_feats, starts, mode="sum", per_sample_weights=weights)
         return out / valid
+
+    def forward(self, q_points: torch.Tensor, s_points: torch.Tensor, s_feats: torch.Tensor,
+                neighbors: torch.Tensor) -> torch.Tensor:
+        return self.aggregate(s_feats, self.influence(q_points, s_points, neighbors))
 
 
 class UnaryBlock(nn.Module):
@@ -86,8 +112,8 @@ class ConvBlock(nn.Module):
         self.conv = KPConv(in_dim, out_dim, num_kernel_points, radius, sigma)
         self.norm = PointGroupNorm(min(8, out_dim), out_dim)
 
-    def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
-        x = self.conv(points, points, feats, neighbors)
+    def forward(self, feats: torch.Tensor, influence: Influence) -> torch.Tensor:
+        x = self.conv.aggregate(feats, influence)
         return nn.functional.leaky_relu(self.norm(x), 0.1)
 
 
@@ -99,7 +125,7 @@ class LinearStem(nn.Module):
         self.linear = nn.Linear(1, out_dim)
         self.norm = PointGroupNorm(min(8, out_dim), out_dim)
 
-    def forward(self, points: torch.Tensor, feats: torch.Tensor, neighbors: torch.Tensor) -> torch.Tensor:
+    def forward(self, feats: torch.Tensor, influence: Influence) -> torch.Tensor:
         x = self.norm(self.linear(feats))
         return nn.functional.leaky_relu(x, 0.1)
 
@@ -118,10 +144,10 @@ class ResidualBlock(nn.Module):
         self.shortcut = UnaryBlock(in_dim, out_dim, activation=False) if in_dim != out_dim else nn.Identity()
         self.strided = strided
 
-    def forward(self, q_points: torch.Tensor, s_points: torch.Tensor, s_feats: torch.Tensor,
-                neighbors: torch.Tensor) -> torch.Tensor:
+    def forward(self, s_feats: torch.Tensor, neighbors: torch.Tensor, influence: Influence) -> torch.Tensor:
+        """influence: self.conv's over `neighbors` (queries on this block's output stage)."""
         x = self.reduce(s_feats)
-        x = self.conv(q_points, s_points, x, neighbors)
+        x = self.conv.aggregate(x, influence)
         x = nn.functional.leaky_relu(self.conv_norm(x), 0.1)
         x = self.expand(x)
         shortcut = s_feats
@@ -157,6 +183,8 @@ class KPConvFPN(nn.Module):
             same.append(ResidualBlock(dim, dim, num_kernel_points, radius, kp_sigma, False))
         self.down = nn.ModuleList(down)
         self.same = nn.ModuleList(same)
+        stage0 = [down[0].conv, same[0].conv] + ([self.stem.conv] if kpconv_stem else [])
+        assert all(torch.equal(c.kernel, down[0].conv.kernel) and c.sigma == down[0].conv.sigma for c in stage0)
         ups = []
         for s in range(self.num_stages - 2, dense_stage - 1, -1):
             ups.append(UnaryBlock(dims[s + 1] + dims[s], dims[s]))
@@ -165,15 +193,19 @@ class KPConvFPN(nn.Module):
 
     def forward(self, points: List[torch.Tensor], neighbors: List[torch.Tensor], subsampling: List[torch.Tensor],
                 upsampling: List[torch.Tensor]):
-        feats = self.stem(points[0], torch.ones_like(points[0][:, :1]), neighbors[0])
+        # The stem, down[0] and same[0] convolve over the same neighbours with equal
+        # kernels (__init__): one geometry for the three.
+        stage0 = self.down[0].conv.influence(points[0], points[0], neighbors[0])
+        feats = self.stem(torch.ones_like(points[0][:, :1]), stage0)
         skips: List[torch.Tensor] = []
         s = 0
         for down, same in zip(self.down, self.same):
             if s == 0:
-                feats = down(points[0], points[0], feats, neighbors[0])
+                feats = down(feats, neighbors[0], stage0)
+                feats = same(feats, neighbors[0], stage0)
             else:
-                feats = down(points[s], points[s - 1], feats, subsampling[s - 1])
-            feats = same(points[s], points[s], feats, neighbors[s])
+                feats = down(feats, subsampling[s - 1], down.conv.influence(points[s], points[s - 1], subsampling[s - 1]))
+                feats = same(feats, neighbors[s], same.conv.influence(points[s], points[s], neighbors[s]))
             skips.append(feats)
             s += 1
         coarse = feats
