@@ -204,7 +204,8 @@ class KPConvFPN(nn.Module):
                 feats = down(feats, neighbors[0], stage0)
                 feats = same(feats, neighbors[0], stage0)
             else:
-                feats = down(feats, subsampling[s - 1], down.conv.influence(points[s], points[s - 1], subsampling[s - 1]))
+                strided = down.conv.influence(points[s], points[s - 1], subsampling[s - 1])
+                feats = down(feats, subsampling[s - 1], strided)
                 feats = same(feats, neighbors[s], same.conv.influence(points[s], points[s], neighbors[s]))
             skips.append(feats)
             s += 1
