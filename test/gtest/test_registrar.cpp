@@ -28,6 +28,12 @@ RegistrationOptions networkLgrOptions() {
   return options;
 }
 
+// A registrar made from `options`, aligning two frames it prepares itself.
+RegistrationResult alignWith(const RegistrationOptions& options, const RgbdFrame& source, const RgbdFrame& target) {
+  const Registrar registrar(options);
+  return registrar.align(registrar.prepare(source), registrar.prepare(target));
+}
+
 }  // namespace
 
 TEST(Registrar, ClassicalRegistersRealFramesTightly) {
@@ -218,13 +224,10 @@ TEST(Registrar, TheFallbackJudgesAsTheClassicalFrontEndOnTheSameFrames) {
   RegistrationOptions options;
   options.min_overlap = 2.0;  // every result is rejected: the message lists the classical answer's evidence
   const RgbdFrame source = test::shippedFrame(100), target = test::shippedFrame(120);
-  const Registrar classical(options);
-  const RegistrationResult alone = classical.align(classical.prepare(source), classical.prepare(target));
-  options.method = "cmhanet";
-  options.model_path = CMHANET_SOURCE_MODEL;
-  options.estimator = Estimator::Lgr;
-  const Registrar network(options);
-  const RegistrationResult fallback = network.align(network.prepare(source), network.prepare(target));
+  const RegistrationResult alone = alignWith(options, source, target);
+  RegistrationOptions network = networkLgrOptions();
+  network.min_overlap = options.min_overlap;
+  const RegistrationResult fallback = alignWith(network, source, target);
   ASSERT_FALSE(alone.success);
   ASSERT_FALSE(fallback.success);
   const std::string said = "; classical " + alone.message;
@@ -274,8 +277,7 @@ TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
   options.ransac_second_opinion = true;
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
-  const Registrar second(options);
-  const RegistrationResult r = second.align(second.prepare(a), second.prepare(b));
+  const RegistrationResult r = alignWith(options, a, b);
   ASSERT_TRUE(r.success) << r.message;
   EXPECT_EQ(r.front_end, "cmhanet");
   EXPECT_NE(r.message.find("RANSAC over the network's matches"), std::string::npos) << r.message;
@@ -284,15 +286,13 @@ TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
   EXPECT_EQ(stageCount(r, "second opinion ransac"), 1);
 
   options.ransac_second_opinion = false;
-  const Registrar none(options);
-  const RegistrationResult nothing = none.align(none.prepare(a), none.prepare(b));
+  const RegistrationResult nothing = alignWith(options, a, b);
   EXPECT_FALSE(nothing.success);
   EXPECT_NE(nothing.message.find("no consensus"), std::string::npos) << nothing.message;
   EXPECT_EQ(stageCount(nothing, "second opinion ransac"), 0);
 
   options.classical_fallback = true;
-  const Registrar fallback(options);
-  const RegistrationResult classical = fallback.align(fallback.prepare(a), fallback.prepare(b));
+  const RegistrationResult classical = alignWith(options, a, b);
   ASSERT_TRUE(classical.success) << classical.message;
   EXPECT_EQ(classical.front_end, "classical (fallback)");
   EXPECT_LT(rotationErrorDeg(classical.T_target_source, truth), 5.0);
@@ -308,16 +308,14 @@ TEST(Registrar, ARejectedLgrPoseGetsARefinedLgrSecondOpinionThatIsJudgedAlike) {
   options.min_inliers = 1000000;
   options.refined_second_opinion = true;
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
-  const Registrar second(options);
-  const RegistrationResult r = second.align(second.prepare(a), second.prepare(b));
+  const RegistrationResult r = alignWith(options, a, b);
   EXPECT_FALSE(r.success);
   EXPECT_NE(r.message.find("LGR with refined candidates over the same matches: rejected"), std::string::npos)
       << r.message;
   EXPECT_EQ(stageCount(r, "second opinion refined lgr"), 1);
 
   options.refined_second_opinion = false;
-  const Registrar none(options);
-  const RegistrationResult plain = none.align(none.prepare(a), none.prepare(b));
+  const RegistrationResult plain = alignWith(options, a, b);
   EXPECT_FALSE(plain.success);
   EXPECT_EQ(plain.message.find("refined candidates"), std::string::npos) << plain.message;
   EXPECT_EQ(stageCount(plain, "second opinion refined lgr"), 0);
