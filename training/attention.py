@@ -51,28 +51,52 @@ class GeometricEmbedding(nn.Module):
         self.proj_a = nn.Linear(raw_dim, dim)
 
     def angles(self, points: torch.Tensor, dist: torch.Tensor, k: int) -> List[torch.Tensor]:
-        """(M, M) angles between p_j - p_i and each of the k reference vectors p_r - p_i."""
+        """(M, M) angles between p_j - p_i and each of the k reference vectors r = p_r - p_i.
+
+        From dot products alone, in float64: cos ~ r . (p_j - p_i) and, by Lagrange's
+        identity, sin ~ |r x (p_j - p_i)| = sqrt(|r|^2 |p_j - p_i|^2 - (r . (p_j - p_i))^2).
+        The same angles as the (M, M, 3) cross product (to 2e-5 rad) at a quarter of the
+        memory traffic; float64 keeps the difference of squares exact enough where
+        p_j - p_i is nearly along r."""
         m = points.shape[0]
         knn = dist.topk(k + 1, dim=1, largest=False)[1][:, 1:]  # (M, k), skip itself
-        ref = points[knn] - points.unsqueeze(1)  # (M, k, 3)
-        anc = points.unsqueeze(0) - points.unsqueeze(1)  # (M, M, 3): p_j - p_i
+        p = points.double()
+        gram = torch.matmul(p, p.t())
+        sq = gram.diagonal()
+        anchor_sq = (sq.unsqueeze(1) + sq.unsqueeze(0) - 2.0 * gram).clamp_min(0.0)  # |p_j - p_i|^2
+        self_pair = torch.eye(m, dtype=torch.bool, device=points.device)
         out: List[torch.Tensor] = []
         for r in range(k):
-            ref_r = ref[:, r:r + 1, :].expand(m, m, 3)
-            sin = torch.linalg.norm(torch.cross(ref_r, anc, dim=-1), dim=-1)
-            cos = (ref_r * anc).sum(-1)
-            out.append(torch.atan2(sin, cos))
+            ref = p[knn[:, r]] - p  # (M, 3)
+            cos = torch.matmul(ref, p.t()) - (ref * p).sum(1, keepdim=True)  # r_i . (p_j - p_i)
+            cos = cos.masked_fill(self_pair, 0.0)  # p_i - p_i: exactly 0, as the cross product has it
+            sin_sq = ((ref * ref).sum(1, keepdim=True) * anchor_sq - cos * cos).clamp_min(0.0)
+            out.append(torch.atan2(torch.sqrt(sin_sq), cos).float())
         return out
+
+    def raw_sinusoids(self, dist: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
+        """(M, M, 2 raw_dim) = [sinusoidal(dist / sigma_d), sinusoidal(angle * factor_a)] as
+        one sin pass over the whole tensor (cos x = sin(x + pi / 2)): sin and cos are scalar
+        here (1.5 ns an element), and the four halves and two concatenations were ~2/5
+        of the embedding's time. The same values to float rounding of the phase (2e-6)."""
+        half = self.raw_dim // 2
+        freq = torch.exp(torch.arange(half, dtype=torch.float32, device=dist.device) * (-math.log(10000.0) / half))
+        both = torch.cat([freq, freq])
+        scale = torch.stack([both / self.sigma_d, both * self.factor_a])  # (2, raw_dim)
+        phase = torch.cat([torch.zeros(half, device=dist.device), torch.full([half], math.pi / 2, device=dist.device)])
+        phases = torch.addcmul(phase, torch.stack([dist, angle], dim=-1).unsqueeze(-1), scale)  # (M, M, 2, raw_dim)
+        return torch.sin(phases).reshape(dist.shape[0], dist.shape[1], 2 * self.raw_dim)
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
         dist = torch.cdist(points, points)  # (M, M)
-        raw_d = sinusoidal(dist / self.sigma_d, self.raw_dim)
         k = min(self.angle_k, points.shape[0] - 1)
         angles = self.angles(points, dist, k) if k > 0 else []
         if self.linear:
-            raw_a = sinusoidal(angles[0] * self.factor_a, self.raw_dim) if k > 0 else torch.zeros_like(raw_d)
-            return torch.cat([raw_d, raw_a], dim=-1)
-        embedding = self.proj_d(raw_d)
+            if k > 0:
+                return self.raw_sinusoids(dist, angles[0])
+            return torch.cat([sinusoidal(dist / self.sigma_d, self.raw_dim),
+                              torch.zeros(dist.shape[0], dist.shape[1], self.raw_dim, device=dist.device)], dim=-1)
+        embedding = self.proj_d(sinusoidal(dist / self.sigma_d, self.raw_dim))
         # One reference neighbour at a time and an elementwise running maximum:
         # the same max over r as one (M, M, k, D) tensor, without its slow reduction.
         best = torch.empty(0)
@@ -117,19 +141,25 @@ class AttentionLayer(nn.Module):
                        pairwise_bias: torch.Tensor) -> torch.Tensor:
         """x (M, D); the pairwise embedding E = pairwise (M, M, G) pairwise_weight^T + pairwise_bias
         is added to the key (geometric self-attention)."""
-        q, k, v = self.split(self.q(x)), self.split(self.k(x)), self.split(self.v(x))  # (H, M, d)
-        scores = torch.matmul(q, k.transpose(-1, -2))
-        if pairwise is not None:
+        h, d = self.heads, self.dim // self.heads
+        # The query scaled by 1/sqrt(d) up front: every score term is linear in it, and
+        # an (H, M, M) pass fewer.
+        q = self.split(self.q(x) * (1.0 / math.sqrt(d)))
+        k, v = self.split(self.k(x)), self.split(self.v(x))  # (H, M, d)
+        if pairwise is None:
+            scores = torch.matmul(q, k.transpose(-1, -2))
+        else:
             # q . (E W_g^T + b_g) per head, as (W^T W_g,h^T q) . pairwise: no (M, M, D) projection
-            h, d = self.heads, self.dim // self.heads
             w = torch.matmul(self.g.weight, pairwise_weight).reshape(h, d, pairwise.shape[-1])  # (H, d, G)
             b = torch.matmul(self.g.weight, pairwise_bias) + self.g.bias
             q_e = torch.matmul(q, w)  # (H, M, G)
             bias = torch.matmul(q, b.reshape(h, d, 1))  # (H, M, 1)
             # (M, N, G) x (M, G, H): one batched product that reads pairwise in place
-            # (einsum copied it to (M, G, N) first, 1/4 slower at 350 superpoints)
-            scores = scores + torch.bmm(pairwise, q_e.permute(1, 2, 0)).permute(2, 0, 1) + bias
-        attn = torch.softmax(scores / math.sqrt(self.dim // self.heads), dim=-1)
+            # (einsum copied it to (M, G, N) first, 1/4 slower at 350 superpoints);
+            # q k^T is added into it by the GEMM itself (baddbmm).
+            geometric = torch.bmm(pairwise, q_e.permute(1, 2, 0)).permute(2, 0, 1) + bias
+            scores = torch.baddbmm(geometric, q, k.transpose(-1, -2))
+        attn = torch.softmax(scores, dim=-1)
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
 
@@ -140,8 +170,8 @@ class AttentionLayer(nn.Module):
         q, k = self.q(x), self.k(memory)
         if x_offset is not None and memory_offset is not None:
             q, k = q + x_offset, k + memory_offset
-        q, k, v = self.split(q), self.split(k), self.split(self.v(memory))
-        attn = torch.softmax(torch.matmul(q, k.transpose(-1, -2)) / math.sqrt(self.dim // self.heads), dim=-1)
+        q, k, v = self.split(q * (1.0 / math.sqrt(self.dim // self.heads))), self.split(k), self.split(self.v(memory))
+        attn = torch.softmax(torch.matmul(q, k.transpose(-1, -2)), dim=-1)
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
         return self.finish(x, context)
 
