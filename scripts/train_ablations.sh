@@ -11,7 +11,7 @@ export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 steps=${STEPS:-1000}
 init=${INIT:-$root/models/checkpoint.pt}
-lr=${LR:-0.00028}
+lr=${LR:-0.000064}
 mkdir -p "$root/models/ablations" "$root/training/runs"
 variants=(full no-image_branch no-aggregation_attention no-hybrid_attention)
 
