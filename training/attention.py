@@ -11,11 +11,15 @@ import torch
 from torch import nn
 
 
+def frequencies(half: int, device: torch.device) -> torch.Tensor:
+    """(half,) the sinusoids' frequencies, 1 down to 10000^(-(half - 1) / half)."""
+    return torch.exp(torch.arange(half, dtype=torch.float32, device=device) * (-math.log(10000.0) / half))
+
+
 def sinusoidal(x: torch.Tensor, dim: int) -> torch.Tensor:
     """x (...) -> (..., dim) sin/cos embedding."""
     half = dim // 2
-    freq = torch.exp(torch.arange(half, dtype=torch.float32, device=x.device) * (-math.log(10000.0) / half))
-    angles = x.unsqueeze(-1) * freq
+    angles = x.unsqueeze(-1) * frequencies(half, x.device)
     return torch.cat([torch.sin(angles), torch.cos(angles)], dim=-1)
 
 
@@ -80,7 +84,7 @@ class GeometricEmbedding(nn.Module):
         here (1.5 ns an element), and the four halves and two concatenations were ~2/5
         of the embedding's time. The same values to float rounding of the phase (2e-6)."""
         half = self.raw_dim // 2
-        freq = torch.exp(torch.arange(half, dtype=torch.float32, device=dist.device) * (-math.log(10000.0) / half))
+        freq = frequencies(half, dist.device)
         both = torch.cat([freq, freq])
         scale = torch.stack([both / self.sigma_d, both * self.factor_a])  # (2, raw_dim)
         phase = torch.cat([torch.zeros(half, device=dist.device), torch.full([half], math.pi / 2, device=dist.device)])
