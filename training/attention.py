@@ -38,7 +38,7 @@ class GeometricEmbedding(nn.Module):
     """E_ij = E^D_ij W_D + max_r E^A_ijr W_A over the angle_k nearest neighbours of i.
 
     With one reference neighbour (angle_k <= 1) there is no max and E is linear in
-    the raw sinusoids, so forward() returns those (M, M, 2 raw_dim) and the
+    the raw sinusoids, so forward() returns those (M, 2 raw_dim, M) and the
     attention layers fold W_D, W_A into their key projection (key_projection()):
     the same scores without ever building the (M, M, dim) tensors, which cost
     about a third of the encoder's time on a 2-core CPU (~250 superpoints)."""
@@ -79,19 +79,21 @@ class GeometricEmbedding(nn.Module):
         return out
 
     def raw_sinusoids(self, dist: torch.Tensor, angle: torch.Tensor) -> torch.Tensor:
-        """(M, M, 2 raw_dim) = [sinusoidal(dist / sigma_d), sinusoidal(angle * factor_a)] as
+        """(M, 2 raw_dim, M) = [sinusoidal(dist / sigma_d), sinusoidal(angle * factor_a)] as
         one sin pass over the whole tensor (cos x = sin(x + pi / 2)): sin and cos are scalar
         here (1.5 ns an element), and the four halves and two concatenations were ~2/5
         of the embedding's time. The same values to float rounding of the phase (2e-6)."""
         half = self.raw_dim // 2
         freq = frequencies(half, dist.device)
         both = torch.cat([freq, freq])
-        scale = torch.stack([both / self.sigma_d, both * self.factor_a])  # (2, raw_dim)
+        scale = torch.stack([both / self.sigma_d, both * self.factor_a]).unsqueeze(-1)  # (2, raw_dim, 1)
         phase = torch.cat([torch.zeros(half, device=dist.device), torch.full([half], math.pi / 2, device=dist.device)])
-        phases = torch.addcmul(phase, torch.stack([dist, angle], dim=-1).unsqueeze(-1), scale)  # (M, M, 2, raw_dim)
-        return torch.sin(phases).reshape(dist.shape[0], dist.shape[1], 2 * self.raw_dim)
+        phases = torch.addcmul(phase.unsqueeze(-1), torch.stack([dist, angle], dim=1).unsqueeze(2), scale)  # (M, 2, raw_dim, M)
+        return torch.sin(phases).reshape(dist.shape[0], 2 * self.raw_dim, dist.shape[1])
 
     def forward(self, points: torch.Tensor) -> torch.Tensor:
+        """(M, G, M): E_ij (or with one reference neighbour its raw sinusoids) at [i, :, j],
+        the key index last, as the self-attention's batched product reads it fastest."""
         dist = torch.cdist(points, points)  # (M, M)
         k = min(self.angle_k, points.shape[0] - 1)
         angles = self.angles(points, dist, k) if k > 0 else []
@@ -99,7 +101,8 @@ class GeometricEmbedding(nn.Module):
             if k > 0:
                 return self.raw_sinusoids(dist, angles[0])
             return torch.cat([sinusoidal(dist / self.sigma_d, self.raw_dim),
-                              torch.zeros(dist.shape[0], dist.shape[1], self.raw_dim, device=dist.device)], dim=-1)
+                              torch.zeros(dist.shape[0], dist.shape[1], self.raw_dim, device=dist.device)],
+                             dim=-1).transpose(1, 2).contiguous()
         embedding = self.proj_d(sinusoidal(dist / self.sigma_d, self.raw_dim))
         # One reference neighbour at a time and an elementwise running maximum:
         # the same max over r as one (M, M, k, D) tensor, without its slow reduction.
@@ -107,7 +110,8 @@ class GeometricEmbedding(nn.Module):
         for r, angle in enumerate(angles):
             angle_embedding = self.proj_a(sinusoidal(angle * self.factor_a, self.raw_dim))
             best = angle_embedding if r == 0 else torch.maximum(best, angle_embedding)
-        return embedding + best if k > 0 else embedding
+        embedding = embedding + best if k > 0 else embedding
+        return embedding.transpose(1, 2).contiguous()
 
     def key_projection(self) -> Tuple[torch.Tensor, torch.Tensor]:
         """(W (dim, G), b (dim)) with E = forward(points) W^T + b."""
@@ -141,10 +145,11 @@ class AttentionLayer(nn.Module):
         x = self.norm1(x + self.out(context))
         return self.norm2(x + self.ffn(x))
 
-    def self_attention(self, x: torch.Tensor, pairwise: Optional[torch.Tensor], pairwise_weight: torch.Tensor,
-                       pairwise_bias: torch.Tensor) -> torch.Tensor:
-        """x (M, D); the pairwise embedding E = pairwise (M, M, G) pairwise_weight^T + pairwise_bias
-        is added to the key (geometric self-attention)."""
+    def self_attention(self, x: torch.Tensor, pairwise: Optional[torch.Tensor],
+                       pairwise_weight: torch.Tensor) -> torch.Tensor:
+        """x (M, D); the pairwise embedding E = pairwise (M, G, M) pairwise_weight^T + b
+        is added to the key (geometric self-attention). Its bias b adds q_i . W_g b to
+        every score of query i alike, which a softmax row ignores: it is not needed."""
         h, d = self.heads, self.dim // self.heads
         # The query scaled by 1/sqrt(d) up front: every score term is linear in it, and
         # an (H, M, M) pass fewer.
@@ -154,14 +159,14 @@ class AttentionLayer(nn.Module):
             scores = torch.matmul(q, k.transpose(-1, -2))
         else:
             # q . (E W_g^T + b_g) per head, as (W^T W_g,h^T q) . pairwise: no (M, M, D) projection
-            w = torch.matmul(self.g.weight, pairwise_weight).reshape(h, d, pairwise.shape[-1])  # (H, d, G)
-            b = torch.matmul(self.g.weight, pairwise_bias) + self.g.bias
+            w = torch.matmul(self.g.weight, pairwise_weight).reshape(h, d, pairwise.shape[1])  # (H, d, G)
             q_e = torch.matmul(q, w)  # (H, M, G)
-            bias = torch.matmul(q, b.reshape(h, d, 1))  # (H, M, 1)
-            # (M, N, G) x (M, G, H): one batched product that reads pairwise in place
-            # (einsum copied it to (M, G, N) first, 1/4 slower at 350 superpoints);
-            # q k^T is added into it by the GEMM itself (baddbmm).
-            geometric = torch.bmm(pairwise, q_e.permute(1, 2, 0)).permute(2, 0, 1) + bias
+            # No bias term (docstring): an (H, M, M) pass fewer.
+            # (M, H, G) x (M, G, N): one batched product, with pairwise in the layout the
+            # frame memory builds it in, so that each of its M products is a wide one
+            # (the (M, N, G) x (M, G, H) form was 1/4 slower at 300 superpoints); q k^T
+            # is added into it by the GEMM itself (baddbmm).
+            geometric = torch.bmm(q_e.transpose(0, 1), pairwise).transpose(0, 1)
             scores = torch.baddbmm(geometric, q, k.transpose(-1, -2))
         attn = torch.softmax(scores, dim=-1)
         context = torch.matmul(attn, v).transpose(0, 1).reshape(x.shape[0], self.dim)
@@ -199,11 +204,13 @@ class AttentionLayer(nn.Module):
         q = (self.q(x) + query_offset).reshape(m, h, d)
         # (H, d, C + D): the key projection of the samples (k after token_proj) beside f's.
         w_key = torch.cat([torch.matmul(self.k.weight, token_weight), self.f.weight], dim=1).reshape(h, d, -1)
-        query = torch.bmm(q.transpose(0, 1), w_key).transpose(0, 1)  # (M, H, C + D)
-        scores = torch.bmm(query, token_features.transpose(1, 2)) / math.sqrt(d)  # (M, H, T)
+        query = torch.bmm(q.transpose(0, 1), w_key).transpose(0, 1) * (1.0 / math.sqrt(d))  # (M, H, C + D)
+        # The two products per superpoint as broadcast multiply-and-sum, not bmm: a batch
+        # of M tiny matrices is a serial loop of M GEMM calls on the CPU, 2-4x slower.
+        scores = (query.unsqueeze(2) * token_features.unsqueeze(1)).sum(-1)  # (M, H, T)
         scores = scores.masked_fill(~mask.unsqueeze(1), -1e9)
         attn = torch.softmax(scores, dim=-1) * mask.unsqueeze(1).float()
-        pooled = torch.bmm(attn, samples)  # (M, H, C)
+        pooled = (attn.unsqueeze(-1) * samples.unsqueeze(1)).sum(2)  # (M, H, C)
         w_v = torch.matmul(self.v.weight, token_weight).reshape(h, d, -1)  # (H, d, C)
         b_v = (torch.matmul(self.v.weight, token_bias) + self.v.bias).reshape(h, d)
         values = torch.bmm(pooled.transpose(0, 1), w_v.transpose(1, 2)).transpose(0, 1)  # (M, H, d)
@@ -262,11 +269,11 @@ class HybridAttention(nn.Module):
         geometric embedding and, with the image branch, image_memory and the image
         samples); token_weight, token_bias: the image samples' projection to tokens."""
         ea, eb = a_frame["geometry"], b_frame["geometry"]
-        geometry_weight, geometry_bias = self.embedding.key_projection()
+        geometry_weight = self.embedding.key_projection()[0]
         for r, (self_layer, aggregation_layer, cross_layer) in enumerate(
                 zip(self.self_layers, self.aggregation_layers, self.cross_layers)):
-            a = self_layer.self_attention(a, ea, geometry_weight, geometry_bias)
-            b = self_layer.self_attention(b, eb, geometry_weight, geometry_bias)
+            a = self_layer.self_attention(a, ea, geometry_weight)
+            b = self_layer.self_attention(b, eb, geometry_weight)
             if self.image_branch:
                 a = aggregation_layer.aggregation_attention(a, a_frame["image_query_offsets"][r],
                                                             a_frame["image_samples"], a_frame["token_features"],

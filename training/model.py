@@ -122,6 +122,14 @@ class CMHANet(nn.Module):
             memory.update(self.attention.image_memory(enc["superpoints"], enc["image_pixels"], enc["image_samples"]))
         return memory
 
+    @torch.jit.export
+    def memory(self, enc: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
+        """The encoding with its frame memory (frame_memory): the C++ runtime calls this
+        once per frame, after encode, so that no match builds the same frame's memory
+        again (about 6 ms a frame on 2 cores), and drops it again from a keyframe it
+        keeps for later (~10 MB a frame against ~1 MB)."""
+        return self.frame_memory(enc)
+
     def attend(self, a: Dict[str, torch.Tensor], b: Dict[str, torch.Tensor]) -> Tuple[torch.Tensor, torch.Tensor]:
         fa, fb = a["superpoint_feats"], b["superpoint_feats"]
         if self.hybrid_attention:

@@ -244,6 +244,10 @@ class Registrar {
   PreparedFrame prepare(const RgbdFrame& frame) const;
   /// Same for a point cloud already in metres (3DMatch fragments).
   PreparedFrame prepare(const PointCloud& cloud) const;
+  /// The frame as a store keeps it for later: without the network's frame memory
+  /// (model::CmhanetModel::compact, ~10 MB a frame), which a match against it builds
+  /// again. The same pointer when there is nothing to drop.
+  std::shared_ptr<const PreparedFrame> forStorage(const std::shared_ptr<const PreparedFrame>& frame) const;
 
   /// Estimates T_target_source. `initial_guess`, when given, is used by ICP
   /// when the front end fails (and reported as such). Never throws on a

@@ -3,6 +3,7 @@
 // ROS-free so that it can be tested without a roscore.
 #include <Eigen/Geometry>
 #include <deque>
+#include <functional>
 #include <memory>
 #include <mutex>
 #include <optional>
@@ -24,8 +25,14 @@ struct Keyframe {
 
 class KeyframeStore {
  public:
+  /// How a keyframe is kept once a newer one comes (Registrar::forStorage: the
+  /// newest keeps the network's frame memory for its next match, ~10 MB; the
+  /// others are matched less often and rebuild it then).
+  using Older = std::function<std::shared_ptr<const cmhanet::PreparedFrame>(
+      const std::shared_ptr<const cmhanet::PreparedFrame>&)>;
+
   /// Keeps at most `capacity` keyframes; the oldest goes first.
-  explicit KeyframeStore(size_t capacity = 100) : capacity_(capacity) {}
+  explicit KeyframeStore(size_t capacity = 100, Older older = {}) : capacity_(capacity), older_(std::move(older)) {}
 
   /// Stores a keyframe and returns its id (ids are never reused until clear()). A
   /// keyframe whose id came from reserveId() keeps it.
@@ -43,6 +50,7 @@ class KeyframeStore {
  private:
   mutable std::mutex mutex_;
   size_t capacity_;
+  Older older_;
   int next_id_ = 0;
   std::deque<Keyframe> keyframes_;
 };

@@ -134,7 +134,15 @@ RgbdFrame warmUpFrame() {
 }  // namespace
 
 struct FrameEncoding {
+  /// What encode returned: what a keyframe keeps (~1 MB).
   c10::Dict<std::string, at::Tensor> tensors;
+  /// Those and the frame's attention memory (the model's `memory` method: the geometric
+  /// embedding, the image token features; ~10 MB), built once after encode so that
+  /// no match builds it again; empty in a compact encoding and for models exported
+  /// before the method, whose match builds it itself.
+  c10::Dict<std::string, at::Tensor> working;
+
+  const c10::Dict<std::string, at::Tensor>& forMatch() const { return working.empty() ? tensors : working; }
 };
 
 // The libtorch implementation; the library's one entry point is
@@ -150,6 +158,7 @@ class TorchModel final : public CmhanetModel {
   std::shared_ptr<const FrameEncoding> encode(const RgbdFrame& frame, const Points& camera_points) const override;
   DepthOptions depthOptions() const override;
   Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const override;
+  std::shared_ptr<const FrameEncoding> compact(const std::shared_ptr<const FrameEncoding>& encoding) const override;
   size_t encodingBytes(const FrameEncoding& encoding) const override;
   void dump(const FrameEncoding& encoding, const std::string& path) const override;
   void dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const override;
@@ -166,6 +175,7 @@ struct TorchModel::Impl {
   std::string hash;
   torch::Device device{torch::kCPU};
   mutable torch::jit::Module module;
+  bool has_memory = false;  ///< the file exports `memory` (session 27 on)
 };
 
 TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -198,6 +208,7 @@ TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Imp
   impl_->config.pyramid.threads = std::max(1, options.threads);
   for (const char* method : {"encode", "match"})
     if (!impl_->module.find_method(method)) throw ModelError(path + ": the model has no '" + method + "' method");
+  impl_->has_memory = impl_->module.find_method("memory").has_value();
   impl_->module.eval();
   impl_->hash = fnv1a(path);
   warmUp();
@@ -279,12 +290,28 @@ std::shared_ptr<const FrameEncoding> TorchModel::encode(const RgbdFrame& frame, 
   // Model files exported before issue 10 also returned the image tokens, which
   // feed the training loss only; today's encode returns only what match reads.
   encoding->tensors.erase("tokens");
+  if (impl_->has_memory) {
+    const auto memory = impl_->module.get_method("memory")({encoding->tensors});
+    if (!memory.isGenericDict()) throw ModelError(impl_->options.path + ": 'memory' does not return a dict");
+    for (const auto& item : memory.toGenericDict()) {
+      if (!item.value().isTensor())
+        throw ModelError(impl_->options.path + ": 'memory' output '" + item.key().toStringRef() + "' is not a tensor");
+      encoding->working.insert(item.key().toStringRef(), item.value().toTensor());
+    }
+  }
   return encoding;
+}
+
+std::shared_ptr<const FrameEncoding> TorchModel::compact(const std::shared_ptr<const FrameEncoding>& encoding) const {
+  if (!encoding || encoding->working.empty()) return encoding;
+  auto kept = std::make_shared<FrameEncoding>();
+  kept->tensors = encoding->tensors;  // c10::Dict shares; neither is changed after encode
+  return kept;
 }
 
 Correspondences TorchModel::match(const FrameEncoding& source, const FrameEncoding& target) const {
   torch::NoGradGuard no_grad;
-  const c10::IValue result = impl_->module.get_method("match")({source.tensors, target.tensors});
+  const c10::IValue result = impl_->module.get_method("match")({source.forMatch(), target.forMatch()});
   if (!result.isGenericDict()) throw ModelError(impl_->options.path + ": 'match' does not return a dict");
   const auto out = result.toGenericDict();
   const auto tensor = [&](const char* key) {
@@ -314,7 +341,7 @@ void pickleToFile(const c10::Dict<std::string, at::Tensor>& tensors, const std::
 
 size_t TorchModel::encodingBytes(const FrameEncoding& encoding) const {
   size_t bytes = 0;
-  for (const auto& item : encoding.tensors) bytes += item.value().numel() * item.value().element_size();
+  for (const auto& item : encoding.forMatch()) bytes += item.value().numel() * item.value().element_size();
   return bytes;
 }
 
@@ -324,7 +351,7 @@ void TorchModel::dump(const FrameEncoding& encoding, const std::string& path) co
 
 void TorchModel::dumpMatch(const FrameEncoding& source, const FrameEncoding& target, const std::string& path) const {
   torch::NoGradGuard no_grad;
-  auto out = impl_->module.get_method("match")({source.tensors, target.tensors}).toGenericDict();
+  auto out = impl_->module.get_method("match")({source.forMatch(), target.forMatch()}).toGenericDict();
   c10::Dict<std::string, at::Tensor> tensors;
   for (const auto& item : out) tensors.insert(item.key().toStringRef(), item.value().toTensor());
   pickleToFile(tensors, path);

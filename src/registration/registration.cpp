@@ -235,6 +235,15 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
 
 double PreparedFrame::prepareSeconds() const { return totalSeconds(timings); }
 
+std::shared_ptr<const PreparedFrame> Registrar::forStorage(const std::shared_ptr<const PreparedFrame>& frame) const {
+  if (!model_ || !frame || !frame->encoding) return frame;
+  auto encoding = model_->compact(frame->encoding);
+  if (encoding == frame->encoding) return frame;
+  auto kept = std::make_shared<PreparedFrame>(*frame);  // the fallback cache stays shared
+  kept->encoding = std::move(encoding);
+  return kept;
+}
+
 Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFrame& target) const {
   if (model_) return model_->match(*source.encoding, *target.encoding);
   return matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);

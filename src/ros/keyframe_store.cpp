@@ -9,6 +9,8 @@ namespace cmhanet_ros {
 int KeyframeStore::add(Keyframe keyframe) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (keyframe.id < 0) keyframe.id = next_id_++;
+  // A copy of the frame's clouds at most (about a millisecond), once per keyframe.
+  if (older_ && !keyframes_.empty()) keyframes_.back().frame = older_(keyframes_.back().frame);
   keyframes_.push_back(std::move(keyframe));
   while (keyframes_.size() > capacity_) keyframes_.pop_front();
   return keyframes_.back().id;

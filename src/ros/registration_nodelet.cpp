@@ -90,7 +90,9 @@ void RegistrationNodelet::onInit() {
     options_.registration.estimator = cmhanet::Estimator::Ransac;
     registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
   }
-  store_ = std::make_unique<KeyframeStore>(options_.max_keyframes);
+  store_ = std::make_unique<KeyframeStore>(options_.max_keyframes, [registrar = registrar_.get()](const auto& frame) {
+    return registrar->forStorage(frame);
+  });
   odometry_ = std::make_unique<FrameOdometry>(options_.odometry, *store_);
   keyframe_registration_ = std::make_unique<KeyframeRegistration>(*registrar_, *store_, options_.keyframes);
 

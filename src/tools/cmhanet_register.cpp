@@ -78,7 +78,9 @@ int main(int argc, char** argv) {
 
     nlohmann::json out = resultJson(result);
     if (const auto* network = registrar.network()) {
-      out["encoding_bytes"] = network->encodingBytes(*s.encoding);
+      // What a stored keyframe keeps, and what the frame holds while it is matched.
+      out["encoding_bytes"] = network->encodingBytes(*network->compact(s.encoding));
+      out["working_bytes"] = network->encodingBytes(*s.encoding);
       out["model"] = network->path();
     }
     const auto pose_i = source->pose(i), pose_j = source->pose(j);

@@ -399,6 +399,38 @@ TEST(KeyframeStore, EvictsOldestAndKeepsIds) {
   EXPECT_FALSE(store.get(b));
 }
 
+TEST(KeyframeStore, AKeyframeIsKeptForLaterOnceANewerOneComes) {
+  // The store's `older` (Registrar::forStorage in the node) is applied to each
+  // keyframe once, when the next one is added: the newest stays as it came.
+  int calls = 0;
+  KeyframeStore store(3, [&calls](const std::shared_ptr<const cmhanet::PreparedFrame>& frame) {
+    ++calls;
+    auto kept = std::make_shared<cmhanet::PreparedFrame>(*frame);
+    kept->timings.push_back({"kept for later", 0.0});
+    return std::shared_ptr<const cmhanet::PreparedFrame>(kept);
+  });
+  const auto frame = [] { return std::make_shared<const cmhanet::PreparedFrame>(); };
+  Keyframe first;
+  first.frame = frame();
+  const auto first_frame = first.frame;
+  const int a = store.add(first);
+  EXPECT_EQ(calls, 0);
+  EXPECT_EQ(store.get(a)->frame, first_frame);
+  Keyframe second;
+  second.frame = frame();
+  const int b = store.add(second);
+  EXPECT_EQ(calls, 1);
+  EXPECT_EQ(store.get(a)->frame->timings.size(), 1u);
+  EXPECT_TRUE(store.get(b)->frame->timings.empty());
+  EXPECT_TRUE(first_frame->timings.empty());  // a caller's copy is not changed
+  Keyframe third;
+  third.frame = frame();
+  store.add(third);
+  EXPECT_EQ(calls, 2);
+  EXPECT_EQ(store.get(a)->frame->timings.size(), 1u);  // once only
+  EXPECT_EQ(store.get(b)->frame->timings.size(), 1u);
+}
+
 TEST(BaseFrameOdometry, MovesCameraMotionOntoTheBase) {
   // base_link <- optical: optical z (forward) is base x, optical y (down) is -base z.
   Eigen::Matrix4d T_base_camera = Eigen::Matrix4d::Identity();

@@ -6,6 +6,7 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/planes.hpp"
 #include "cmhanet/registration.hpp"
 #include "test_helpers.hpp"
@@ -215,6 +216,35 @@ TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
   EXPECT_EQ(stageCount(again, "fallback match"), 1);
   EXPECT_TRUE(again.T_target_source.isApprox(first.T_target_source, 1e-9));
   EXPECT_EQ(again.front_end, first.front_end);
+}
+
+TEST(Registrar, AStoredFrameKeepsATenthAndMatchesTheSame) {
+  // encode builds the frame's attention memory once (the model's `memory`), so that
+  // no match builds it again; a frame kept for later drops it, and a match against
+  // it rebuilds it by the same operations: the same correspondences.
+  const Registrar registrar(networkLgrOptions());
+  const model::CmhanetModel* network = registrar.network();
+  ASSERT_NE(network, nullptr);
+  const auto s = std::make_shared<const PreparedFrame>(registrar.prepare(test::shippedFrame(100)));
+  const auto t = std::make_shared<const PreparedFrame>(registrar.prepare(test::shippedFrame(120)));
+  const auto stored = registrar.forStorage(s);
+  ASSERT_NE(stored, s);
+  EXPECT_EQ(registrar.forStorage(stored), stored);  // nothing more to drop
+  EXPECT_LT(network->encodingBytes(*stored->encoding) * 4, network->encodingBytes(*s->encoding));
+  EXPECT_EQ(stored->coarse.size(), s->coarse.size());
+  const Correspondences live = network->match(*s->encoding, *t->encoding);
+  const Correspondences kept = network->match(*stored->encoding, *registrar.forStorage(t)->encoding);
+  ASSERT_FALSE(live.empty());
+  ASSERT_EQ(kept.size(), live.size());
+  for (size_t k = 0; k < live.size(); ++k) {
+    EXPECT_TRUE(kept[k].source.isApprox(live[k].source, 1e-6f)) << k;
+    EXPECT_TRUE(kept[k].target.isApprox(live[k].target, 1e-6f)) << k;
+    EXPECT_NEAR(kept[k].weight, live[k].weight, 1e-6f) << k;
+    EXPECT_EQ(kept[k].group, live[k].group) << k;
+  }
+  const Registrar classical;  // nothing to drop
+  const auto c = std::make_shared<const PreparedFrame>(classical.prepare(test::shippedFrame(100)));
+  EXPECT_EQ(classical.forStorage(c), c);
 }
 
 TEST(Registrar, TheFallbackJudgesAsTheClassicalFrontEndOnTheSameFrames) {

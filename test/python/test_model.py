@@ -175,8 +175,8 @@ def test_folded_geometry_matches_the_projected_one(cfg, data):
     with torch.no_grad():
         a = [folded.frame_memory(encode(folded, f)) for f in frames]
         b = [projected.frame_memory(encode(projected, f)) for f in frames]
-        assert a[0]["geometry"].shape[-1] == 2 * folded.attention.embedding.raw_dim
-        assert b[0]["geometry"].shape[-1] == one["model"]["hidden_dim"]
+        assert a[0]["geometry"].shape[1] == 2 * folded.attention.embedding.raw_dim
+        assert b[0]["geometry"].shape[1] == one["model"]["hidden_dim"]
         fa, fb = folded.attend(a[0], a[1]), projected.attend(b[0], b[1])
         # Without the geometry term the features differ: the comparison has teeth.
         no_geometry = [dict(e, geometry=torch.zeros_like(e["geometry"])) for e in a]
@@ -198,7 +198,7 @@ def test_three_angle_neighbours_script_and_match(cfg, data):
     with torch.no_grad():
         a, b = (encode(model, f) for f in frames)
         m = a["superpoints"].shape[0]
-        assert model.frame_memory(a)["geometry"].shape == (m, m, three["model"]["hidden_dim"])
+        assert model.frame_memory(a)["geometry"].shape == (m, three["model"]["hidden_dim"], m)
         match = model.match(a, b)
     assert match["source"].shape[0] > 0 and torch.isfinite(match["weight"]).all()
 

@@ -67,10 +67,16 @@ class CmhanetModel {
   /// Correspondences source -> target; `group` is the superpoint pair index.
   virtual Correspondences match(const FrameEncoding& source, const FrameEncoding& target) const = 0;
 
-  /// Memory the cached encoding holds (its tensors' bytes).
+  /// The encoding without the frame memory encode built beside it (what match can
+  /// build again: ~10 MB of a frame's ~11), for a keyframe kept for later. Its
+  /// matches are the same, each ~6 ms slower on 2 cores. The same pointer when
+  /// there is nothing to drop.
+  virtual std::shared_ptr<const FrameEncoding> compact(const std::shared_ptr<const FrameEncoding>& encoding) const = 0;
+
+  /// Memory the encoding holds (its tensors' bytes; compact() for what a keyframe keeps).
   virtual size_t encodingBytes(const FrameEncoding& encoding) const = 0;
 
-  /// Writes the encoding's tensors (and, when given, the match) as a pickled dict
+  /// Writes the encoding's tensors (those compact() keeps) as a pickled dict
   /// readable by torch.load: the parity test compares them with the Python model.
   virtual void dump(const FrameEncoding& encoding, const std::string& path) const = 0;
   /// Same for the raw output of match() (superpoint pairs and their scores included).
