@@ -131,6 +131,19 @@ RgbdFrame warmUpFrame() {
   return frame;
 }
 
+// A model method's dict of tensors, or a ModelError naming the file, the method
+// and what it returned instead.
+c10::Dict<std::string, at::Tensor> tensorDict(const c10::IValue& out, const std::string& path, const char* method) {
+  if (!out.isGenericDict()) throw ModelError(path + ": '" + method + "' does not return a dict");
+  c10::Dict<std::string, at::Tensor> tensors;
+  for (const auto& item : out.toGenericDict()) {
+    if (!item.value().isTensor())
+      throw ModelError(path + ": '" + method + "' output '" + item.key().toStringRef() + "' is not a tensor");
+    tensors.insert(item.key().toStringRef(), item.value().toTensor());
+  }
+  return tensors;
+}
+
 }  // namespace
 
 struct FrameEncoding {
@@ -280,25 +293,14 @@ std::shared_ptr<const FrameEncoding> TorchModel::encode(const RgbdFrame& frame, 
   torch::NoGradGuard no_grad;
   auto out = impl_->module.get_method("encode")(
       {tensorList(pts), tensorList(nbr), tensorList(sub), tensorList(up), image, Kt, T});
-  if (!out.isGenericDict()) throw ModelError(impl_->options.path + ": 'encode' does not return a dict");
   auto encoding = std::make_shared<FrameEncoding>();
-  for (const auto& item : out.toGenericDict()) {
-    if (!item.value().isTensor())
-      throw ModelError(impl_->options.path + ": 'encode' output '" + item.key().toStringRef() + "' is not a tensor");
-    encoding->tensors.insert(item.key().toStringRef(), item.value().toTensor());
-  }
+  encoding->tensors = tensorDict(out, impl_->options.path, "encode");
   // Model files exported before issue 10 also returned the image tokens, which
   // feed the training loss only; today's encode returns only what match reads.
   encoding->tensors.erase("tokens");
-  if (impl_->has_memory) {
-    const auto memory = impl_->module.get_method("memory")({encoding->tensors});
-    if (!memory.isGenericDict()) throw ModelError(impl_->options.path + ": 'memory' does not return a dict");
-    for (const auto& item : memory.toGenericDict()) {
-      if (!item.value().isTensor())
-        throw ModelError(impl_->options.path + ": 'memory' output '" + item.key().toStringRef() + "' is not a tensor");
-      encoding->working.insert(item.key().toStringRef(), item.value().toTensor());
-    }
-  }
+  if (impl_->has_memory)
+    encoding->working =
+        tensorDict(impl_->module.get_method("memory")({encoding->tensors}), impl_->options.path, "memory");
   return encoding;
 }
 
