@@ -113,12 +113,12 @@ class GeometricEmbedding(nn.Module):
         embedding = embedding + best if k > 0 else embedding
         return embedding.transpose(1, 2).contiguous()
 
-    def key_projection(self) -> Tuple[torch.Tensor, torch.Tensor]:
-        """(W (dim, G), b (dim)) with E = forward(points) W^T + b."""
+    def key_projection(self) -> torch.Tensor:
+        """W (dim, G) with E = forward(points) W^T + b. The bias b is left out: the
+        self-attention's scores do not depend on it (AttentionLayer.self_attention)."""
         if self.linear:
-            return torch.cat([self.proj_d.weight, self.proj_a.weight], dim=1), self.proj_d.bias + self.proj_a.bias
-        eye = torch.eye(self.dim, device=self.proj_d.weight.device)
-        return eye, torch.zeros(self.dim, device=eye.device)
+            return torch.cat([self.proj_d.weight, self.proj_a.weight], dim=1)
+        return torch.eye(self.dim, device=self.proj_d.weight.device)
 
 
 class AttentionLayer(nn.Module):
@@ -158,7 +158,7 @@ class AttentionLayer(nn.Module):
         if pairwise is None:
             scores = torch.matmul(q, k.transpose(-1, -2))
         else:
-            # q . (E W_g^T + b_g) per head, as (W^T W_g,h^T q) . pairwise: no (M, M, D) projection
+            # q . E W_g^T per head, as (W^T W_g,h^T q) . pairwise: no (M, M, D) projection
             w = torch.matmul(self.g.weight, pairwise_weight).reshape(h, d, pairwise.shape[1])  # (H, d, G)
             q_e = torch.matmul(q, w)  # (H, M, G)
             # No bias term (docstring): an (H, M, M) pass fewer.
@@ -269,7 +269,7 @@ class HybridAttention(nn.Module):
         geometric embedding and, with the image branch, image_memory and the image
         samples); token_weight, token_bias: the image samples' projection to tokens."""
         ea, eb = a_frame["geometry"], b_frame["geometry"]
-        geometry_weight = self.embedding.key_projection()[0]
+        geometry_weight = self.embedding.key_projection()
         for r, (self_layer, aggregation_layer, cross_layer) in enumerate(
                 zip(self.self_layers, self.aggregation_layers, self.cross_layers)):
             a = self_layer.self_attention(a, ea, geometry_weight)
