@@ -84,6 +84,22 @@ struct RansacGeometry {
 EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options = {},
                       const RansacGeometry* geometry = nullptr);
 
+/// Candidate poses from consistent sets of matches (consensusPoses).
+struct ConsensusOptions {
+  int seeds = 100;                ///< at most this many poses; 0: none
+  double length_threshold = 0.1;  ///< metres: two matches agree when their end-to-end lengths differ by less
+  int set_size = 40;              ///< each seed's set: itself and this many agreeing matches
+  int max_matches = 1000;         ///< only the most confident this many (the agreement bits cost their square)
+  int threads = 1;                ///< for the agreement bits (the same answers on any number)
+};
+
+/// One pose per seed, over the max_matches most confident matches: the weighted SVD
+/// over a seed match and the agreeing matches
+/// that share most agreeing matches with it (second-order spatial compatibility,
+/// after SC2-PCR). Seeds go by how many matches agree with them; a match already
+/// in an earlier seed's set is not a seed again.
+std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& matches, const ConsensusOptions& options);
+
 struct LgrOptions {
   double acceptance_radius = 0.05;  ///< tau_a: inlier threshold over all correspondences
   int min_group_size = 3;           ///< groups with fewer correspondences give no candidate
@@ -121,6 +137,14 @@ struct LgrOptions {
   /// redkitchen unchanged, none wrong; 8 no more), but on the cabinet it cost
   /// RR 73.5 -> 69.4 % and claim precision 87.5 -> 82.9 % (README).
   int hypotheses = 1;
+  /// Candidates beside the groups' own: consensusPoses over the matches
+  /// (consensus.seeds 0: none). A group's pose comes from one patch and is often
+  /// tens of degrees off even when its matches are right; a consistent set spans
+  /// the overlap. Ranked and refined like the groups' poses. On by default
+  /// (session 28's rule, chosen on training scenes only, network alone): training
+  /// sets 380 -> 383 of 431, synthetic views 230 -> 234 of 255 (below 0.3: 40 -> 44),
+  /// plane-only scenes 165 -> 169 of 175, every claim right; LGR about 1 -> 4.5 ms.
+  ConsensusOptions consensus;
   double distinct_deg = 10.0;
   double distinct_m = 0.2;
 };

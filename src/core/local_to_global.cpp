@@ -52,14 +52,23 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     double support;
     PoseHypothesis pose;
   };
-  std::vector<PoseHypothesis> poses;  // one per group large enough, in group order
+  std::vector<PoseHypothesis> poses;  // one per group large enough, in group order, then the consensus poses
   for (const auto& [group, members] : groups) {
     if (static_cast<int>(members.size()) < options.min_group_size) continue;
     const auto T = weightedSvd(correspondences, members);
     if (!T) continue;
-    ++result.iterations;
-    poses.push_back({*T, inlierIndices(correspondences, *T, options.acceptance_radius)});
+    poses.push_back({*T, {}});
   }
+  if (options.consensus.seeds > 0) {
+    ConsensusOptions consensus = options.consensus;
+    consensus.threads = options.threads;
+    for (const auto& T : consensusPoses(correspondences, consensus)) poses.push_back({T, {}});
+  }
+  result.iterations = static_cast<int>(poses.size());
+  // Each pose's inliers on their own, so the thread count changes no answer.
+#pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(static)
+  for (int k = 0; k < static_cast<int>(poses.size()); ++k)
+    poses[k].inliers = inlierIndices(correspondences, poses[k].T_target_source, options.acceptance_radius);
   if (options.refine_candidates) {
     // Each pose is refined on its own, so the thread count changes no answer.
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(dynamic, 4)

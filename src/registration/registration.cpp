@@ -153,6 +153,11 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("ransac_free_space_penalty", "needs a value >= 0 (fitting points per point in free space)");
   if (!(options_.icp.degeneracy_ratio >= 0.0 && options_.icp.degeneracy_ratio < 1.0))
     throw InputError("icp_degeneracy", "needs a value in [0, 1)");
+  // The agreement bits cost the square of max_matches: a negative count asked for gigabytes.
+  const ConsensusOptions& c = options_.lgr.consensus;
+  if (c.seeds < 0 || c.set_size < 2 || c.max_matches < 3 || c.max_matches > 100000 || !(c.length_threshold > 0.0))
+    throw InputError("lgr_consensus_seeds",
+                     "needs seeds >= 0, set_size >= 2, max_matches in [3, 100000] and length_threshold > 0");
   const UniquenessOptions& u = options_.uniqueness;
   if (!(u.probe_deg >= 0.0 && u.probe_deg <= 90.0))
     throw InputError("uniqueness_probe_deg", "needs a value in [0, 90] (degrees)");

@@ -1,5 +1,6 @@
 #include <gtest/gtest.h>
 
+#include <algorithm>
 #include <random>
 
 #include "cmhanet/estimators.hpp"
@@ -152,10 +153,15 @@ TEST(LocalToGlobal, PicksTheConsistentGroup) {
   }
   c.push_back(c[0]);
   c.back().group = 99;  // a group below min_group_size gives no candidate
-  const EstimateResult r = localToGlobal(c, LgrOptions{});
+  LgrOptions groups_only;
+  groups_only.consensus.seeds = 0;
+  const EstimateResult r = localToGlobal(c, groups_only);
   EXPECT_TRUE(atTruth(r));
   EXPECT_EQ(r.iterations, 14);  // one candidate per group of >= 3
   EXPECT_GE(r.inliers.size(), 70u);
+  const EstimateResult with_consensus = localToGlobal(c, LgrOptions{});
+  EXPECT_TRUE(atTruth(with_consensus));
+  EXPECT_GT(with_consensus.iterations, 14);  // and the consensus sets' poses
 }
 
 TEST(LocalToGlobal, AShrinkingRefinementRadiusDropsNearMisses) {
@@ -272,14 +278,15 @@ TEST(LocalToGlobal, RunnersUpAreDistinctPosesBestSupportedFirst) {
   EXPECT_EQ(r.alternatives[1].inliers.size(), 20u);
 }
 
-TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
-  // 30 patches of 4 right matches whose own pose is 25 deg off (each patch's targets
-  // turned about its centre, as a small flat patch's pose is), and one group of 60
-  // that agree on a wrong pose. Ranked raw, the wrong group has the most support;
-  // each patch's pose refined over its inliers first gathers all 120 right matches.
+namespace {
+
+// 30 patches of 4 right matches whose own pose is 25 deg off (each patch's targets
+// turned about its centre, as a small flat patch's pose is), and one group of 60
+// that agree on a wrong pose: ranked raw, the wrong group has the most support.
+Correspondences turnedPatchesAndAWrongGroup() {
   std::mt19937 rng(11);
   const Points source = test::shippedPoints(100, 0.05f);
-  ASSERT_GE(source.rows(), 400);
+  EXPECT_GE(source.rows(), 400);
   Correspondences c;
   std::uniform_real_distribution<double> axis(-1.0, 1.0);
   for (int g = 0; g < 30; ++g) {
@@ -304,8 +311,17 @@ TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
     m.group = 100;
     c.push_back(m);
   }
+  return c;
+}
+
+}  // namespace
+
+TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
+  // Each patch's pose refined over its inliers first gathers all 120 right matches.
+  const Correspondences c = turnedPatchesAndAWrongGroup();
   LgrOptions raw;
   raw.acceptance_radius = 0.1;  // the shipped model's
+  raw.consensus.seeds = 0;      // the groups' poses alone
   LgrOptions refined = raw;
   refined.refine_candidates = true;
   EXPECT_FALSE(atTruth(localToGlobal(c, raw)));
@@ -316,4 +332,74 @@ TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
   const EstimateResult two = localToGlobal(c, refined);
   EXPECT_EQ(two.T_target_source, r.T_target_source);
   EXPECT_EQ(two.inliers, r.inliers);
+}
+
+TEST(LocalToGlobal, ConsensusCandidatesFindThePoseNoPatchGivesAlone) {
+  // The same matches: no patch's own pose is right, but the 120 right matches agree
+  // on their lengths, and a set of them gives the truth as a candidate of its own.
+  const Correspondences c = turnedPatchesAndAWrongGroup();
+  LgrOptions groups_only;
+  groups_only.acceptance_radius = 0.1;
+  groups_only.consensus.seeds = 0;
+  EXPECT_FALSE(atTruth(localToGlobal(c, groups_only)));
+  LgrOptions with_consensus = groups_only;
+  with_consensus.consensus = LgrOptions{}.consensus;
+  ASSERT_GT(with_consensus.consensus.seeds, 0);  // on by default
+  const EstimateResult r = localToGlobal(c, with_consensus);
+  EXPECT_TRUE(atTruth(r));
+  EXPECT_GE(r.inliers.size(), 110u);
+  with_consensus.threads = 2;  // the agreement bits and the inliers on two threads: the same answer
+  const EstimateResult two = localToGlobal(c, with_consensus);
+  EXPECT_EQ(two.T_target_source, r.T_target_source);
+  EXPECT_EQ(two.inliers, r.inliers);
+}
+
+TEST(ConsensusPoses, AgreeingMatchesAmongOutliersGiveThePose) {
+  // 60 right matches and 300 wrong ones of the same scene, no groups. The right ones
+  // are the most confident, so a cap below the total keeps them.
+  std::mt19937 rng(12);
+  const Points source = test::shippedPoints(100, 0.05f);
+  Correspondences c = exactMatches(source.topRows(60), kTruth, 0.005f, rng);
+  for (int k = 0; k < 300; ++k) {
+    c.push_back(randomOutlier(source, rng));
+    c.back().weight = 0.5f;
+  }
+  ConsensusOptions options;
+  options.seeds = 20;
+  options.max_matches = 200;
+  const auto poses = consensusPoses(c, options);
+  ASSERT_FALSE(poses.empty());
+  ASSERT_LE(poses.size(), 20u);
+  EXPECT_TRUE(std::any_of(poses.begin(), poses.end(), [](const Eigen::Matrix4d& T) {
+    return rotationErrorDeg(T, kTruth) < 1.0 && translationErrorM(T, kTruth) < 0.02;
+  }));
+  options.threads = 2;
+  const auto two = consensusPoses(c, options);
+  ASSERT_EQ(two.size(), poses.size());
+  for (size_t k = 0; k < poses.size(); ++k) EXPECT_EQ(two[k], poses[k]);
+  options.seeds = 0;
+  EXPECT_TRUE(consensusPoses(c, options).empty());
+  EXPECT_TRUE(consensusPoses(Correspondences(2), ConsensusOptions{}).empty());
+}
+
+TEST(InlierIndices, EachResidualAsEigenComputesIt) {
+  // The vectorised residuals keep Eigen's order of sums, so no inlier set changes
+  // against `(R * s + t - q).squaredNorm() < threshold^2`; noise of the threshold's
+  // size puts many matches right at its edge.
+  std::mt19937 rng(13);
+  const Points source = test::shippedPoints(100, 0.02f);
+  ASSERT_GE(source.rows(), 700 + 13 * 19);
+  for (int trial = 0; trial < 20; ++trial) {
+    const Eigen::Matrix4d T = kTruth * test::makeTransform(9.0 * trial, {0.2, 1.0, -0.4}, {0.01 * trial, 0.0, 0.1});
+    const Correspondences c = exactMatches(source.topRows(700 + 13 * trial), T, 0.05f, rng);
+    const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
+    const Eigen::Vector3f t = T.topRightCorner<3, 1>().cast<float>();
+    std::vector<int> expected;
+    for (size_t k = 0; k < c.size(); ++k)
+      if ((R * c[k].source + t - c[k].target).squaredNorm() < static_cast<float>(0.05 * 0.05))
+        expected.push_back(static_cast<int>(k));
+    ASSERT_GT(expected.size(), 50u);
+    ASSERT_LT(expected.size(), c.size() - 50);
+    EXPECT_EQ(inlierIndices(c, T, 0.05), expected);
+  }
 }

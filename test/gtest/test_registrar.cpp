@@ -125,6 +125,12 @@ TEST(Registrar, BadInputRaisesInputError) {
   RegistrationOptions rewarding_free_space;
   rewarding_free_space.ransac.free_space_penalty = -1.0;
   EXPECT_THROW(Registrar{rewarding_free_space}, InputError);
+  RegistrationOptions huge_consensus;
+  huge_consensus.lgr.consensus.max_matches = -1;  // its bits cost the square: refused, not allocated
+  EXPECT_THROW(Registrar{huge_consensus}, InputError);
+  RegistrationOptions negative_seeds;
+  negative_seeds.lgr.consensus.seeds = -3;
+  EXPECT_THROW(Registrar{negative_seeds}, InputError);
 }
 
 TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
@@ -297,13 +303,14 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
 }
 
 TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
-  // LGR made to find nothing (no group is large enough): the network's matches
+  // LGR made to find nothing (no group is large enough, no agreeing sets): the network's matches
   // still hold the pose, and RANSAC over them (ransac_second_opinion) registers the
   // real frames; without it, the classical fallback does; with neither, the answer
   // says why there is none.
   RegistrationOptions options = networkLgrOptions();
   options.classical_fallback = false;
   options.lgr.min_group_size = 1000000;
+  options.lgr.consensus.seeds = 0;
   options.ransac_second_opinion = true;
   const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
   const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
