@@ -94,10 +94,10 @@ struct ConsensusOptions {
 };
 
 /// One pose per seed, over the max_matches most confident matches: the weighted SVD
-/// over a seed match and the agreeing matches
-/// that share most agreeing matches with it (second-order spatial compatibility,
-/// after SC2-PCR). Seeds go by how many matches agree with them; a match already
-/// in an earlier seed's set is not a seed again.
+/// over a seed match and the agreeing matches that share most agreeing matches with
+/// it (second-order spatial compatibility, after SC2-PCR). Seeds go by how many
+/// matches agree with them; a match already in an earlier seed's set is not a seed
+/// again.
 std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& matches, const ConsensusOptions& options);
 
 struct LgrOptions {
@@ -124,7 +124,9 @@ struct LgrOptions {
   /// inliers among all matches it collects the support the truth has. Costs one
   /// refinement per group instead of per kept pose.
   bool refine_candidates = false;
-  int threads = 1;  ///< refine_candidates: candidates are refined on this many threads (the same answers on any number)
+  /// Candidates' inliers, their refinement (refine_candidates) and the consensus
+  /// bits run on this many threads (the same answers on any number).
+  int threads = 1;
   /// How many distinct poses to return (the estimate and hypotheses - 1
   /// alternatives), each refined alike. Two poses are distinct when they differ
   /// by more than distinct_deg or distinct_m. The Registrar judges the
