@@ -90,15 +90,16 @@ struct ConsensusOptions {
   double length_threshold = 0.1;  ///< metres: two matches agree when their end-to-end lengths differ by less
   int set_size = 40;              ///< each seed's set: itself and this many agreeing matches
   int max_matches = 1000;         ///< only the most confident this many (the agreement bits cost their square)
-  int threads = 1;                ///< for the agreement bits (the same answers on any number)
 };
 
 /// One pose per seed, over the max_matches most confident matches: the weighted SVD
 /// over a seed match and the agreeing matches that share most agreeing matches with
 /// it (second-order spatial compatibility, after SC2-PCR). Seeds go by how many
 /// matches agree with them; a match already in an earlier seed's set is not a seed
-/// again.
-std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& matches, const ConsensusOptions& options);
+/// again. The agreement bits are computed on `threads` threads (the same answers on
+/// any number).
+std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& matches, const ConsensusOptions& options,
+                                            int threads = 1);
 
 struct LgrOptions {
   double acceptance_radius = 0.05;  ///< tau_a: inlier threshold over all correspondences

@@ -114,11 +114,12 @@ Correspondences mostConfident(const Correspondences& matches, int count) {
 
 }  // namespace
 
-std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& all_matches, const ConsensusOptions& options) {
+std::vector<Eigen::Matrix4d> consensusPoses(const Correspondences& all_matches, const ConsensusOptions& options,
+                                            int threads) {
   std::vector<Eigen::Matrix4d> poses;
   if (options.seeds <= 0 || all_matches.size() < 3) return poses;
   const Correspondences matches = mostConfident(all_matches, std::max(3, options.max_matches));
-  const CompatibilityBits bits(matches, static_cast<float>(options.length_threshold), options.threads);
+  const CompatibilityBits bits(matches, static_cast<float>(options.length_threshold), threads);
 
   const int n = static_cast<int>(matches.size());
   std::vector<int> degree(n), order(n);

@@ -59,11 +59,7 @@ EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOp
     if (!T) continue;
     poses.push_back({*T, {}});
   }
-  if (options.consensus.seeds > 0) {
-    ConsensusOptions consensus = options.consensus;
-    consensus.threads = options.threads;
-    for (const auto& T : consensusPoses(correspondences, consensus)) poses.push_back({T, {}});
-  }
+  for (const auto& T : consensusPoses(correspondences, options.consensus, options.threads)) poses.push_back({T, {}});
   result.iterations = static_cast<int>(poses.size());
   // Each pose's inliers on their own, so the thread count changes no answer.
 #pragma omp parallel for num_threads(std::max(1, options.threads)) schedule(static)

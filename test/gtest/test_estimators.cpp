@@ -373,8 +373,7 @@ TEST(ConsensusPoses, AgreeingMatchesAmongOutliersGiveThePose) {
   EXPECT_TRUE(std::any_of(poses.begin(), poses.end(), [](const Eigen::Matrix4d& T) {
     return rotationErrorDeg(T, kTruth) < 1.0 && translationErrorM(T, kTruth) < 0.02;
   }));
-  options.threads = 2;
-  const auto two = consensusPoses(c, options);
+  const auto two = consensusPoses(c, options, 2);
   ASSERT_EQ(two.size(), poses.size());
   for (size_t k = 0; k < poses.size(); ++k) EXPECT_EQ(two[k], poses[k]);
   options.seeds = 0;
