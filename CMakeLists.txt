@@ -15,8 +15,6 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
-# Its length loop vectorises only when sqrt need not set errno (nothing reads it).
-set_source_files_properties(src/core/consensus_poses.cpp PROPERTIES COMPILE_OPTIONS -fno-math-errno)
 
 set(CMHANET_ROS_DEPS roscpp nodelet pluginlib message_filters tf2_ros cv_bridge sensor_msgs nav_msgs
     visualization_msgs std_srvs diagnostic_updater pcl_conversions tf2_eigen)
@@ -49,6 +47,7 @@ add_library(cmhanet_core
   src/core/ransac.cpp
   src/core/local_to_global.cpp
   src/core/consensus_poses.cpp
+  src/core/compatibility_bits.cpp
   src/core/icp.cpp
   src/core/metrics.cpp
   src/core/pose_probes.cpp

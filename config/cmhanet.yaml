@@ -30,6 +30,7 @@ estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac f
 plane_vote: 0.01           # lgr: what a match of dominant plane to dominant plane counts for in a pose's support (1: as any other)
 lgr_hypotheses: 1          # lgr: distinct poses kept; when the best fails the success test the others are judged alike (1: the best alone; README says why 1)
 lgr_consensus_seeds: 100   # lgr: up to this many more candidates, each from a set of matches agreeing on their lengths (0: the groups' poses only; models/README.md, session 28)
+lgr_consensus_matches: 1000  # lgr: those sets come from this many most confident matches (their agreement bits cost the square; models/README.md, session 29)
 lgr_refine_candidates: false  # lgr: refine every group's pose over its inliers before ranking (false: only the winner is refined; models/README.md, session 24)
 hypothesis_min_overlap: 0.05  # a runner-up is judged only if it lays this share of the source on the target before ICP
 ransac_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback (models/README.md says why off)

@@ -155,9 +155,10 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("icp_degeneracy", "needs a value in [0, 1)");
   // The agreement bits cost the square of max_matches: a negative count asked for gigabytes.
   const ConsensusOptions& c = options_.lgr.consensus;
-  if (c.seeds < 0 || c.set_size < 2 || c.max_matches < 3 || c.max_matches > 100000 || !(c.length_threshold > 0.0))
-    throw InputError("lgr_consensus_seeds",
-                     "needs seeds >= 0, set_size >= 2, max_matches in [3, 100000] and length_threshold > 0");
+  if (c.max_matches < 3 || c.max_matches > 100000)
+    throw InputError("lgr_consensus_matches", "needs a value in [3, 100000], got " + std::to_string(c.max_matches));
+  if (c.seeds < 0 || c.set_size < 2 || !(c.length_threshold > 0.0))
+    throw InputError("lgr_consensus_seeds", "needs seeds >= 0, set_size >= 2 and length_threshold > 0");
   const UniquenessOptions& u = options_.uniqueness;
   if (!(u.probe_deg >= 0.0 && u.probe_deg <= 90.0))
     throw InputError("uniqueness_probe_deg", "needs a value in [0, 90] (degrees)");

@@ -86,6 +86,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
   pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
   pnh.param("lgr_consensus_seeds", r.lgr.consensus.seeds, r.lgr.consensus.seeds);
+  pnh.param("lgr_consensus_matches", r.lgr.consensus.max_matches, r.lgr.consensus.max_matches);
   pnh.param("lgr_refine_candidates", r.lgr.refine_candidates, r.lgr.refine_candidates);
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);

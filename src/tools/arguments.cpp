@@ -33,6 +33,9 @@ std::string registrationUsage() {
       << "  --lgr-consensus-seeds N\n"
       << "                    lgr: up to N more candidates, each from a set of matches that agree on their\n"
       << "                    lengths (default " << d.lgr.consensus.seeds << "; 0: none)\n"
+      << "  --lgr-consensus-matches N\n"
+      << "                    lgr: those sets come from the N most confident matches (default "
+      << d.lgr.consensus.max_matches << ")\n"
       << "  --lgr-hypotheses N\n"
       << "                    lgr: when its best pose fails the success test, judge up to N - 1 distinct\n"
       << "                    runners-up before any fallback (default " << d.lgr.hypotheses << ")\n"
@@ -107,6 +110,7 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "lgr-hypotheses",
                                                  "hypothesis-min-overlap",
                                                  "lgr-consensus-seeds",
+                                                 "lgr-consensus-matches",
                                                  "icp-anchor-weight",
                                                  "icp-degeneracy",
                                                  "uniqueness-probe-deg",
@@ -249,6 +253,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.lgr.refinement_radius = args.number("lgr-refine-radius", o.lgr.refinement_radius, 0.0, 1.0);
   o.lgr.hypotheses = args.integer("lgr-hypotheses", o.lgr.hypotheses, 1, 100);
   o.lgr.consensus.seeds = args.integer("lgr-consensus-seeds", o.lgr.consensus.seeds, 0, 10000);
+  o.lgr.consensus.max_matches = args.integer("lgr-consensus-matches", o.lgr.consensus.max_matches, 3, 100000);
   o.lgr.refine_candidates = o.lgr.refine_candidates || args.has("lgr-refine-candidates");
   o.hypothesis_min_overlap = args.number("hypothesis-min-overlap", o.hypothesis_min_overlap, 0.0, 1.0);
   o.icp_distances = args.numbers("icp-distances", o.icp_distances, 0.001, 1.0);

@@ -3,6 +3,7 @@
 #include <algorithm>
 #include <random>
 
+#include "cmhanet/compatibility_bits.hpp"
 #include "cmhanet/estimators.hpp"
 #include "cmhanet/metrics.hpp"
 #include "test_helpers.hpp"
@@ -379,6 +380,48 @@ TEST(ConsensusPoses, AgreeingMatchesAmongOutliersGiveThePose) {
   options.seeds = 0;
   EXPECT_TRUE(consensusPoses(c, options).empty());
   EXPECT_TRUE(consensusPoses(Correspondences(2), ConsensusOptions{}).empty());
+}
+
+TEST(CompatibilityBits, EveryPairAsItsLengthsSay) {
+  // 300 matches (four whole 64-column blocks and part of a fifth), right and wrong:
+  // each bit against the lengths computed directly, on one thread and on two, with
+  // AVX2 where the CPU has it and without.
+  std::mt19937 rng(14);
+  const Points source = test::shippedPoints(100, 0.05f);
+  Correspondences c = exactMatches(source.topRows(120), kTruth, 0.005f, rng);
+  while (c.size() < 300) c.push_back(randomOutlier(source, rng));
+  const float threshold = 0.1f;
+  const CompatibilityBits bits(c, threshold), two(c, threshold, 2), portable(c, threshold, 1, false);
+  ASSERT_EQ(bits.size(), 300);
+  int agreeing = 0, at_the_edge = 0;
+  for (int i = 0; i < 300; ++i) {
+    EXPECT_EQ(bits.degree(i), static_cast<int>(bits.members(i).size()));
+    for (int j = 0; j < 300; ++j) {
+      ASSERT_EQ(bits.agree(i, j), two.agree(i, j)) << i << " " << j;
+      ASSERT_EQ(bits.agree(i, j), portable.agree(i, j)) << i << " " << j;
+      ASSERT_EQ(bits.agree(i, j), bits.agree(j, i)) << i << " " << j;
+      const double gap = std::abs((c[i].source - c[j].source).cast<double>().norm() -
+                                  (c[i].target - c[j].target).cast<double>().norm());
+      if (i == j) {
+        EXPECT_FALSE(bits.agree(i, j));
+      } else if (std::abs(gap - threshold) < 1e-5) {
+        ++at_the_edge;  // float rounding may go either way
+      } else {
+        ASSERT_EQ(bits.agree(i, j), gap < threshold) << i << " " << j << " gap " << gap;
+        agreeing += gap < threshold;
+      }
+    }
+  }
+  EXPECT_GE(agreeing, 120 * 119);  // the right matches agree with each other
+  EXPECT_LT(at_the_edge, 10);
+  std::vector<std::pair<int, int>> counts;
+  bits.common(0, {1, 2, 299}, counts);
+  ASSERT_EQ(counts.size(), 3u);
+  for (const auto& [count, j] : counts) {
+    int both = 0;
+    for (int k = 0; k < 300; ++k) both += bits.agree(0, k) && bits.agree(j, k);
+    EXPECT_EQ(count, both) << j;
+  }
 }
 
 TEST(InlierIndices, EachResidualAsEigenComputesIt) {

@@ -1,0 +1,52 @@
+#!/usr/bin/env bash
+# The sets that may choose a default (training frames only, never validation):
+# four sets of real training pairs, the four synthetic-view sets of `make bench`
+# and the two plane-only sets. Runs cmhanet_bench on each, the network alone on
+# one thread unless the arguments say otherwise, two sets at a time, and prints
+# each set's right answers, those below 0.3 overlap and its claim precision.
+# Every rule of models/README.md since session 28 is decided on these numbers.
+# usage: tuning_sets.sh DATA OUT [cmhanet_bench options...]
+#        SETS="train-tune synthetic-rpy ..." limits the sets.
+set -euo pipefail
+export PATH=/usr/bin:$PATH
+root=$(cd "$(dirname "$0")/.." && pwd)
+bin=${BIN:-$root/build/ws/devel/lib/cmhanet_ros}  # BIN: another build's tools (with LD_LIBRARY_PATH its libraries)
+data=$1
+out=$2
+shift 2
+mkdir -p "$out"
+made="$root/bench/results"
+"$root/bench/make_synthetic_sets.sh" "$data" "$made/synthetic-views"
+rk=$data/7scenes-redkitchen
+rpy=$data/tum-fr1-rpy
+# Every third fr1/rpy training pair: the set keeps a run on one core near ten minutes.
+awk '!/^#/ && (n++ % 3 == 0)' "$data/pairs/tum-fr1-rpy-train.txt" >"$made/tum-fr1-rpy-train-third.txt"
+planar() {  # name, frames, pairs, extra arguments: made once (the generator is seeded)
+  local name=$1 frames=$2 pairs=$3
+  shift 3
+  [ -f "$made/$name/pairs.txt" ] && return 0
+  "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/make_planar_set.py" --frames "$frames" --pairs "$pairs" \
+    --out "$made/$name" "$@" >/dev/null
+}
+planar planar-rk "$rk" "$root/bench/pairs/redkitchen-train-tune.txt"
+planar planar-rpy "$rpy" "$data/pairs/tum-fr1-rpy-train.txt" --every 3 --max-frame 1000000
+all=("train-tune $rk $root/bench/pairs/redkitchen-train-tune.txt"
+     "rpy-third $rpy $made/tum-fr1-rpy-train-third.txt"
+     "rk-far $rk $root/bench/pairs/redkitchen-train-far.txt"
+     "rpy-far $rpy $root/bench/pairs/tum-fr1-rpy-train-far.txt")
+for name in rk rk-lens rpy rpy-lens; do
+  all+=("synthetic-$name $made/synthetic-views/$name $made/synthetic-views/$name/pairs.txt")
+done
+all+=("planar-rk $made/planar-rk $made/planar-rk/pairs.txt" "planar-rpy $made/planar-rpy $made/planar-rpy/pairs.txt")
+wanted=${SETS:-}
+jobs=0
+for set in "${all[@]}"; do
+  read -r name frames pairs <<<"$set"
+  if [ -n "$wanted" ] && [[ " $wanted " != *" $name "* ]]; then continue; fi
+  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads 1 --method cmhanet --no-fallback "$@" \
+    --json "$out/$name.json" >"$out/$name.log" 2>&1 &
+  jobs=$((jobs + 1))
+  if [ $jobs -ge 2 ]; then wait -n; jobs=$((jobs - 1)); fi
+done
+wait
+/usr/bin/python3 "$root/bench/tuning_summary.py" "$out"
