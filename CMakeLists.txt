@@ -15,6 +15,9 @@ if(NOT CMAKE_BUILD_TYPE)
   set(CMAKE_BUILD_TYPE Release)
 endif()
 add_compile_options(-Wall -Wextra -Wno-unused-parameter)
+# Its AVX2 and portable kernels must give the same bits: no fused multiply-add in
+# the portable one, whatever -march a user builds with.
+set_source_files_properties(src/core/compatibility_bits.cpp PROPERTIES COMPILE_OPTIONS -ffp-contract=off)
 
 set(CMHANET_ROS_DEPS roscpp nodelet pluginlib message_filters tf2_ros cv_bridge sensor_msgs nav_msgs
     visualization_msgs std_srvs diagnostic_updater pcl_conversions tf2_eigen)
