@@ -20,7 +20,6 @@ class CompatibilityBits {
   CompatibilityBits(const Correspondences& matches, float threshold, int threads = 1, bool allow_avx2 = true);
 
   int size() const { return n_; }
-  int words() const { return words_; }
   const uint64_t* row(int i) const { return &bits_[static_cast<size_t>(i) * words_]; }
   bool agree(int i, int j) const { return (row(i)[j / 64] >> (j % 64)) & 1u; }
   /// How many matches agree with match i.

@@ -13,9 +13,9 @@ struct Ends {
 };
 
 // Whether lengths a = sqrt(A) and b = sqrt(B) differ by less than t, without a
-// root: (a - b)^2 < t^2 <=> s = A + B - t^2 < 2ab <=> s < 0 or s^2 < 4AB. Four
-// times cheaper than two square roots. Both kernels below do these operations in
-// this order, without fused multiply-adds, so they give the same bits.
+// root: (a - b)^2 < t^2 <=> s = A + B - t^2 < 2ab <=> s < 0 or s^2 < 4AB (the two
+// roots were the costly part of the test). Both kernels below do these operations
+// in this order, without fused multiply-adds, so they give the same bits.
 inline bool lengthsAgree(float A, float B, float t2) {
   const float s = (A + B) - t2;
   return s < 0.0f || s * s < (A * B) * 4.0f;
