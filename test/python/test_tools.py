@@ -2,6 +2,7 @@
 rely on, exit codes, and agreement between the C++ and Python band summaries."""
 import json
 import os
+import re
 import shutil
 import subprocess
 import sys
@@ -115,6 +116,23 @@ def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, valu
     args = {"--source": "110", "--target": "130", option: value}
     proc = run([tool("cmhanet_register"), "--frames", str(data)] + [w for kv in args.items() for w in kv], expect=2)
     assert words in proc.stderr
+
+
+@pytest.mark.parametrize("name", ["cmhanet_register", "cmhanet_bench", "cmhanet_track", "cmhanet_tracker_quality",
+                                  "cmhanet_make_pairs"])
+def test_every_option_the_usage_names_is_accepted(tool, name, tmp_path):
+    """The usage text and the parser are two lists: an option shown in --help but
+    missing from the parser (--min-colour-agreement, until session 30) fails as
+    'unknown option'. Each named option gets a bad value and a folder that does not
+    exist, so the tool stops at once, but never at the option's name."""
+    usage = run([tool(name), "--help"]).stdout
+    options = sorted(set(re.findall(r"--[a-z][a-z0-9-]+", usage)) - {"--help"})
+    assert len(options) >= 3, usage
+    for option in options:
+        proc = subprocess.run([tool(name), "--frames", str(tmp_path / "missing"), option, "nan"],
+                              capture_output=True, text=True, timeout=60)
+        assert proc.returncode != 0, option
+        assert "unknown option" not in proc.stderr, (option, proc.stderr[:300])
 
 
 @pytest.mark.parametrize("suffix, words", [("color.jpg", "JPEG is truncated"), ("depth.png", "PNG is truncated")])
