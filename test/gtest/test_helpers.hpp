@@ -17,6 +17,12 @@ inline RgbdFrame shippedFrame(int number) {
   return dataset.load(dataset.indexOf(number));
 }
 
+/// A shipped TUM fr1/rpy frame (test/data/tum-fr1-rpy: frames 60 and 165, which share no surface).
+inline RgbdFrame shippedTumFrame(int number) {
+  SevenScenesDataset dataset(dataDir() + "/tum-fr1-rpy");
+  return dataset.load(dataset.indexOf(number));
+}
+
 /// Real points of a shipped frame on a voxel grid.
 inline Points shippedPoints(int number, float voxel) {
   return gridSubsample(depthToPoints(shippedFrame(number)).points, voxel);

@@ -107,6 +107,39 @@ TEST(Registrar, ReportsFailureOnUnrelatedClouds) {
   EXPECT_FALSE(r.message.empty());
 }
 
+TEST(Registrar, FramesThatShareNoSurfaceAreClaimedByNoFrontEnd) {
+  // TUM fr1/rpy frame 60 looks down at a desk, frame 165 across the room: the
+  // ground truth lays no point of one within 5 cm of the other. The network
+  // still finds a pose that lays 61 % of the desk on the room with 119 inliers,
+  // ICP fitness 0.43 and a residual within the limit; the free-space term (it
+  // puts points in front of surfaces the camera saw), the colour term and the
+  // uniqueness check each reject it. Every claim on such a pair is wrong: the
+  // 157 such training pairs of session 30 (models/README.md) got none.
+  const RgbdFrame desk = test::shippedTumFrame(60), room = test::shippedTumFrame(165);
+  RegistrationOptions alone = networkLgrOptions();
+  alone.classical_fallback = false;
+  RegistrationOptions with_fallback = networkLgrOptions();
+  for (const RegistrationOptions& options : {RegistrationOptions{}, alone, with_fallback}) {
+    const RegistrationResult r = alignWith(options, desk, room);
+    EXPECT_FALSE(r.success) << options.method << ": " << r.message;
+    EXPECT_FALSE(r.message.empty());
+  }
+  // Each of the two evidence terms alone is enough ...
+  RegistrationOptions no_colour = alone, no_free_space = alone;
+  no_colour.min_colour_agreement = -1.0;
+  no_free_space.max_free_space = 1.0;
+  EXPECT_FALSE(alignWith(no_colour, desk, room).success);
+  EXPECT_FALSE(alignWith(no_free_space, desk, room).success);
+  // ... and without them and the uniqueness check the network's pose would be
+  // claimed, far from the truth: what this test guards is those terms.
+  RegistrationOptions unguarded = no_colour;
+  unguarded.max_free_space = 1.0;
+  unguarded.uniqueness.enabled = false;
+  const RegistrationResult wrong = alignWith(unguarded, desk, room);
+  EXPECT_TRUE(wrong.success) << wrong.message;
+  EXPECT_GT(rotationErrorDeg(wrong.T_target_source, room.pose->inverse() * *desk.pose), 45.0);
+}
+
 TEST(Registrar, BadInputRaisesInputError) {
   const Registrar registrar;
   EXPECT_THROW(registrar.prepare(RgbdFrame{}), InputError);
