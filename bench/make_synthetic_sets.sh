@@ -11,25 +11,17 @@ export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 data=$1
 out=$2
+# shellcheck source=bench/generated_sets.sh
+. "$root/bench/generated_sets.sh"
 # What a set depends on: the generator, the renderer and frame loader it imports,
 # and its arguments. A set made before any of them changed is made again, so that
 # `make bench` never measures views an older renderer drew.
-generator_key() {
-  { cat "$root/bench/make_synthetic_views.py" "$root/training/sensors.py" "$root/training/data.py"
-    echo "$@"; } | sha256sum | cut -d' ' -f1
-}
+sources="$root/bench/make_synthetic_views.py $root/training/sensors.py $root/training/data.py"
 make_set() {  # name, frames folder, extra arguments
   local name=$1 frames=$2
   shift 2
-  local key
-  key=$(generator_key "$frames" "$@")
-  if [ -f "$out/$name/pairs.txt" ] && [ "$(cat "$out/$name/generator.key" 2>/dev/null)" = "$key" ]; then
-    return 0
-  fi
-  rm -rf "${out:?}/$name"
-  "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/make_synthetic_views.py" --frames "$frames" \
-    --out "$out/$name" "$@" >/dev/null
-  echo "$key" >"$out/$name/generator.key"
+  generated_set "$out/$name" "$sources" "$root/scripts/with_ros.sh" /usr/bin/python3 \
+    "$root/bench/make_synthetic_views.py" --frames "$frames" --out "$out/$name" "$@"
 }
 rk=$data/7scenes-redkitchen
 rpy=$data/tum-fr1-rpy

@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The sets that may choose a default (training frames only, never validation):
-# four sets of real training pairs, the four synthetic-view sets of `make bench`
-# and the two plane-only sets. Runs cmhanet_bench on each, the network alone on
+# four sets of real training pairs, the four synthetic-view sets of `make bench`,
+# the two plane-only sets and two sets of impostors (pairs that share no surface). Runs cmhanet_bench on each, the network alone on
 # one thread unless the arguments say otherwise, two sets at a time, and prints
 # each set's right answers, those below 0.3 overlap and its claim precision.
 # Every rule of models/README.md since session 28 is decided on these numbers.
@@ -21,12 +21,15 @@ rk=$data/7scenes-redkitchen
 rpy=$data/tum-fr1-rpy
 # Every third fr1/rpy training pair: the set keeps a run on one core near ten minutes.
 awk '!/^#/ && (n++ % 3 == 0)' "$data/pairs/tum-fr1-rpy-train.txt" >"$made/tum-fr1-rpy-train-third.txt"
-planar() {  # name, frames, pairs, extra arguments: made once (the generator is seeded)
+# shellcheck source=bench/generated_sets.sh
+. "$root/bench/generated_sets.sh"
+planar_sources="$root/bench/make_planar_set.py $root/training/planar_scene.py $root/training/data.py"
+planar_sources+=" $root/bench/make_synthetic_views.py"
+planar() {  # name, frames, pairs, extra arguments: made again only when the cropper or they change
   local name=$1 frames=$2 pairs=$3
   shift 3
-  [ -f "$made/$name/pairs.txt" ] && return 0
-  "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/make_planar_set.py" --frames "$frames" --pairs "$pairs" \
-    --out "$made/$name" "$@" >/dev/null
+  generated_set "$made/$name" "$planar_sources $pairs" "$root/scripts/with_ros.sh" /usr/bin/python3 \
+    "$root/bench/make_planar_set.py" --frames "$frames" --pairs "$pairs" --out "$made/$name" "$@"
 }
 planar planar-rk "$rk" "$root/bench/pairs/redkitchen-train-tune.txt"
 planar planar-rpy "$rpy" "$data/pairs/tum-fr1-rpy-train.txt" --every 3 --max-frame 1000000
@@ -38,6 +41,9 @@ for name in rk rk-lens rpy rpy-lens; do
   all+=("synthetic-$name $made/synthetic-views/$name $made/synthetic-views/$name/pairs.txt")
 done
 all+=("planar-rk $made/planar-rk $made/planar-rk/pairs.txt" "planar-rpy $made/planar-rpy $made/planar-rpy/pairs.txt")
+# Pairs that share no surface (bench/pairs/*-impostors.txt): every claim there is wrong.
+all+=("impostor-rk $rk $root/bench/pairs/redkitchen-train-impostors.txt"
+      "impostor-rpy $rpy $root/bench/pairs/tum-fr1-rpy-train-impostors.txt")
 wanted=${SETS:-}
 jobs=0
 for set in "${all[@]}"; do

@@ -1,14 +1,17 @@
 #!/usr/bin/python3
 """The summary of bench/tuning_sets.sh: for each set in a results folder (and for
 each folder given), the right answers, those below 0.3 overlap, and the claims
-with how many were right. With two folders, also the pairs that changed."""
+with how many were right (on the impostor sets, pairs that share no surface, the
+claims alone: each is wrong, but for one that lands within the RR thresholds by
+chance). With two folders, also the pairs that changed."""
 import json
 import os
 import sys
 
 GROUPS = [("training", ["train-tune", "rpy-third", "rk-far", "rpy-far"]),
           ("synthetic", ["synthetic-rk", "synthetic-rk-lens", "synthetic-rpy", "synthetic-rpy-lens"]),
-          ("plane-only", ["planar-rk", "planar-rpy"])]
+          ("plane-only", ["planar-rk", "planar-rpy"]),
+          ("impostors", ["impostor-rk", "impostor-rpy"])]  # pairs that share no surface: no claim is right
 
 
 def load(folder):
@@ -28,10 +31,14 @@ def summary(folder):
         present = [n for n in names if n in runs]
         if not present:
             continue
-        right = [sum(p["success"] for p in runs[n]) for n in present]
-        low = sum(p["success"] for n in present for p in runs[n] if p["overlap"] < 0.3)
         claims = [p for n in present for p in runs[n] if p["claimed_success"]]
         good = sum(p["success"] for p in claims)
+        if group == "impostors":
+            print(f"{group:<11} claims {' / '.join(str(sum(p['claimed_success'] for p in runs[n])) for n in present)}"
+                  f" = {len(claims)} of {sum(len(runs[n]) for n in present)} pairs ({good} within the RR thresholds)")
+            continue
+        right = [sum(p["success"] for p in runs[n]) for n in present]
+        low = sum(p["success"] for n in present for p in runs[n] if p["overlap"] < 0.3)
         print(f"{group:<11} {' / '.join(map(str, right))} = {sum(right)} of {sum(len(runs[n]) for n in present)}"
               f"  (below 0.3: {low})  claims {good}/{len(claims)} right")
     return runs
