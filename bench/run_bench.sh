@@ -21,11 +21,20 @@ if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
   for name in rk rk-lens rpy rpy-lens; do
     sets+=("synthetic-$name $synthetic/$name $synthetic/$name/pairs.txt")
   done
+  # Impostors: training frames that share no surface (bench/pairs/*-impostors.txt).
+  # Every claim there is wrong: how often each front end says it registered what
+  # cannot be registered.
+  sets+=("impostor-rk $data/7scenes-redkitchen $root/bench/pairs/redkitchen-train-impostors.txt"
+         "impostor-rpy $data/tum-fr1-rpy $root/bench/pairs/tum-fr1-rpy-train-impostors.txt")
 else
   sets=("shipped $root/test/data $root/test/data/pairs.txt")
 fi
+# SETS="impostor-rk impostor-rpy": only those sets (and the live-node replay only
+# when SETS names "replay").
+wanted=${SETS:-}
 for set in "${sets[@]}"; do
   read -r name frames pairs <<<"$set"
+  if [ -n "$wanted" ] && [[ " $wanted " != *" $name "* ]]; then continue; fi
   out="$root/bench/results/$name"
   mkdir -p "$out"
   echo "== $name"
@@ -43,7 +52,7 @@ for set in "${sets[@]}"; do
     "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
       --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
     runs+=("$out/cmhanet-network-only.json")
-    if [ "${ABLATIONS:-0}" = "1" ] && [[ $name != synthetic-* ]]; then
+    if [ "${ABLATIONS:-0}" = "1" ] && [[ $name != synthetic-* && $name != impostor-* ]]; then
       # Retrained ablations (make ablations: the full model and each switch off, the
       # same steps from the same checkpoint) when they are there, and always the
       # same weights as the default model with a switch off at inference.
@@ -71,4 +80,4 @@ for set in "${sets[@]}"; do
   echo
 done
 echo
-"$root/bench/replay_bench.sh"
+if [ -z "$wanted" ] || [[ " $wanted " == *" replay "* ]]; then "$root/bench/replay_bench.sh"; fi
