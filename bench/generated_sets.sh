@@ -1,3 +1,4 @@
+# shellcheck shell=bash
 # Sourced by the scripts that make benchmark sets from training frames
 # (make_synthetic_sets.sh, tuning_sets.sh). A set already on disk is kept only when
 # it was made by the same generator code with the same arguments: its folder holds
