@@ -2,6 +2,8 @@
 // Thin wrapper over nanoflann for row-major float matrices of any width: 3-D
 // points for geometry, 33-D FPFH (or learned) descriptors for matching.
 #include <Eigen/Core>
+#include <cmath>
+#include <limits>
 #include <memory>
 #include <nanoflann.hpp>
 #include <vector>
@@ -40,6 +42,21 @@ class KdTree {
     return static_cast<int>(idx);
   }
 
+  /// Nearest row within squared distance `max_sq_dist` (inclusive) and its squared
+  /// distance, or -1 when there is none. The same row `nearest` finds whenever
+  /// that one is within reach (the same traversal, ties alike), but the search
+  /// starts with the bound instead of infinity, so it skips every branch beyond
+  /// it: a query with nothing near (the part of a frame the other does not see)
+  /// costs a few leaves instead of a walk to the closest point wherever it is.
+  int nearestWithin(const float* query, float max_sq_dist, float& sq_dist) const {
+    Eigen::Index idx = -1;
+    nanoflann::KNNResultSet<float, Eigen::Index> result(1);
+    result.init(&idx, &sq_dist);
+    // Leaves keep a point only when it is strictly below the worst distance.
+    sq_dist = std::nextafter(max_sq_dist, std::numeric_limits<float>::infinity());
+    index_->index->findNeighbors(result, query, nanoflann::SearchParams());
+    return result.size() > 0 ? static_cast<int>(idx) : -1;
+  }
   /// All rows within `radius`, closest first.
   void radius(const float* query, float radius, std::vector<int>& indices) const {
     std::vector<std::pair<Eigen::Index, float>> found;

@@ -25,8 +25,8 @@ ColourAgreement colourAgreement(const PointCloud& source, const PointCloud& targ
   for (Eigen::Index i = 0; i < source.size(); ++i) {
     const Eigen::Vector3f p = R * source.points.row(i).transpose() + t;
     float d2 = 0.f;
-    const int j = target_tree.nearest(p.data(), d2);
-    if (j < 0 || d2 > r2) continue;
+    const int j = target_tree.nearestWithin(p.data(), r2, d2);
+    if (j < 0) continue;
     const double a = grey(source.colors, i), b = grey(target.colors, j);
     sa += a;
     sb += b;

@@ -19,8 +19,7 @@ NormalEquations linearise(const Points& source, const PointCloud& target, const 
 #pragma omp parallel for num_threads(threads) schedule(static)
   for (Eigen::Index i = 0; i < moved.rows(); ++i) {
     float d2 = 0.f;
-    const int j = tree.nearest(moved.row(i).data(), d2);
-    if (d2 <= max_sq) match[i] = j;
+    match[i] = tree.nearestWithin(moved.row(i).data(), max_sq, d2);
   }
   NormalEquations eq;
   for (Eigen::Index i = 0; i < moved.rows(); ++i) {

@@ -56,8 +56,7 @@ double overlapRatio(const Points& source, const Points& target, const Eigen::Mat
   long hits = 0;
   for (Eigen::Index i = 0; i < moved.rows(); ++i) {
     float d2 = 0.f;
-    tree.nearest(moved.row(i).data(), d2);
-    hits += d2 <= r2;
+    hits += tree.nearestWithin(moved.row(i).data(), r2, d2) >= 0;
   }
   return static_cast<double>(hits) / moved.rows();
 }

@@ -78,8 +78,8 @@ bool scoreGeometry(const RansacGeometry& geometry, const Eigen::Matrix4d& T, flo
   for (Eigen::Index i = 0; i < n; ++i) {
     if (s.score + static_cast<double>(n - i) < bound) return false;
     const Eigen::Vector3f p = R * geometry.source.row(i).transpose() + t;
-    geometry.target.nearest(p.data(), d2);
-    if (d2 < threshold_sq) {
+    // Within reach and strictly closer than the threshold, as with an unbounded search.
+    if (geometry.target.nearestWithin(p.data(), threshold_sq, d2) >= 0 && d2 < threshold_sq) {
       s.score += 1.0;
       s.error += d2;
     } else if (geometry.target_seen && free_space_penalty > 0.0 &&

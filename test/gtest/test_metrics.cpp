@@ -1,6 +1,7 @@
 #include <gtest/gtest.h>
 
 #include "cmhanet/colour_agreement.hpp"
+#include "cmhanet/kdtree.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/planes.hpp"
 #include "cmhanet/pose_probes.hpp"
@@ -85,6 +86,37 @@ TEST(Metrics, OverlapOfRealFrames) {
     if (a(i, 0) < 0) left.row(n++) = a.row(i);
   left.conservativeResize(n, 3);
   EXPECT_NEAR(overlapRatio(a, left, I), static_cast<double>(n) / a.rows(), 0.03);
+}
+
+TEST(KdTree, NearestWithinIsNearestWhereItReachesAndNothingBeyond) {
+  // Real points (frame 100 on a 2.5 cm grid) and queries from frame 140 moved
+  // 30 cm: some have a neighbour within reach, some not.
+  const Points cloud = test::shippedPoints(100, 0.025f);
+  const Points queries =
+      transformPoints(test::shippedPoints(140, 0.05f), test::makeTransform(10, {0, 1, 0}, {0.3, 0, 0}));
+  const PointKdTree tree(cloud);
+  for (const float reach : {0.02f, 0.05f, 0.2f}) {
+    const float max_sq = reach * reach;
+    long within = 0, beyond = 0;
+    for (Eigen::Index q = 0; q < queries.rows(); ++q) {
+      float d2 = 0.f, bounded_d2 = 0.f;
+      const int j = tree.nearest(queries.row(q).data(), d2);
+      const int k = tree.nearestWithin(queries.row(q).data(), max_sq, bounded_d2);
+      if (d2 <= max_sq) {
+        ++within;
+        ASSERT_EQ(k, j) << "query " << q << " reach " << reach;
+        ASSERT_EQ(bounded_d2, d2);
+        // The bound is inclusive: a neighbour exactly at it is found.
+        float at_d2 = 0.f;
+        ASSERT_EQ(tree.nearestWithin(queries.row(q).data(), d2, at_d2), j);
+      } else {
+        ++beyond;
+        ASSERT_EQ(k, -1) << "query " << q << " reach " << reach;
+      }
+    }
+    EXPECT_GT(within, 20) << reach;
+    if (reach < 0.1f) EXPECT_GT(beyond, 20) << reach;
+  }
 }
 
 TEST(FreeSpace, RightTransformSitsOnTheSurfaceAndAShiftedOneInFrontOfIt) {
