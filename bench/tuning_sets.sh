@@ -1,9 +1,10 @@
 #!/usr/bin/env bash
 # The sets that may choose a default (training frames only, never validation):
 # four sets of real training pairs, the four synthetic-view sets of `make bench`,
-# the two plane-only sets and two sets of impostors (pairs that share no surface). Runs cmhanet_bench on each, the network alone on
-# one thread unless the arguments say otherwise, two sets at a time, and prints
-# each set's right answers, those below 0.3 overlap and its claim precision.
+# the two plane-only sets and two sets of impostors (pairs that share no surface).
+# Runs cmhanet_bench on each, the network alone on one thread unless the arguments
+# say otherwise, two sets at a time, and prints each set's right answers, those
+# below 0.3 overlap and its claim precision (the impostors: their claims).
 # Every rule of models/README.md since session 28 is decided on these numbers.
 # usage: tuning_sets.sh DATA OUT [cmhanet_bench options...]
 #        SETS="train-tune synthetic-rpy ..." limits the sets.
