@@ -6,6 +6,7 @@
 #include <iomanip>
 #include <iostream>
 #include <sstream>
+#include <stdexcept>
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
@@ -141,7 +142,7 @@ std::set<std::string> merged(std::set<std::string> a, const std::set<std::string
 
 Arguments::Arguments(int argc, char** argv, const std::string& usage, const std::set<std::string>& options,
                      const std::set<std::string>& switches)
-    : usage_(usage) {
+    : usage_(usage), declared_(merged(options, switches)) {
   for (int k = 1; k < argc; ++k) {
     const std::string word = argv[k];
     if (word == "--help" || word == "-h") {
@@ -166,9 +167,13 @@ void Arguments::fail(const std::string& message) const {
   std::exit(2);
 }
 
+bool Arguments::has(const std::string& name) const {
+  if (!declared_.count(name)) throw std::logic_error("the tool reads --" + name + ", which its parser does not accept");
+  return values_.count(name) > 0;
+}
+
 std::string Arguments::text(const std::string& name, const std::string& fallback) const {
-  const auto it = values_.find(name);
-  return it == values_.end() ? fallback : it->second;
+  return has(name) ? values_.at(name) : fallback;
 }
 
 std::string Arguments::required(const std::string& name) const {

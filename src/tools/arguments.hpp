@@ -17,7 +17,10 @@ class Arguments {
   Arguments(int argc, char** argv, const std::string& usage, const std::set<std::string>& options,
             const std::set<std::string>& switches);
 
-  bool has(const std::string& name) const { return values_.count(name) > 0; }
+  /// Whether the command line gave --name. Reading a name the constructor was
+  /// not given is the tool's own bug (its parser and its reads disagree, and the
+  /// option could never be set): it throws std::logic_error naming it.
+  bool has(const std::string& name) const;
   std::string text(const std::string& name, const std::string& fallback) const;
   std::string required(const std::string& name) const;
   /// A finite number in [min, max]; anything else ends the tool (exit 2) with a
@@ -37,6 +40,7 @@ class Arguments {
  private:
   [[noreturn]] void fail(const std::string& message) const;
   std::string usage_;
+  std::set<std::string> declared_;  ///< the options and switches the constructor was given
   std::map<std::string, std::string> values_;
 };
 
