@@ -12,16 +12,16 @@ namespace cmhanet::test {
 
 inline std::string dataDir() { return CMHANET_TEST_DATA; }
 
-inline RgbdFrame shippedFrame(int number) {
-  SevenScenesDataset dataset(dataDir());
+/// Frame `number` of a folder in the 7-Scenes layout.
+inline RgbdFrame frameIn(const std::string& folder, int number) {
+  SevenScenesDataset dataset(folder);
   return dataset.load(dataset.indexOf(number));
 }
 
+inline RgbdFrame shippedFrame(int number) { return frameIn(dataDir(), number); }
+
 /// A shipped TUM fr1/rpy frame (test/data/tum-fr1-rpy: frames 60 and 165, which share no surface).
-inline RgbdFrame shippedTumFrame(int number) {
-  SevenScenesDataset dataset(dataDir() + "/tum-fr1-rpy");
-  return dataset.load(dataset.indexOf(number));
-}
+inline RgbdFrame shippedTumFrame(int number) { return frameIn(dataDir() + "/tum-fr1-rpy", number); }
 
 /// Real points of a shipped frame on a voxel grid.
 inline Points shippedPoints(int number, float voxel) {
