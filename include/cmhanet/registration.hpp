@@ -6,6 +6,7 @@
 #include <limits>
 #include <memory>
 #include <mutex>
+#include <optional>
 #include <string>
 #include <vector>
 
@@ -144,6 +145,14 @@ struct RegistrationOptions {
   /// every candidate refined before ranking (LgrOptions::refine_candidates), judged
   /// and probed alike; it stands when it passes. See models/README.md, session 24.
   bool refined_second_opinion = false;
+  /// Network path: when its answer is still rejected, the source is encoded again
+  /// with its points turned about its camera by +-this many degrees about the
+  /// camera's x axis and about its y axis (four looks; the image sampled where the
+  /// points really lie), each look matched, estimated, judged and probed alike; of
+  /// the looks that pass, the best evidence stands. The network was trained with
+  /// the source turned up to 60 deg and misses pairs turned further (the synthetic
+  /// views, models/README.md session 31). 0 turns it off. Before any fallback.
+  double rotated_looks_deg = 0.0;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -182,6 +191,9 @@ struct PreparedFrame {
   Descriptors descriptors;     ///< classical front end
   std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
   std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
+  /// The frame without its depth (colour, camera models): what a rotated look
+  /// (RegistrationOptions::rotated_looks_deg) encodes again. Kept only when they are on.
+  std::optional<RgbdFrame> colour_view;
 
   /// The classical fallback's own preparation of `fine` (its grid, normals, FPFH),
   /// made the first time a fallback needs it and then kept, shared by copies: a
@@ -322,6 +334,13 @@ class Registrar {
   /// judged and probed; returned when it passes, else `rejected` as it was.
   RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
                                    RegistrationResult rejected, const UniquenessWaiver* waiver, bool refined_lgr) const;
+  /// The rotated looks (RegistrationOptions::rotated_looks_deg) at a rejected
+  /// network answer: the best look that passes, else `rejected` as it was.
+  RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,
+                                  const UniquenessWaiver* waiver) const;
+  /// Marks the correspondences whose two ends lie on their frames' dominant planes.
+  static void markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,
+                               Correspondences& correspondences);
   RegistrationResult alignWithFallback(const PreparedFrame& source, const PreparedFrame& target,
                                        const Eigen::Matrix4d* initial_guess, RegistrationResult network,
                                        const UniquenessWaiver* waiver) const;

@@ -159,6 +159,8 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("lgr_consensus_matches", "needs a value in [3, 100000], got " + std::to_string(c.max_matches));
   if (c.seeds < 0 || c.set_size < 2 || !(c.length_threshold > 0.0))
     throw InputError("lgr_consensus_seeds", "needs seeds >= 0, set_size >= 2 and length_threshold > 0");
+  if (!(options_.rotated_looks_deg >= 0.0 && options_.rotated_looks_deg <= 180.0))
+    throw InputError("rotated_looks_deg", "needs a value in [0, 180] (degrees; 0 turns the looks off)");
   const UniquenessOptions& u = options_.uniqueness;
   if (!(u.probe_deg >= 0.0 && u.probe_deg <= 90.0))
     throw InputError("uniqueness_probe_deg", "needs a value in [0, 90] (degrees)");
@@ -235,6 +237,10 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
                       options_.depth.stride == 1;
     prepared.encoding = same ? model_->encode(frame, cloud.points) : model_->encode(frame);
     prepared.timings.push_back({"encode", secondsSince(start)});
+    if (options_.rotated_looks_deg > 0.0) {
+      prepared.colour_view = frame;
+      prepared.colour_view->depth = cv::Mat();  // the looks encode the ICP cloud
+    }
   }
   return prepared;
 }
@@ -332,15 +338,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   result.correspondences = matches(source, target);
   result.timings.push_back({"match", secondsSince(start)});
 
-  if (source.plane && target.plane) {
-    // A match of the one frame's dominant plane to the other's supports any pose
-    // that lays the planes on each other (a floor turned about its normal); the
-    // estimator may count it for less (LgrOptions::plane_vote).
-    const auto on = [](const Plane& plane, const Eigen::Vector3f& p) {
-      return std::abs(plane.normal.dot(p.cast<double>() - plane.centroid)) < kOnPlaneDistance;
-    };
-    for (auto& c : result.correspondences) c.on_planes = on(*source.plane, c.source) && on(*target.plane, c.target);
-  }
+  markPlaneMatches(source, target, result.correspondences);
   start = Clock::now();
   const EstimateResult estimate = this->estimate(source, target, result.correspondences);
   result.timings.push_back({toString(options_.estimator), secondsSince(start)});
@@ -369,9 +367,23 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
     if (!result.success && options_.refined_second_opinion && !options_.lgr.refine_candidates)
       result = secondOpinion(source, target, std::move(result), waiver, true);
   }
+  if (!result.success && !from_guess && model_ && options_.rotated_looks_deg > 0.0)
+    result = rotatedLooks(source, target, std::move(result), waiver);
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
+}
+
+void Registrar::markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,
+                                 Correspondences& correspondences) {
+  if (!source.plane || !target.plane) return;
+  // A match of the one frame's dominant plane to the other's supports any pose
+  // that lays the planes on each other (a floor turned about its normal); the
+  // estimator may count it for less (LgrOptions::plane_vote).
+  const auto on = [](const Plane& plane, const Eigen::Vector3f& p) {
+    return std::abs(plane.normal.dot(p.cast<double>() - plane.centroid)) < kOnPlaneDistance;
+  };
+  for (auto& c : correspondences) c.on_planes = on(*source.plane, c.source) && on(*target.plane, c.target);
 }
 
 RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const PreparedFrame& target,

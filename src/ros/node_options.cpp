@@ -91,6 +91,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);
   pnh.param("refined_second_opinion", r.refined_second_opinion, r.refined_second_opinion);
+  pnh.param("rotated_looks_deg", r.rotated_looks_deg, r.rotated_looks_deg);
   std::string ransac_score = cmhanet::ransacScoreName(r.ransac.geometric_score);
   pnh.param("ransac_score", ransac_score, ransac_score);
   r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);

@@ -75,6 +75,9 @@ std::string registrationUsage() {
       << "  --refined-second-opinion\n"
       << "                    cmhanet with lgr: when LGR's pose is rejected, LGR with refined candidates\n"
       << "                    (--lgr-refine-candidates) over the same matches tries before any fallback (off)\n"
+      << "  --rotated-looks A cmhanet: when the network's answer is rejected, encode the source again turned\n"
+      << "                    +-A degrees about its camera's x and y axes and judge each look before any\n"
+      << "                    fallback (default " << d.rotated_looks_deg << ": off)\n"
       << "  --cross-check     cmhanet: the classical front end runs on every pair; when both pass, the better\n"
       << "                    evidence (colour agreement less 10 x free space) stands\n"
       << "  --no-uniqueness   claim a pose that passes even when ICP started nearby finds a distinct one that\n"
@@ -119,7 +122,8 @@ const std::set<std::string> kRegistrationOptions{"method",
                                                  "uniqueness-probe-m",
                                                  "uniqueness-fitness-ratio",
                                                  "ransac-score",
-                                                 "ransac-free-space-penalty"};
+                                                 "ransac-free-space-penalty",
+                                                 "rotated-looks"};
 const std::set<std::string> kRegistrationSwitches{
     "no-icp",        "no-mutual",      "no-fallback",           "cross-check",
     "no-uniqueness", "second-opinion", "lgr-refine-candidates", "refined-second-opinion"};
@@ -273,6 +277,7 @@ RegistrationOptions registrationOptions(const Arguments& args) {
   o.classical_fallback = !args.has("no-fallback");
   o.ransac_second_opinion = args.has("second-opinion");
   o.refined_second_opinion = o.refined_second_opinion || args.has("refined-second-opinion");
+  o.rotated_looks_deg = args.number("rotated-looks", o.rotated_looks_deg, 0.0, 180.0);
   o.cross_check = args.has("cross-check");
   o.uniqueness.enabled = !args.has("no-uniqueness");
   o.uniqueness.probe_deg = args.number("uniqueness-probe-deg", o.uniqueness.probe_deg, 0.0, 90.0);

@@ -140,6 +140,37 @@ TEST(Registrar, FramesThatShareNoSurfaceAreClaimedByNoFrontEnd) {
   EXPECT_GT(rotationErrorDeg(wrong.T_target_source, room.pose->inverse() * *desk.pose), 45.0);
 }
 
+TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
+  // TUM fr1/rpy frames 3 and 67 (ground-truth overlap 0.26): the network's first
+  // pose is right within 3.1 deg but its free-space violation (0.049) fails the
+  // test. The look with the source turned 45 deg about its camera's y axis is
+  // encoded, matched and judged on its own, and passes, 2.2 deg from the truth:
+  // the matches' source ends were turned back, or no pose near it could pass.
+  const RgbdFrame source = test::shippedTumFrame(3), target = test::shippedTumFrame(67);
+  const Eigen::Matrix4d truth = target.pose->inverse() * *source.pose;
+  RegistrationOptions first_look_only = networkLgrOptions();
+  first_look_only.classical_fallback = false;
+  const Registrar plain(first_look_only);
+  EXPECT_FALSE(plain.prepare(source).colour_view) << "a frame keeps its colour view only for the looks";
+  const RegistrationResult rejected = alignWith(first_look_only, source, target);
+  EXPECT_FALSE(rejected.success) << rejected.message;
+  EXPECT_EQ(stageCount(rejected, "rotated looks"), 0);
+
+  RegistrationOptions with_looks = first_look_only;
+  with_looks.rotated_looks_deg = 45.0;
+  const RegistrationResult looked = alignWith(with_looks, source, target);
+  ASSERT_TRUE(looked.success) << looked.message;
+  EXPECT_NE(looked.message.find("turned 45 deg"), std::string::npos) << looked.message;
+  EXPECT_EQ(stageCount(looked, "rotated looks"), 1);
+  EXPECT_LT(rotationErrorDeg(looked.T_target_source, truth), 5.0);
+  EXPECT_LT(translationErrorM(looked.T_target_source, truth), 0.1);
+
+  // Looks at frames that share no surface find nothing to claim either.
+  const RegistrationResult nothing = alignWith(with_looks, test::shippedTumFrame(60), test::shippedTumFrame(165));
+  EXPECT_FALSE(nothing.success) << nothing.message;
+  EXPECT_EQ(stageCount(nothing, "rotated looks"), 1);
+}
+
 TEST(Registrar, BadInputRaisesInputError) {
   const Registrar registrar;
   EXPECT_THROW(registrar.prepare(RgbdFrame{}), InputError);
@@ -155,6 +186,9 @@ TEST(Registrar, BadInputRaisesInputError) {
   RegistrationOptions bad_probe;
   bad_probe.uniqueness.probe_deg = -1.0;
   EXPECT_THROW(Registrar{bad_probe}, InputError);
+  RegistrationOptions turned_too_far;
+  turned_too_far.rotated_looks_deg = -1.0;
+  EXPECT_THROW(Registrar{turned_too_far}, InputError);
   RegistrationOptions rewarding_free_space;
   rewarding_free_space.ransac.free_space_penalty = -1.0;
   EXPECT_THROW(Registrar{rewarding_free_space}, InputError);
