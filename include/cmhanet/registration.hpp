@@ -152,6 +152,7 @@ struct RegistrationOptions {
   /// the looks that pass, the best evidence stands. The network was trained with
   /// the source turned up to 60 deg and misses pairs turned further (the synthetic
   /// views, models/README.md session 31). 0 turns it off. Before any fallback.
+  /// The looks encode the ICP cloud, so they need refine_icp.
   double rotated_looks_deg = 0.0;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
