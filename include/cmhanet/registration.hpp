@@ -335,6 +335,11 @@ class Registrar {
   /// judged and probed; returned when it passes, else `rejected` as it was.
   RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
                                    RegistrationResult rejected, const UniquenessWaiver* waiver, bool refined_lgr) const;
+  /// An estimator's pose (and its runners-up when the pose fails) judged into
+  /// `result`, then probed by the uniqueness check: align's first look and each
+  /// rotated look alike.
+  void judgeEstimate(const PreparedFrame& source, const PreparedFrame& target, const EstimateResult& estimate,
+                     RegistrationResult& result, const std::string& accepted, const UniquenessWaiver* waiver) const;
   /// The rotated looks (RegistrationOptions::rotated_looks_deg) at a rejected
   /// network answer: the best look that passes, else `rejected` as it was.
   RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,

@@ -344,17 +344,13 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   result.timings.push_back({toString(options_.estimator), secondsSince(start)});
 
   const bool from_guess = !estimate.valid && initial_guess;
-  if (estimate.valid || from_guess) {
-    result.T_target_source = from_guess ? *initial_guess : estimate.T_target_source;
-    result.inlier_indices = estimate.inliers;
-    judge(source, target, result, from_guess ? "ok (ICP from the initial guess)" : "ok");
-    // A rejected estimate need not be LGR's last word: its runners-up
-    // (LgrOptions::hypotheses, off by default) are judged alike before any
-    // fallback (an accepted estimate stands: on the training scenes judging them
-    // beside it changed no answer, at twice the ICP).
-    if (!result.success && !from_guess && !estimate.alternatives.empty())
-      result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
-    checkUniqueness(source, target, result, waiver);
+  if (from_guess) {
+    EstimateResult guess;  // no runners-up: ICP starts from the caller's pose alone
+    guess.T_target_source = *initial_guess;
+    guess.inliers = estimate.inliers;
+    judgeEstimate(source, target, guess, result, "ok (ICP from the initial guess)", waiver);
+  } else if (estimate.valid) {
+    judgeEstimate(source, target, estimate, result, "ok", waiver);
   } else {
     result.message =
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
@@ -372,6 +368,21 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
+}
+
+void Registrar::judgeEstimate(const PreparedFrame& source, const PreparedFrame& target, const EstimateResult& estimate,
+                              RegistrationResult& result, const std::string& accepted,
+                              const UniquenessWaiver* waiver) const {
+  result.T_target_source = estimate.T_target_source;
+  result.inlier_indices = estimate.inliers;
+  judge(source, target, result, accepted);
+  // A rejected estimate need not be LGR's last word: its runners-up
+  // (LgrOptions::hypotheses, off by default) are judged alike before any
+  // fallback (an accepted estimate stands: on the training scenes judging them
+  // beside it changed no answer, at twice the ICP).
+  if (!result.success && !estimate.alternatives.empty())
+    result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
+  checkUniqueness(source, target, result, waiver);
 }
 
 void Registrar::markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,

@@ -42,25 +42,21 @@ RegistrationResult Registrar::rotatedLooks(const PreparedFrame& source, const Pr
     for (double sign : {-1.0, 1.0}) {
       const double degrees = sign * options_.rotated_looks_deg;
       const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * M_PI / 180.0, Eigen::Vector3d::Unit(axis)).matrix();
-      const Points turned_points = source.fine.points * turn.transpose().cast<float>();
+      // Row points times turn^T turn each point; turn^T times a column turns it back.
+      const Eigen::Matrix3f back = turn.transpose().cast<float>();
+      const Points turned_points = source.fine.points * back;
       const auto encoding = model_->encode(seenTurned(*source.colour_view, turn), turned_points);
       RegistrationResult look;
       look.front_end = rejected.front_end;
       look.correspondences = model_->match(*encoding, *target.encoding);
-      const Eigen::Matrix3f back = turn.transpose().cast<float>();
       for (auto& c : look.correspondences) c.source = back * c.source;
       markPlaneMatches(source, target, look.correspondences);
       const EstimateResult estimate = this->estimate(source, target, look.correspondences);
       if (!estimate.valid) continue;
-      look.T_target_source = estimate.T_target_source;
-      look.inlier_indices = estimate.inliers;
       std::ostringstream why;
       why << "ok (the source encoded again turned " << degrees << " deg about its camera's "
           << "xy"[axis] << " axis; the first look: " << rejected.message << ")";
-      judge(source, target, look, why.str());
-      if (!look.success && !estimate.alternatives.empty())
-        look = chooseHypothesis(source, target, estimate.alternatives, std::move(look));
-      checkUniqueness(source, target, look, waiver);
+      judgeEstimate(source, target, estimate, look, why.str(), waiver);
       if (!look.success) continue;
       ++passed;
       if (!best || evidence(look) > evidence(*best)) best = std::move(look);
