@@ -149,7 +149,9 @@ struct RegistrationOptions {
   /// with its points turned about its camera by +-this many degrees about the
   /// camera's x axis and about its y axis (four looks; the image sampled where the
   /// points really lie), each look matched, estimated, judged and probed alike; of
-  /// the looks that pass, the best evidence stands. The network was trained with
+  /// the looks that pass, the best evidence that confirms itself stands (encoded
+  /// once more, turned by its own rotation, the network finds the same pose). The
+  /// network was trained with
   /// the source turned up to 60 deg and misses pairs turned further (the synthetic
   /// views, models/README.md session 31). 0 turns it off. Before any fallback.
   /// The looks encode the ICP cloud, so they need refine_icp.
@@ -290,6 +292,12 @@ class Registrar {
   /// there is none.
   RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
                             const std::vector<Eigen::Matrix4d>& candidates) const;
+  /// The rotated looks' guard (network front end; the source prepared with the
+  /// looks on, so that it keeps its colour view): whether the source encoded
+  /// again with its points turned by this pose's rotation leads the network, LGR
+  /// and ICP back to this pose, within UniquenessOptions' distinct_deg/_m.
+  bool confirmsItself(const PreparedFrame& source, const PreparedFrame& target,
+                      const Eigen::Matrix4d& T_target_source) const;
 
  private:
   /// A result that says why the frames cannot be registered (message empty when they can).
@@ -344,6 +352,10 @@ class Registrar {
   /// network answer: the best look that passes, else `rejected` as it was.
   RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,
                                   const UniquenessWaiver* waiver) const;
+  /// The network's matches of the source encoded with its points turned by `turn`
+  /// about its camera, their source ends turned back (needs colour_view).
+  Correspondences matchTurned(const PreparedFrame& source, const PreparedFrame& target,
+                              const Eigen::Matrix3d& turn) const;
   /// Marks the correspondences whose two ends lie on their frames' dominant planes.
   static void markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,
                                Correspondences& correspondences);

@@ -6,8 +6,12 @@
 // such a pair back within what it learned; the matches' source ends are turned
 // back, so everything after the match sees the frames as they are.
 #include <Eigen/Geometry>
+#include <algorithm>
 #include <sstream>
+#include <vector>
 
+#include "cmhanet/kdtree.hpp"
+#include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/registration.hpp"
 #include "cmhanet/stopwatch.hpp"
@@ -32,44 +36,75 @@ RgbdFrame seenTurned(const RgbdFrame& view, const Eigen::Matrix3d& turn) {
 
 }  // namespace
 
+Correspondences Registrar::matchTurned(const PreparedFrame& source, const PreparedFrame& target,
+                                       const Eigen::Matrix3d& turn) const {
+  // Row points times turn^T turn each point; turn^T times a column turns it back.
+  const Eigen::Matrix3f back = turn.transpose().cast<float>();
+  const Points turned_points = source.fine.points * back;
+  const auto encoding = model_->encode(seenTurned(*source.colour_view, turn), turned_points);
+  Correspondences matches = model_->match(*encoding, *target.encoding);
+  for (auto& c : matches) c.source = back * c.source;
+  markPlaneMatches(source, target, matches);
+  return matches;
+}
+
+bool Registrar::confirmsItself(const PreparedFrame& source, const PreparedFrame& target,
+                               const Eigen::Matrix4d& T_target_source) const {
+  if (!model_ || !source.colour_view || source.fine.empty() || !target.encoding) return false;
+  // A right answer is a fixed point: from the source turned by its own rotation
+  // the network faces a pair turned by the answer's error only, well within what
+  // it learned, and finds the same pose again. A near miss that passed the test
+  // (a sliding fit of bare structure) is pulled elsewhere from there.
+  RegistrationResult again;
+  again.correspondences = matchTurned(source, target, T_target_source.topLeftCorner<3, 3>());
+  const EstimateResult estimate = this->estimate(source, target, again.correspondences);
+  if (!estimate.valid) return false;
+  again.T_target_source = estimate.T_target_source;
+  if (options_.refine_icp && !target.fine.empty()) {
+    const PointKdTree target_tree(target.fine.points);
+    refineWithIcp(source.fine.points, target, target_tree, again, options_.icp_distances, options_.icp.max_iterations);
+  }
+  return !posesApart(again.T_target_source, T_target_source, options_.uniqueness.distinct_deg,
+                     options_.uniqueness.distinct_m);
+}
+
 RegistrationResult Registrar::rotatedLooks(const PreparedFrame& source, const PreparedFrame& target,
                                            RegistrationResult rejected, const UniquenessWaiver* waiver) const {
   if (!source.colour_view || source.fine.empty() || !target.encoding) return rejected;
   const auto start = Clock::now();
-  std::optional<RegistrationResult> best;
-  int passed = 0;
+  std::vector<RegistrationResult> passed;
   for (int axis = 0; axis < 2; ++axis)
     for (double sign : {-1.0, 1.0}) {
       const double degrees = sign * options_.rotated_looks_deg;
       const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * M_PI / 180.0, Eigen::Vector3d::Unit(axis)).matrix();
-      // Row points times turn^T turn each point; turn^T times a column turns it back.
-      const Eigen::Matrix3f back = turn.transpose().cast<float>();
-      const Points turned_points = source.fine.points * back;
-      const auto encoding = model_->encode(seenTurned(*source.colour_view, turn), turned_points);
       RegistrationResult look;
       look.front_end = rejected.front_end;
-      look.correspondences = model_->match(*encoding, *target.encoding);
-      for (auto& c : look.correspondences) c.source = back * c.source;
-      markPlaneMatches(source, target, look.correspondences);
+      look.correspondences = matchTurned(source, target, turn);
       const EstimateResult estimate = this->estimate(source, target, look.correspondences);
       if (!estimate.valid) continue;
       std::ostringstream why;
       why << "ok (the source encoded again turned " << degrees << " deg about its camera's "
-          << "xy"[axis] << " axis; the first look: " << rejected.message << ")";
+          << "xy"[axis] << " axis, and again from its answer; the first look: " << rejected.message << ")";
       judgeEstimate(source, target, estimate, look, why.str(), waiver);
-      if (!look.success) continue;
-      ++passed;
-      if (!best || evidence(look) > evidence(*best)) best = std::move(look);
+      if (look.success) passed.push_back(std::move(look));
     }
+  std::stable_sort(passed.begin(), passed.end(), [this](const RegistrationResult& a, const RegistrationResult& b) {
+    return evidence(a) > evidence(b);
+  });
+  const auto confirmed = std::find_if(passed.begin(), passed.end(), [&](const RegistrationResult& look) {
+    return confirmsItself(source, target, look.T_target_source);
+  });
   rejected.timings.push_back({"rotated looks", secondsSince(start)});
-  if (!best) {
-    rejected.message +=
-        "; no look with the source turned " + std::to_string(options_.rotated_looks_deg) + " deg passed either";
+  if (confirmed == passed.end()) {
+    rejected.message += "; no look with the source turned " + std::to_string(options_.rotated_looks_deg) +
+                        " deg passed" + (passed.empty() ? " either" : " and found its own answer again");
     return rejected;
   }
-  if (passed > 1) best->message += " (the best evidence of " + std::to_string(passed) + " looks that passed)";
-  best->timings = std::move(rejected.timings);
-  return *best;
+  RegistrationResult best = std::move(*confirmed);
+  if (passed.size() > 1)
+    best.message += " (of " + std::to_string(passed.size()) + " looks that passed, the best evidence confirmed)";
+  best.timings = std::move(rejected.timings);
+  return best;
 }
 
 }  // namespace cmhanet

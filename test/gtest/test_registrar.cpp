@@ -169,6 +169,18 @@ TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
   const RegistrationResult nothing = alignWith(with_looks, test::shippedTumFrame(60), test::shippedTumFrame(165));
   EXPECT_FALSE(nothing.success) << nothing.message;
   EXPECT_EQ(stageCount(nothing, "rotated looks"), 1);
+
+  // A look that passes stands only when the source, encoded once more turned by
+  // the look's own rotation, leads back to the same pose. From the truth it
+  // does; from 20 deg off (a near miss) the network, facing only that residual
+  // turn, finds its way elsewhere, and the pose is not confirmed.
+  const Registrar looking(with_looks);
+  const PreparedFrame s = looking.prepare(source), t = looking.prepare(target);
+  ASSERT_TRUE(s.colour_view);
+  EXPECT_TRUE(looking.confirmsItself(s, t, looked.T_target_source));
+  EXPECT_FALSE(looking.confirmsItself(s, t, test::makeTransform(20, {0, 1, 0}, {0, 0, 0}) * truth));
+  EXPECT_FALSE(looking.confirmsItself(s, t, test::makeTransform(20, {1, 0, 0}, {0.1, 0, 0}) * truth));
+  EXPECT_FALSE(plain.confirmsItself(plain.prepare(source), plain.prepare(target), truth)) << "no colour view";
 }
 
 TEST(Registrar, BadInputRaisesInputError) {
