@@ -151,9 +151,9 @@ struct RegistrationOptions {
   /// points really lie), each look matched, estimated, judged and probed alike; of
   /// the looks that pass, the best evidence that confirms itself stands (encoded
   /// once more, turned by its own rotation, the network finds the same pose). The
-  /// network was trained with
-  /// the source turned up to 60 deg and misses pairs turned further (the synthetic
-  /// views, models/README.md session 31). 0 turns it off. Before any fallback.
+  /// network was trained with the source turned up to 60 deg and misses pairs
+  /// turned further (the synthetic views, models/README.md session 31). 0 turns
+  /// it off. Before any fallback.
   /// The looks encode the ICP cloud, so they need refine_icp.
   double rotated_looks_deg = 0.0;
   /// Network path: when its own result is rejected, register the frames again
