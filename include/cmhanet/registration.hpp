@@ -293,9 +293,10 @@ class Registrar {
   RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
                             const std::vector<Eigen::Matrix4d>& candidates) const;
   /// The rotated looks' guard (network front end; the source prepared with the
-  /// looks on, so that it keeps its colour view): whether the source encoded
-  /// again with its points turned by this pose's rotation leads the network, LGR
-  /// and ICP back to this pose, within UniquenessOptions' distinct_deg/_m.
+  /// looks on, so that both frames keep their colour views): whether the source
+  /// encoded again turned by half this pose's rotation, and the target by the
+  /// inverse half, lead the network, LGR and ICP back to this pose, within
+  /// UniquenessOptions' distinct_deg/_m.
   bool confirmsItself(const PreparedFrame& source, const PreparedFrame& target,
                       const Eigen::Matrix4d& T_target_source) const;
 
@@ -352,10 +353,14 @@ class Registrar {
   /// network answer: the best look that passes, else `rejected` as it was.
   RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,
                                   const UniquenessWaiver* waiver) const;
-  /// The network's matches of the source encoded with its points turned by `turn`
-  /// about its camera, their source ends turned back (needs colour_view).
+  /// The frame's encoding with its points turned by `turn` about its camera (needs
+  /// colour_view), or the encoding it has when the turn is none.
+  std::shared_ptr<const model::FrameEncoding> encodeTurned(const PreparedFrame& frame,
+                                                           const Eigen::Matrix3d& turn) const;
+  /// The network's matches of the two frames, each encoded turned by its own turn,
+  /// the matches' ends turned back.
   Correspondences matchTurned(const PreparedFrame& source, const PreparedFrame& target,
-                              const Eigen::Matrix3d& turn) const;
+                              const Eigen::Matrix3d& source_turn, const Eigen::Matrix3d& target_turn) const;
   /// Marks the correspondences whose two ends lie on their frames' dominant planes.
   static void markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,
                                Correspondences& correspondences);

@@ -36,27 +36,42 @@ RgbdFrame seenTurned(const RgbdFrame& view, const Eigen::Matrix3d& turn) {
 
 }  // namespace
 
+std::shared_ptr<const model::FrameEncoding> Registrar::encodeTurned(const PreparedFrame& frame,
+                                                                    const Eigen::Matrix3d& turn) const {
+  if (turn.isIdentity(0) && frame.encoding) return frame.encoding;
+  // Row points times turn^T turn each point.
+  return model_->encode(seenTurned(*frame.colour_view, turn),
+                        Points(frame.fine.points * turn.transpose().cast<float>()));
+}
+
 Correspondences Registrar::matchTurned(const PreparedFrame& source, const PreparedFrame& target,
-                                       const Eigen::Matrix3d& turn) const {
-  // Row points times turn^T turn each point; turn^T times a column turns it back.
-  const Eigen::Matrix3f back = turn.transpose().cast<float>();
-  const Points turned_points = source.fine.points * back;
-  const auto encoding = model_->encode(seenTurned(*source.colour_view, turn), turned_points);
-  Correspondences matches = model_->match(*encoding, *target.encoding);
-  for (auto& c : matches) c.source = back * c.source;
+                                       const Eigen::Matrix3d& source_turn, const Eigen::Matrix3d& target_turn) const {
+  Correspondences matches = model_->match(*encodeTurned(source, source_turn), *encodeTurned(target, target_turn));
+  // turn^T times a column turns it back.
+  const Eigen::Matrix3f source_back = source_turn.transpose().cast<float>();
+  const Eigen::Matrix3f target_back = target_turn.transpose().cast<float>();
+  for (auto& c : matches) {
+    c.source = source_back * c.source;
+    c.target = target_back * c.target;
+  }
   markPlaneMatches(source, target, matches);
   return matches;
 }
 
 bool Registrar::confirmsItself(const PreparedFrame& source, const PreparedFrame& target,
                                const Eigen::Matrix4d& T_target_source) const {
-  if (!model_ || !source.colour_view || source.fine.empty() || !target.encoding) return false;
-  // A right answer is a fixed point: from the source turned by its own rotation
-  // the network faces a pair turned by the answer's error only, well within what
-  // it learned, and finds the same pose again. A near miss that passed the test
-  // (a sliding fit of bare structure) is pulled elsewhere from there.
+  if (!model_ || !source.colour_view || source.fine.empty() || !target.colour_view || target.fine.empty()) return false;
+  // A right answer is a fixed point: with the source turned by half its rotation
+  // and the target by the inverse half, the two face each other turned by the
+  // answer's error only, well within what the network learned, and it finds the
+  // same pose again; neither frame is turned more than half the answer, so a
+  // right answer far from the camera's own pose is still found (turning the
+  // source alone by all of it lost right answers at 84 and 125 deg). A near miss
+  // that passed the test (a sliding fit of bare structure) is pulled elsewhere.
+  const Eigen::AngleAxisd whole(Eigen::Matrix3d(T_target_source.topLeftCorner<3, 3>()));
+  const Eigen::Matrix3d half = Eigen::AngleAxisd(whole.angle() / 2, whole.axis()).matrix();
   RegistrationResult again;
-  again.correspondences = matchTurned(source, target, T_target_source.topLeftCorner<3, 3>());
+  again.correspondences = matchTurned(source, target, half, half.transpose());
   const EstimateResult estimate = this->estimate(source, target, again.correspondences);
   if (!estimate.valid) return false;
   again.T_target_source = estimate.T_target_source;
@@ -79,7 +94,7 @@ RegistrationResult Registrar::rotatedLooks(const PreparedFrame& source, const Pr
       const Eigen::Matrix3d turn = Eigen::AngleAxisd(degrees * M_PI / 180.0, Eigen::Vector3d::Unit(axis)).matrix();
       RegistrationResult look;
       look.front_end = rejected.front_end;
-      look.correspondences = matchTurned(source, target, turn);
+      look.correspondences = matchTurned(source, target, turn, Eigen::Matrix3d::Identity());
       const EstimateResult estimate = this->estimate(source, target, look.correspondences);
       if (!estimate.valid) continue;
       std::ostringstream why;

@@ -170,10 +170,10 @@ TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
   EXPECT_FALSE(nothing.success) << nothing.message;
   EXPECT_EQ(stageCount(nothing, "rotated looks"), 1);
 
-  // A look that passes stands only when the source, encoded once more turned by
-  // the look's own rotation, leads back to the same pose. From the truth it
-  // does; from 20 deg off (a near miss) the network, facing only that residual
-  // turn, finds its way elsewhere, and the pose is not confirmed.
+  // A look that passes stands only when the two frames, encoded once more turned
+  // by half the look's rotation each way, lead back to the same pose. From the
+  // truth they do; from 20 deg off (a near miss) the network, facing only that
+  // residual turn, finds its way elsewhere, and the pose is not confirmed.
   const Registrar looking(with_looks);
   const PreparedFrame s = looking.prepare(source), t = looking.prepare(target);
   ASSERT_TRUE(s.colour_view);
