@@ -35,7 +35,7 @@ lgr_refine_candidates: false  # lgr: refine every group's pose over its inliers 
 hypothesis_min_overlap: 0.05  # a runner-up is judged only if it lays this share of the source on the target before ICP
 ransac_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback (models/README.md says why off)
 refined_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, LGR again with every candidate refined before ranking (lgr_refine_candidates) tries before any fallback (models/README.md, session 24)
-rotated_looks_deg: 0.0     # cmhanet: when its answer is rejected, encode the source again turned +- this many degrees about the camera's x and y axes and judge each look before any fallback; a look stands when, encoded again from its own answer, it finds it again (0: off; models/README.md, sessions 31-32 say why off)
+rotated_looks_deg: 0.0     # cmhanet: when its answer is rejected, encode the source again turned +- this many degrees about the camera's x and y axes and judge each look before any fallback; a look stands when both frames, encoded again turned half its answer each way, find it again (0: off; models/README.md, sessions 31-33 say why off)
 ransac_score: matches      # classical: RANSAC ranks poses by agreeing matches | geometry (the share of the source grid laid on the target; README says why matches)
 ransac_free_space_penalty: 3.0  # ransac_score geometry: a source point put in front of what the target saw costs this many fitting points
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
