@@ -8,14 +8,8 @@
 # Every rule of models/README.md since session 28 is decided on these numbers.
 # usage: tuning_sets.sh DATA OUT [cmhanet_bench options...]
 #        SETS="train-tune synthetic-rpy ..." limits the sets.
-set -euo pipefail
-export PATH=/usr/bin:$PATH
-root=$(cd "$(dirname "$0")/.." && pwd)
-bin=${BIN:-$root/build/ws/devel/lib/cmhanet_ros}  # BIN: another build's tools (with LD_LIBRARY_PATH its libraries)
-data=$1
-out=$2
-shift 2
-mkdir -p "$out"
+# shellcheck source=bench/rule_run_args.sh
+. "$(dirname "$0")/rule_run_args.sh"
 made="$root/bench/results"
 "$root/bench/make_synthetic_sets.sh" "$data" "$made/synthetic-views"
 rk=$data/7scenes-redkitchen
