@@ -65,14 +65,14 @@ for set in "${sets[@]}"; do
           "$out/$name.json" "$2"
         runs+=("$out/$name.json")
       }
+      exported="$root/bench/results/at-inference"  # shared with validation_veto.sh
+      "$root/bench/export_at_inference.sh" "$exported"
       retrained="$root/models/ablations/cmhanet-full.pt"
       [ -f "$retrained" ] && ablation "$retrained" "full, retrained"
       for switch in image_branch aggregation_attention hybrid_attention; do
         retrained="$root/models/ablations/cmhanet-no-$switch.pt"
         [ -f "$retrained" ] && ablation "$retrained" "$switch off, retrained"
-        "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$model" \
-          --out "$out/cmhanet-no-$switch-at-inference.pt" --set "model.$switch=false" >/dev/null
-        ablation "$out/cmhanet-no-$switch-at-inference.pt" "$switch off at inference"
+        ablation "$exported/cmhanet-no-$switch-at-inference.pt" "$switch off at inference"
       done
     fi
   fi

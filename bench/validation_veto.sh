@@ -11,13 +11,7 @@
 . "$(dirname "$0")/rule_run_args.sh"
 # The shipped weights with a switch off at inference, made once and shared by every run.
 exported="$root/bench/results/at-inference"
-mkdir -p "$exported"
-for switch in image_branch aggregation_attention hybrid_attention; do
-  model="$exported/cmhanet-no-$switch-at-inference.pt"
-  [ -f "$model" ] && [ "$model" -nt "$root/models/cmhanet.pt" ] && continue
-  "$root/scripts/with_ros.sh" /usr/bin/python3 -m training.export --checkpoint "$root/models/cmhanet.pt" \
-    --out "$model" --set "model.$switch=false" >/dev/null
-done
+"$root/bench/export_at_inference.sh" "$exported"
 models=("$root/models/cmhanet.pt" "$root/models/ablations/"*.pt "$exported/"*.pt)
 for set in "redkitchen-val 7scenes-redkitchen" "tum-fr3-cabinet-val tum-fr3-cabinet"; do
   read -r name frames <<<"$set"
