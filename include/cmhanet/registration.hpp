@@ -149,13 +149,17 @@ struct RegistrationOptions {
   /// with its points turned about its camera by +-this many degrees about the
   /// camera's x axis and about its y axis (four looks; the image sampled where the
   /// points really lie), each look matched, estimated, judged and probed alike; of
-  /// the looks that pass, the best evidence that confirms itself stands (encoded
-  /// once more, turned by its own rotation, the network finds the same pose). The
+  /// the looks that pass, the best evidence that confirms itself (both frames
+  /// encoded once more, turned half its rotation each way, the network finds the
+  /// same pose) becomes the estimate, still rejected: a look's answer is never
+  /// claimed, and the fallback runs after it as after any rejection. The
   /// network was trained with the source turned up to 60 deg and misses pairs
   /// turned further (the synthetic views, models/README.md session 31). 0 turns
-  /// it off. Before any fallback.
+  /// it off. Before any fallback. On by default since session 34 (what it gains
+  /// and why a look is not claimed: models/README.md); the node turns it off
+  /// (node_options.cpp: it uses claimed results only).
   /// The looks encode the ICP cloud, so they need refine_icp.
-  double rotated_looks_deg = 0.0;
+  double rotated_looks_deg = 45.0;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -350,7 +354,8 @@ class Registrar {
   void judgeEstimate(const PreparedFrame& source, const PreparedFrame& target, const EstimateResult& estimate,
                      RegistrationResult& result, const std::string& accepted, const UniquenessWaiver* waiver) const;
   /// The rotated looks (RegistrationOptions::rotated_looks_deg) at a rejected
-  /// network answer: the best look that passes, else `rejected` as it was.
+  /// network answer: the best look that passes and confirms itself, as a rejected
+  /// result with the look's pose, else `rejected` as it was.
   RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,
                                   const UniquenessWaiver* waiver) const;
   /// The frame's encoding with its points turned by `turn` about its camera (needs

@@ -115,7 +115,17 @@ RegistrationResult Registrar::rotatedLooks(const PreparedFrame& source, const Pr
                         " deg passed" + (passed.empty() ? " either" : " and found its own answer again");
     return rejected;
   }
+  // The look's pose replaces the rejected one as the estimate, but is not
+  // claimed: on the cabinet set, weights weaker than the shipped ones passed and
+  // confirmed near-identity near misses this way (models/README.md, sessions
+  // 33-34), and nothing the frames show tells those from right second chances.
+  // The fallback, and a caller, treat it as any rejected answer.
   RegistrationResult best = std::move(*confirmed);
+  best.success = false;
+  best.message =
+      "rejected: not claimed, a rotated look's answer (a look passes on one of several more tries, "
+      "so it is returned as the estimate but never claimed): " +
+      best.message;
   if (passed.size() > 1)
     best.message += " (of " + std::to_string(passed.size()) + " looks that passed, the best evidence confirmed)";
   best.timings = std::move(rejected.timings);

@@ -91,7 +91,11 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
   pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
   pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);
   pnh.param("refined_second_opinion", r.refined_second_opinion, r.refined_second_opinion);
-  pnh.param("rotated_looks_deg", r.rotated_looks_deg, r.rotated_looks_deg);
+  // Off in the node unless asked for: a look's answer is never claimed, and the
+  // node uses claimed results only (tf, keyframe checks, relocalisation), so the
+  // looks would cost a rejected check their four encodes for nothing; the
+  // register service's estimate of a rejected pair is what they improve.
+  pnh.param("rotated_looks_deg", r.rotated_looks_deg, 0.0);
   std::string ransac_score = cmhanet::ransacScoreName(r.ransac.geometric_score);
   pnh.param("ransac_score", ransac_score, ransac_score);
   r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);

@@ -146,10 +146,12 @@ TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
   // test. The look with the source turned 45 deg about its camera's y axis is
   // encoded, matched and judged on its own, and passes, 2.2 deg from the truth:
   // the matches' source ends were turned back, or no pose near it could pass.
+  // It becomes the estimate, unclaimed.
   const RgbdFrame source = test::shippedTumFrame(3), target = test::shippedTumFrame(67);
   const Eigen::Matrix4d truth = target.pose->inverse() * *source.pose;
   RegistrationOptions first_look_only = networkLgrOptions();
   first_look_only.classical_fallback = false;
+  first_look_only.rotated_looks_deg = 0.0;
   const Registrar plain(first_look_only);
   EXPECT_FALSE(plain.prepare(source).colour_view) << "a frame keeps its colour view only for the looks";
   const RegistrationResult rejected = alignWith(first_look_only, source, target);
@@ -159,7 +161,9 @@ TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
   RegistrationOptions with_looks = first_look_only;
   with_looks.rotated_looks_deg = 45.0;
   const RegistrationResult looked = alignWith(with_looks, source, target);
-  ASSERT_TRUE(looked.success) << looked.message;
+  // The look's pose is the estimate now, but a look's answer is never claimed.
+  EXPECT_FALSE(looked.success) << looked.message;
+  EXPECT_NE(looked.message.find("not claimed, a rotated look's answer"), std::string::npos) << looked.message;
   EXPECT_NE(looked.message.find("turned 45 deg"), std::string::npos) << looked.message;
   EXPECT_EQ(stageCount(looked, "rotated looks"), 1);
   EXPECT_LT(rotationErrorDeg(looked.T_target_source, truth), 5.0);
