@@ -169,6 +169,14 @@ TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
   EXPECT_LT(rotationErrorDeg(looked.T_target_source, truth), 5.0);
   EXPECT_LT(translationErrorM(looked.T_target_source, truth), 0.1);
 
+  // Unclaimed, the look's answer leaves the pair to the classical fallback, which
+  // runs after it as after any rejection.
+  RegistrationOptions looks_then_fallback = with_looks;
+  looks_then_fallback.classical_fallback = true;
+  const RegistrationResult after = alignWith(looks_then_fallback, source, target);
+  EXPECT_EQ(stageCount(after, "rotated looks"), 1);
+  EXPECT_GT(stageCount(after, "fallback ransac"), 0) << after.message;
+
   // Looks at frames that share no surface find nothing to claim either.
   const RegistrationResult nothing = alignWith(with_looks, test::shippedTumFrame(60), test::shippedTumFrame(165));
   EXPECT_FALSE(nothing.success) << nothing.message;
