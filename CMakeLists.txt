@@ -60,6 +60,7 @@ add_library(cmhanet_core
   src/core/point_to_plane.cpp
   src/core/dense_tracker.cpp
   src/core/datasets.cpp
+  src/core/image_codec.cpp
   src/core/fragments.cpp
 )
 # PUBLIC: what links the core compiles against its PCL types and definitions too.
@@ -98,6 +99,7 @@ add_library(cmhanet_ros_layer
   src/ros/display_publisher.cpp
   src/ros/input_monitor.cpp
   src/ros/node_options.cpp
+  src/ros/parameter_reader.cpp
   src/ros/stamp_policy.cpp
 )
 # PUBLIC: the ROS layer's headers take ROS messages, so whatever includes them needs ROS's.
@@ -171,6 +173,7 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_metrics.cpp
     test/gtest/test_dense_tracker.cpp
     test/gtest/test_datasets.cpp
+    test/gtest/test_image_codec.cpp
     test/gtest/test_registrar.cpp
   )
   target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}"
@@ -196,4 +199,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/compressed.test)
   add_rostest(test/rostest/unregistered.test)
   add_rostest(test/rostest/guess_frame.test)
+  add_rostest(test/rostest/parameters.test)
 endif()

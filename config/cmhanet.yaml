@@ -3,19 +3,23 @@
 # --- frames and tf (REP 105) ---
 odom_frame_id: odom        # parent frame of the published tf and of ~aligned_cloud / markers
 frame_id: base_link        # the moving frame: odom -> frame_id is published; base <- camera comes from tf at
-                           # each image stamp. "" = the colour image's frame (a bare camera, no tf lookup)
+                           # each image stamp. "" or none = the colour image's frame (a bare camera); a frame
+                           # that already has a parent on tf (a driver's) is never taken over: refused with a message
 wait_for_transform_duration: 0.2  # s to wait for frame_id <- camera on tf before a frame is refused
 publish_tf: true           # publish tf odom_frame_id -> frame_id for every tracked frame
 guess_frame_id: ""         # another odometry's frame (rtabmap's guess_frame_id, e.g. wheel odometry publishing
                            # guess_frame_id -> frame_id): its motion predicts the tracker's (instead of constant
                            # velocity), and odom -> guess_frame_id is published in place of odom -> frame_id
-publish_null_when_lost: false  # true: an all-zero odom message for each LOST frame (as rtabmap)
+publish_null_when_lost: false  # true: for each LOST frame an odom message with a zero pose, identity rotation and
+                               # 9999 on the covariance diagonals (rtabmap's "no pose")
 initial_pose: ""           # "x y z roll pitch yaw" (m, rad): the base in odom at the origin; "" = identity
 
 # --- inputs (rtabmap_ros names) ---
 subscribe_cloud: false     # true: organized `cloud` (PointCloud2) instead of `depth/image`
 rgb/image_transport: raw   # raw | compressed: rgb/image/compressed (JPEG/PNG), decoded with OpenCV
 depth/image_transport: raw # raw | compressedDepth: depth/image/compressedDepth (PNG, 16UC1 or 32FC1); RVL is refused
+max_image_pixels: 33554432 # a compressed image whose header claims more pixels (or another size than its
+                           # camera_info) is refused before it is decoded
 approx_sync: true          # ApproximateTime; false = ExactTime (identical stamps only)
 approx_sync_max_interval: 0.02  # s; max stamp spread of one synchronised set (0 = no limit)
 topic_queue_size: 5        # per input subscriber

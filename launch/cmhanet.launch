@@ -8,11 +8,13 @@
   <arg name="depth_camera_info_topic" default="/$(arg camera)/depth/camera_info" doc="read only when depth is not registered to colour"/>
   <arg name="cloud_topic" default="/$(arg camera)/depth_registered/points" doc="used with subscribe_cloud:=true"/>
   <arg name="subscribe_cloud" default="false"/>
+  <arg name="rgb_transport" default="raw" doc="raw | compressed: subscribes to rgb_topic/compressed"/>
+  <arg name="depth_transport" default="raw" doc="raw | compressedDepth: subscribes to depth_topic/compressedDepth"/>
   <arg name="manager" default="cmhanet_manager" doc="nodelet manager to load into"/>
   <arg name="external_manager" default="false" doc="true: use a running manager (e.g. the driver's)"/>
   <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="CMHANet TorchScript file (the shipped one); model:=none = classical FPFH"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
-  <arg name="frame_id" default="base_link" doc="the moving frame (REP 105); base_link needs base_link -> camera on tf; a camera frame (e.g. camera_link) for a hand-held camera"/>
+  <arg name="frame_id" default="base_link" doc="the moving frame (REP 105); base_link needs base_link -> camera on tf; a camera frame (e.g. camera_link) for a hand-held camera; none = the colour image's frame"/>
   <arg name="rviz" default="false"/>
   <arg name="rviz_config" default="$(find cmhanet_ros)/rviz/cmhanet.rviz" doc="the view assumes a z-up odom (a base frame); rviz/replay.rviz for a bare camera"/>
   <arg name="node_name" default="cmhanet"/>
@@ -31,6 +33,8 @@
     <param name="model" value="$(arg model)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
     <param name="subscribe_cloud" value="$(arg subscribe_cloud)"/>
+    <param name="rgb/image_transport" value="$(arg rgb_transport)"/>
+    <param name="depth/image_transport" value="$(arg depth_transport)"/>
     <remap from="rgb/image" to="$(arg rgb_topic)"/>
     <remap from="rgb/camera_info" to="$(arg camera_info_topic)"/>
     <remap from="depth/image" to="$(arg depth_topic)"/>

@@ -19,11 +19,14 @@ echo "fuzz: building (log: build/fuzz/build.log)"
 {
   clang++ "${flags[@]}" "$root/test/fuzz/fuzz_frame_conversion.cpp" "$root/src/ros/frame_conversion.cpp" \
     -o "$out/fuzz_frame_conversion" -lcv_bridge -lopencv_core -lopencv_imgproc -lroscpp_serialization -lrostime
+  clang++ "${flags[@]}" "$root/test/fuzz/fuzz_compressed_image.cpp" "$root/src/ros/compressed_image.cpp" \
+    "$root/src/core/image_codec.cpp" -o "$out/fuzz_compressed_image" -lcv_bridge -lopencv_core -lopencv_imgproc \
+    -lopencv_imgcodecs -lroscpp_serialization -lrostime
   clang++ "${flags[@]}" "${torch[@]}" "$root/test/fuzz/fuzz_match_output.cpp" "$root/src/model/match_output.cpp" \
     -o "$out/fuzz_match_output" -ltorch -ltorch_cpu -lc10
 } >"$out/build.log" 2>&1 || { tail -30 "$out/build.log"; exit 1; }
 total=0
-for target in fuzz_frame_conversion fuzz_match_output; do
+for target in fuzz_frame_conversion fuzz_compressed_image fuzz_match_output; do
   corpus="$out/corpus-$target"
   mkdir -p "$corpus"
   # OpenBLAS / OpenMP threads would only slow a one-input-at-a-time fuzzer down.

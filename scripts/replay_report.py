@@ -3,7 +3,9 @@
 against the ground truth on /tf (gt_world -> gt_camera), a summary (frames
 received / processed / dropped, stamp-to-tf latency median and p95, trajectory
 error), a PNG of estimated against true trajectory, and a JSON for make bench.
-Exits when the replay has been silent for --idle seconds (wall time)."""
+Exits when the replay has been silent for --idle seconds (wall time); with
+exit status 1 when the node said nothing (a replay that tracked nothing is no
+result)."""
 import argparse
 import json
 import os
@@ -69,12 +71,13 @@ class Report:
                       for s in tracked if "dense_track" in s.stage_names]
         lost_stamps = {round(s.header.stamp.to_sec(), 4) for s in tracked if not s.success}
         method = "classical" if self.args.model in ("", "none") else "cmhanet"
+        in_bag = self.frames_in_bag()
         rmse = float(np.sqrt(np.mean([e[2] ** 2 for e in errors]))) if errors else None
         return {
             # The names other tools read (issue #12).
             "method": method,
             "bag": os.path.basename(self.args.bag),
-            "frames": len(self.truth),
+            "frames": in_bag,
             "synchronised": last.frames_received if last else 0,
             "tracked": int(sum(s.success for s in tracked)),
             "dropped": last.frames_dropped if last else 0,
@@ -96,7 +99,7 @@ class Report:
             "tf_while_lost": len(lost_stamps & set(self.estimated)),
             "keyframe_checks": last.keyframe_checks if last else 0,
             "keyframe_disagreements": last.keyframe_disagreements if last else 0,
-            "frames_in_bag": len(self.truth),
+            "frames_in_bag": in_bag,
             "frames_received": last.frames_received if last else 0,
             "frames_processed": last.frames_processed if last else 0,
             "frames_dropped": last.frames_dropped if last else 0,
@@ -112,6 +115,20 @@ class Report:
                           for k, s in keyframe_stamps if s in by_stamp],
             "trajectory": [{"stamp": e[0], "rre_deg": e[1], "rte_m": e[2]} for e in errors],
         }
+
+    def frames_in_bag(self):
+        """The colour images in the bag (what a late start or lost frames cannot
+        change); the ground-truth poses received when the bag cannot be read."""
+        if self.args.bag and self.args.rgb_topic and os.path.exists(self.args.bag):
+            try:
+                import rosbag
+                with rosbag.Bag(self.args.bag) as bag:
+                    count = bag.get_message_count(topic_filters=[self.args.rgb_topic])
+                if count:
+                    return count
+            except Exception as e:  # noqa: BLE001 - an unreadable bag: say so, count what came
+                print(f"replay_report: cannot count the frames of {self.args.bag}: {e}", file=sys.stderr)
+        return len(self.truth)
 
     @staticmethod
     def recovery_seconds(statuses):
@@ -164,6 +181,7 @@ def main():
     parser.add_argument("--json", default="")
     parser.add_argument("--idle", type=float, default=5.0)
     parser.add_argument("--bag", default="")
+    parser.add_argument("--rgb-topic", default="", help="the bag's colour topic, to count its frames")
     parser.add_argument("--model", default="", help="the node's model argument (none or empty = classical)")
     parser.add_argument("--timeout", type=float, default=600.0)
     parser.add_argument("--hold", type=float, default=0.0,
@@ -174,6 +192,10 @@ def main():
     report = Report(args)
     report.wait()
     with report.lock:
+        if not report.statuses:
+            print("replay_report: no status from the node: nothing was synchronised or tracked (check the topics, "
+                  "transports and the node's log)", file=sys.stderr)
+            sys.exit(1)
         result = report.summary()
         if args.png:
             report.plot(args.png)

@@ -6,6 +6,7 @@
 // base <- camera extrinsic from tf at each frame. ROS-free.
 #include <Eigen/Core>
 #include <optional>
+#include <string>
 
 #include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/pose_uncertainty.hpp"
@@ -15,8 +16,8 @@ namespace cmhanet_ros {
 struct BasePose {
   Eigen::Matrix4d T_odom_base = Eigen::Matrix4d::Identity();
   Eigen::Matrix4d T_odom_camera = Eigen::Matrix4d::Identity();  ///< the camera itself, for clouds
-  Covariance6 covariance = Covariance6::Zero();                 ///< in odom, ROS order
-  std::optional<Eigen::Matrix<double, 6, 1>> twist;             ///< in the base frame
+  Covariance6 covariance = Covariance6::Zero();      ///< of the base's position and orientation in odom, ROS order
+  std::optional<Eigen::Matrix<double, 6, 1>> twist;  ///< in the base frame
   Covariance6 twist_covariance = Covariance6::Zero();
 };
 
@@ -36,6 +37,14 @@ class BaseFrameOdometry {
   Eigen::Matrix4d initial_ = Eigen::Matrix4d::Identity();
   Eigen::Matrix4d T_odom_first_camera_ = Eigen::Matrix4d::Identity();
 };
+
+/// "" when x, y, z (m) and roll, pitch, yaw (rad) make a usable pose: finite,
+/// within 1e6 m of the origin and 1e3 rad; else why not.
+std::string poseProblem(double x, double y, double z, double roll, double pitch, double yaw);
+
+/// "" when `frame_id` is a tf2 frame name (no leading '/', no spaces or empty
+/// segments); else why not.
+std::string frameIdProblem(const std::string& frame_id);
 
 /// x, y, z (m), roll, pitch, yaw (rad, fixed axes) -> pose.
 Eigen::Matrix4d poseFromXyzRpy(double x, double y, double z, double roll, double pitch, double yaw);

@@ -4,6 +4,7 @@
 
 #include <Eigen/Core>
 #include <string>
+#include <vector>
 
 #include "cmhanet/registration.hpp"
 #include "cmhanet_ros/frame_odometry.hpp"
@@ -12,7 +13,9 @@
 namespace cmhanet_ros {
 
 struct NodeOptions {
-  std::string frame_id = "base_link";  ///< the moving frame (REP 105); "" = the colour image's frame (a bare camera)
+  /// The moving frame (REP 105); "" (or "none" on a command line) = the colour
+  /// image's frame, for a bare camera.
+  std::string frame_id = "base_link";
   double wait_for_transform_duration = 0.2;  ///< s to wait for base <- camera on tf
   bool publish_null_when_lost = false;       ///< an all-zero odom message for each lost frame (rtabmap)
   Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
@@ -25,6 +28,8 @@ struct NodeOptions {
   bool subscribe_cloud = false;         ///< organized `cloud` instead of `depth/image`
   std::string rgb_transport = "raw";    ///< raw | compressed (rgb/image/compressed)
   std::string depth_transport = "raw";  ///< raw | compressedDepth (depth/image/compressedDepth)
+  /// A compressed image whose header claims more pixels is refused before decoding.
+  int max_image_pixels = 8192 * 4096;
   bool approx_sync = true;
   double approx_sync_max_interval = 0.02;  ///< seconds; 0 = no limit
   int topic_queue_size = 5;
@@ -47,7 +52,14 @@ struct NodeOptions {
   KeyframeRegistrationOptions keyframes;
 };
 
-/// Reads the private parameters; throws cmhanet::InputError on values that cannot work.
-NodeOptions loadNodeOptions(const ros::NodeHandle& pnh);
+/// What loadNodeOptions refused or did not know.
+struct ParameterReport {
+  std::vector<std::string> problems;  ///< "name: why", each parameter kept at its default
+  std::vector<std::string> unknown;   ///< names set under the private namespace that nothing reads
+};
+
+/// Reads the private parameters one by one: a value of the wrong type or out of
+/// range keeps that parameter's default and is listed in `report`.
+NodeOptions loadNodeOptions(const ros::NodeHandle& pnh, ParameterReport* report = nullptr);
 
 }  // namespace cmhanet_ros

@@ -17,6 +17,12 @@ Covariance6 adjoint(const Eigen::Matrix4d& T_a_b);
 /// the two independent: cov_a_b + Ad(T_a_b) cov_b_c Ad(T_a_b)^T.
 Covariance6 composeCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& cov_a_b, const Covariance6& cov_b_c);
 
+/// The covariance of T_a_b's position and orientation in frame a (what a filter
+/// reads from nav_msgs/Odometry: x, y, z of the position, then the rotation)
+/// from that of its left perturbation: the position moves by v + w x t, so a
+/// rotation's uncertainty grows the position's with the distance from a's origin.
+Covariance6 positionCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& left_perturbation);
+
 /// What a tracked step (frame to keyframe) is really off by, beyond what the
 /// tracker's normal equations say: sigma^2 (J^T J)^-1 over thousands of
 /// neighbouring pixels treats their residuals as independent, and comes out 50

@@ -35,6 +35,7 @@
 #include <optional>
 #include <thread>
 
+#include "cmhanet/image_codec.hpp"
 #include "cmhanet/registration.hpp"
 #include "cmhanet_ros/base_frame.hpp"
 #include "cmhanet_ros/display_publisher.hpp"
@@ -70,10 +71,21 @@ class RegistrationNodelet : public nodelet::Nodelet {
     ros::Time stamp;
     std::string frame_id;      ///< the moving frame published under odom
     std::string camera_frame;  ///< the frame the points are in (colour, or an unregistered depth camera)
+    ros::WallTime arrival;     ///< when the synchronised set reached the node (wall clock)
   };
 
   void onInit() override;
-  using Decoder = sensor_msgs::ImagePtr (*)(const sensor_msgs::CompressedImage&, const std::string&);
+  using Decoder = sensor_msgs::ImagePtr (*)(const sensor_msgs::CompressedImage&, const std::string&,
+                                            const cmhanet::DecodeLimits&);
+  /// The limits a compressed image on `topic` is decoded under: max_image_pixels
+  /// and the size of its camera_info when one has come.
+  cmhanet::DecodeLimits decodeLimits(const std::string& topic);
+  /// Builds the registrar; a model that cannot be used falls back to the
+  /// classical front end, options it refuses to the defaults (with an error).
+  void makeRegistrar();
+  /// "" when odom -> `child` may be published; else why not: `child` already has
+  /// another parent on tf (a driver's frame), which the node must not take over.
+  std::string reparentingProblem(const std::string& child);
   /// `topic` raw, or its image_transport `transport` (compressed, compressedDepth)
   /// decoded here; either way into `out`, which feeds the synchroniser.
   void subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
@@ -114,6 +126,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   bool resetToPose(ResetPose::Request& req, ResetPose::Response& res);
   bool pause(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
   bool resume(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);
+  bool resetOdom(std_srvs::Empty::Request& req, std_srvs::Empty::Response& res);  // rtabmap's name
   /// parent <- child from tf at `stamp` (ros::Time(0): the latest), waiting up to
   /// `wait` seconds; nullopt with tf's reason in `why` when it has none.
   std::optional<Eigen::Matrix4d> lookup(const std::string& parent, const std::string& child, const ros::Time& stamp,
@@ -140,7 +153,12 @@ class RegistrationNodelet : public nodelet::Nodelet {
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
   std::map<std::string, double> input_rates_;
   std::string last_problem_;
-  std::string model_problem_;  // why the configured model is not in use
+  std::string model_problem_;                       // why the configured model is not in use
+  std::vector<std::string> parameter_problems_;     // refused parameters, each kept at its default
+  std::vector<std::string> unknown_parameters_;     // set under ~ but not this node's
+  double last_wall_latency_ = 0.0;                  // arrival to tf, wall clock
+  std::string depth_path_ = "none yet";             // registered, or unregistered through the extrinsic
+  std::map<std::string, std::string> tf_children_;  // child -> "" (ours to publish) or why not
   TrackingState last_state_ = TrackingState::Initializing;
   bool warned_frame_ids_ = false;
 
@@ -162,6 +180,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   ros::Subscriber depth_info_sub_;  // unregistered depth only: the latest depth/camera_info, not synchronised
   std::mutex depth_info_mutex_;
   sensor_msgs::CameraInfoConstPtr depth_info_;
+  std::optional<std::pair<uint32_t, uint32_t>> rgb_info_size_;  // latest rgb/camera_info, under depth_info_mutex_
   message_filters::PassThrough<Image> rgb_in_, depth_in_;
   message_filters::PassThrough<Info> info_in_;
   message_filters::PassThrough<Cloud> cloud_in_;
@@ -200,6 +219,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   ros::CallbackQueue request_queue_, service_queue_;
   std::unique_ptr<ros::AsyncSpinner> request_spinner_, service_spinner_;
   ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_, reset_to_pose_srv_, pause_srv_, resume_srv_;
+  // rtabmap_ros names for the same: reset_odom, reset_odom_to_pose, pause_odom, resume_odom.
+  ros::ServiceServer reset_odom_srv_, reset_odom_to_pose_srv_, pause_odom_srv_, resume_odom_srv_;
   ros::WallTimer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
 };

@@ -10,6 +10,7 @@
 #include <sstream>
 
 #include "cmhanet/errors.hpp"
+#include "cmhanet/image_codec.hpp"
 
 namespace fs = std::filesystem;
 
@@ -35,29 +36,11 @@ Eigen::Matrix3d readK(const std::string& path) {
   return K;
 }
 
-/// A JPEG ends with the EOI marker and a PNG with its IEND chunk; libjpeg and
-/// libpng only warn about a file cut short and hand back an image with its
-/// missing part filled in, which would register as if it were real.
-void checkComplete(const std::vector<uchar>& bytes, const std::string& path) {
-  const size_t n = bytes.size();
-  const bool jpeg = n >= 2 && bytes[0] == 0xFF && bytes[1] == 0xD8;
-  const bool png = n >= 8 && bytes[0] == 0x89 && bytes[1] == 'P' && bytes[2] == 'N' && bytes[3] == 'G';
-  size_t end = n;
-  while (jpeg && end > 2 && bytes[end - 1] == 0x00) --end;  // some writers pad with zeros
-  if (jpeg && !(end >= 4 && bytes[end - 2] == 0xFF && bytes[end - 1] == 0xD9))
-    throw InputError(path, "JPEG is truncated (no end-of-image marker)");
-  if (png && !(n >= 12 && std::string(bytes.end() - 8, bytes.end() - 4) == "IEND"))
-    throw InputError(path, "PNG is truncated (no IEND chunk)");
-}
-
 cv::Mat readImage(const std::string& path, int flags) {
   std::ifstream in(path, std::ios::binary);
   if (!in) throw InputError(path, "cannot read image");
   const std::vector<uchar> bytes((std::istreambuf_iterator<char>(in)), std::istreambuf_iterator<char>());
-  checkComplete(bytes, path);
-  cv::Mat image = cv::imdecode(bytes, flags);
-  if (image.empty()) throw InputError(path, "cannot read image");
-  return image;
+  return decodeImage(bytes, path, {}, flags);
 }
 
 cv::Mat bgrToRgb(const cv::Mat& bgr) {

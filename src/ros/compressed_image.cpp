@@ -2,10 +2,12 @@
 
 #include <cv_bridge/cv_bridge.h>
 
+#include <cmath>
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
 #include "cmhanet/errors.hpp"
+#include "cmhanet/image_codec.hpp"
 
 namespace cmhanet_ros {
 
@@ -25,12 +27,16 @@ sensor_msgs::ImagePtr toMessage(const std_msgs::Header& header, const std::strin
 
 }  // namespace
 
-sensor_msgs::ImagePtr decodeCompressedColour(const sensor_msgs::CompressedImage& msg, const std::string& topic) {
-  if (msg.data.empty()) throw cmhanet::InputError(topic + ".data", "is empty");
-  const cv::Mat image = cv::imdecode(msg.data, cv::IMREAD_UNCHANGED);
-  if (image.empty())
-    throw cmhanet::InputError(
-        topic + ".data", "cannot be decoded as JPEG or PNG (format '" + msg.format + "'); is it the colour image?");
+sensor_msgs::ImagePtr decodeCompressedColour(const sensor_msgs::CompressedImage& msg, const std::string& topic,
+                                             const cmhanet::DecodeLimits& limits) {
+  const std::string field = topic + ".data";
+  const cmhanet::ImageHeader h = cmhanet::readImageHeader(msg.data.data(), msg.data.size(), field);
+  if (h.bit_depth > 8 || h.channels == 2)
+    throw cmhanet::InputError(field, "holds a " + std::to_string(h.bit_depth) + "-bit image of " +
+                                         std::to_string(h.channels) +
+                                         " channels; expected 8-bit grey, colour or colour + alpha (format '" +
+                                         msg.format + "'; is it the colour image?)");
+  const cv::Mat image = cmhanet::decodeImage(msg.data, field, limits, cv::IMREAD_UNCHANGED);
   if (image.type() == CV_8UC1) return toMessage(msg.header, "mono8", image);
   if (image.type() == CV_8UC3) return toMessage(msg.header, "bgr8", image);
   if (image.type() == CV_8UC4) return toMessage(msg.header, "bgra8", image);
@@ -38,7 +44,8 @@ sensor_msgs::ImagePtr decodeCompressedColour(const sensor_msgs::CompressedImage&
                                                  "; expected 8-bit grey, BGR or BGRA (format '" + msg.format + "')");
 }
 
-sensor_msgs::ImagePtr decodeCompressedDepth(const sensor_msgs::CompressedImage& msg, const std::string& topic) {
+sensor_msgs::ImagePtr decodeCompressedDepth(const sensor_msgs::CompressedImage& msg, const std::string& topic,
+                                            const cmhanet::DecodeLimits& limits) {
   const std::string& format = msg.format;
   if (format.find("rvl") != std::string::npos)
     throw cmhanet::InputError(topic + ".format", "'" + format + "': RVL is not supported; record with png");
@@ -50,16 +57,27 @@ sensor_msgs::ImagePtr decodeCompressedDepth(const sensor_msgs::CompressedImage& 
                                                    " bytes: too short for the 12-byte header and a PNG");
   DepthHeader header;
   std::memcpy(&header, msg.data.data(), sizeof(header));
-  const std::vector<uint8_t> png(msg.data.begin() + sizeof(header), msg.data.end());
-  const cv::Mat decoded = cv::imdecode(png, cv::IMREAD_UNCHANGED);
-  if (decoded.empty() || decoded.type() != CV_16UC1)
-    throw cmhanet::InputError(topic + ".data", "does not hold a 16-bit PNG after the header (format '" + format + "')");
+  if (metres && !(std::isfinite(header.quant_a) && std::isfinite(header.quant_b) && header.quant_a != 0.f))
+    throw cmhanet::InputError(topic + ".data", "32FC1 quantisation (a " + std::to_string(header.quant_a) + ", b " +
+                                                   std::to_string(header.quant_b) +
+                                                   ") must be finite with a != 0: the header is corrupt");
+  const std::string field = topic + ".data";
+  const uint8_t* png = msg.data.data() + sizeof(header);
+  const size_t png_size = msg.data.size() - sizeof(header);
+  const cmhanet::ImageHeader h = cmhanet::readImageHeader(png, png_size, field);
+  if (h.format != cmhanet::ImageHeader::Format::Png || h.bit_depth != 16 || h.channels != 1)
+    throw cmhanet::InputError(field,
+                              "does not hold a 16-bit grey PNG after the 12-byte header (format '" + format + "')");
+  const cv::Mat decoded = cmhanet::decodeImage(png, png_size, field, limits, cv::IMREAD_UNCHANGED);
+  if (decoded.type() != CV_16UC1)
+    throw cmhanet::InputError(field, "does not hold a 16-bit PNG after the header (format '" + format + "')");
   if (!metres) return toMessage(msg.header, "16UC1", decoded);
   cv::Mat depth(decoded.size(), CV_32FC1, cv::Scalar(std::numeric_limits<float>::quiet_NaN()));
   for (int v = 0; v < decoded.rows; ++v)
     for (int u = 0; u < decoded.cols; ++u) {
       const uint16_t q = decoded.at<uint16_t>(v, u);
-      if (q != 0) depth.at<float>(v, u) = header.quant_a / (static_cast<float>(q) - header.quant_b);
+      const float z = q == 0 ? 0.f : header.quant_a / (static_cast<float>(q) - header.quant_b);
+      if (std::isfinite(z) && z > 0.f) depth.at<float>(v, u) = z;
     }
   return toMessage(msg.header, "32FC1", depth);
 }

@@ -19,6 +19,9 @@ std::string size(uint32_t width, uint32_t height) { return std::to_string(width)
 
 // Larger than any camera; keeps every product below in 64 bits far from overflow.
 constexpr uint64_t kMaxSide = 1 << 15;
+// Below any depth camera's size: the dense tracker halves the image four times
+// after its finest stride (up to 8), and each level needs pixels left.
+constexpr uint32_t kMinSide = 64;
 
 /// Sizes, step and data length of an image message, in 64-bit arithmetic: a
 /// step x height that wraps in 32 bits once let a short buffer through to
@@ -27,11 +30,18 @@ void checkImageLayout(const sensor_msgs::Image& image, const std::string& topic)
   if (image.width == 0 || image.height == 0 || image.data.empty()) throw InputError(topic, "image is empty");
   if (image.width > kMaxSide || image.height > kMaxSide)
     throw InputError(topic, "is " + size(image.width, image.height) + ", larger than any camera");
-  const uint64_t pixel_bytes = static_cast<uint64_t>(enc::bitDepth(image.encoding) / 8) *
-                               static_cast<uint64_t>(enc::numChannels(image.encoding));
+  if (image.width < kMinSide || image.height < kMinSide)
+    throw InputError(topic, "is " + size(image.width, image.height) + ", smaller than " + size(kMinSide, kMinSide) +
+                                " (too small to track)");
+  const uint64_t channel_bytes = static_cast<uint64_t>(enc::bitDepth(image.encoding) / 8);
+  const uint64_t pixel_bytes = channel_bytes * static_cast<uint64_t>(enc::numChannels(image.encoding));
   if (static_cast<uint64_t>(image.step) < image.width * pixel_bytes)
     throw InputError(topic + ".step", std::to_string(image.step) + " bytes is less than width x " +
                                           std::to_string(pixel_bytes) + " bytes per pixel");
+  // Rows of 16- or 32-bit values start on a value (cv::Mat refuses any other step).
+  if (image.step % channel_bytes != 0)
+    throw InputError(topic + ".step", std::to_string(image.step) + " bytes is not a multiple of the " +
+                                          std::to_string(channel_bytes) + " bytes of one " + image.encoding + " value");
   if (static_cast<uint64_t>(image.step) * image.height > image.data.size())
     throw InputError(topic + ".data", "holds " + std::to_string(image.data.size()) +
                                           " bytes, fewer than step x height = " +
@@ -48,7 +58,7 @@ cv::Mat toRgb(const sensor_msgs::Image& rgb) {
   checkImageLayout(rgb, "rgb/image");
   try {
     return cv_bridge::toCvCopy(rgb, enc::RGB8)->image;
-  } catch (const cv_bridge::Exception& e) {
+  } catch (const std::exception& e) {  // cv_bridge::Exception, cv::Exception
     throw InputError("rgb/image", std::string("cannot convert to rgb8: ") + e.what());
   }
 }
@@ -65,6 +75,15 @@ cmhanet::CameraIntrinsics toIntrinsics(const sensor_msgs::CameraInfo& info, int 
     throw InputError(topic + ".K", "fx = " + std::to_string(info.K[0]) + ", fy = " + std::to_string(info.K[4]) +
                                        ": both must be > 0; the camera is not calibrated (check the driver's "
                                        "camera_info_url)");
+  // A focal length below a tenth of a pixel per radian or above a million pixels
+  // is no lens: it would put every point at the image centre or at infinity.
+  if (info.K[0] < 0.1 || info.K[4] < 0.1 || info.K[0] > 1e6 || info.K[4] > 1e6)
+    throw InputError(topic + ".K", "fx = " + std::to_string(info.K[0]) + ", fy = " + std::to_string(info.K[4]) +
+                                       " pixels: outside [0.1, 1e6], not a camera's focal length");
+  for (size_t k = 0; k < info.D.size(); ++k)
+    if (!std::isfinite(info.D[k]))
+      throw InputError(topic + ".D", "D[" + std::to_string(k) + "] is " + std::to_string(info.D[k]) +
+                                         ": distortion coefficients must be finite numbers");
   if (info.width != 0 && (static_cast<int>(info.width) != width || static_cast<int>(info.height) != height))
     throw InputError(topic, "is for " + size(info.width, info.height) + " but " + image_topic + " is " +
                                 size(width, height) + " (camera_info of another stream or resolution?)");
@@ -98,7 +117,7 @@ cmhanet::RgbdFrame toRgbdFrame(const sensor_msgs::Image& rgb, const sensor_msgs:
   frame.color = toRgb(rgb);
   try {
     frame.depth = cv_bridge::toCvCopy(depth, e == enc::MONO16 ? enc::MONO16 : e)->image;
-  } catch (const cv_bridge::Exception& ex) {
+  } catch (const std::exception& ex) {  // cv_bridge::Exception, cv::Exception
     throw InputError("depth/image", std::string("cannot convert: ") + ex.what());
   }
   frame.stamp = rgb.header.stamp.toSec();

@@ -6,152 +6,174 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet_ros/base_frame.hpp"
+#include "cmhanet_ros/parameter_reader.hpp"
 
 namespace cmhanet_ros {
 
-NodeOptions loadNodeOptions(const ros::NodeHandle& pnh) {
-  NodeOptions o;
-  pnh.param("frame_id", o.frame_id, o.frame_id);
-  pnh.param("odom_frame_id", o.odom_frame_id, o.odom_frame_id);
-  pnh.param("guess_frame_id", o.guess_frame_id, o.guess_frame_id);
-  pnh.param("wait_for_transform_duration", o.wait_for_transform_duration, o.wait_for_transform_duration);
-  pnh.param("publish_null_when_lost", o.publish_null_when_lost, o.publish_null_when_lost);
-  std::string initial_pose;
-  pnh.param("initial_pose", initial_pose, initial_pose);
-  if (!initial_pose.empty()) {
-    std::istringstream in(initial_pose);
-    double v[6];
-    for (double& x : v)
-      if (!(in >> x) || !std::isfinite(x))
-        throw cmhanet::InputError("initial_pose",
-                                  "expected \"x y z roll pitch yaw\" (m, rad), got '" + initial_pose + "'");
-    o.initial_pose = poseFromXyzRpy(v[0], v[1], v[2], v[3], v[4], v[5]);
-  }
-  pnh.param("publish_tf", o.publish_tf, o.publish_tf);
-  pnh.param("subscribe_cloud", o.subscribe_cloud, o.subscribe_cloud);
-  pnh.param("rgb/image_transport", o.rgb_transport, o.rgb_transport);
-  pnh.param("depth/image_transport", o.depth_transport, o.depth_transport);
-  if (o.rgb_transport != "raw" && o.rgb_transport != "compressed")
-    throw cmhanet::InputError("rgb/image_transport", "expected raw or compressed, got '" + o.rgb_transport + "'");
-  if (o.depth_transport != "raw" && o.depth_transport != "compressedDepth")
-    throw cmhanet::InputError("depth/image_transport",
-                              "expected raw or compressedDepth, got '" + o.depth_transport + "'");
-  pnh.param("approx_sync", o.approx_sync, o.approx_sync);
-  pnh.param("approx_sync_max_interval", o.approx_sync_max_interval, o.approx_sync_max_interval);
-  pnh.param("topic_queue_size", o.topic_queue_size, o.topic_queue_size);
-  pnh.param("sync_queue_size", o.sync_queue_size, o.sync_queue_size);
-  pnh.param("model", o.model, o.model);
-  if (o.model == "none") o.model.clear();  // roslaunch cannot pass an empty arg from the command line
-  int max_keyframes = static_cast<int>(o.max_keyframes);
-  pnh.param("max_keyframes", max_keyframes, max_keyframes);
-  pnh.param("warn_period", o.warn_period, o.warn_period);
-  pnh.param("marker_target_offset", o.marker_target_offset, o.marker_target_offset);
+namespace {
 
-  auto& r = o.registration;
+ParameterCheck<std::string> frameName(bool may_be_empty) {
+  return [may_be_empty](const std::string& v) {
+    if (v.empty()) return may_be_empty ? std::string() : std::string("must name a frame");
+    return frameIdProblem(v);
+  };
+}
+
+ParameterCheck<int> intRange(int lo, int hi) { return inRange<int>(lo, hi); }
+ParameterCheck<double> range(double lo, double hi) { return inRange<double>(lo, hi); }
+ParameterCheck<double> nonNegative() { return atLeast<double>(0.0); }
+ParameterCheck<double> fraction() { return inRange<double>(0.0, 1.0); }
+
+void readInitialPose(ParameterReader& in, Eigen::Matrix4d& pose) {
+  std::string text;
+  if (!in.read("initial_pose", text) || text.empty()) return;
+  std::istringstream words(text);
+  double v[6];
+  for (double& x : v)
+    if (!(words >> x)) {
+      in.refuse("initial_pose", "expected \"x y z roll pitch yaw\" (m, rad), got '" + text + "'; keeping identity");
+      return;
+    }
+  if (const std::string why = poseProblem(v[0], v[1], v[2], v[3], v[4], v[5]); !why.empty()) {
+    in.refuse("initial_pose", "'" + text + "': " + why + "; keeping identity");
+    return;
+  }
+  pose = poseFromXyzRpy(v[0], v[1], v[2], v[3], v[4], v[5]);
+}
+
+void readRegistration(ParameterReader& in, const std::string& model, cmhanet::RegistrationOptions& r) {
   // method "auto": the network when a model file is given, else the classical front end.
   std::string method = "auto";
-  pnh.param("method", method, method);
-  if (method != "auto" && method != "classical" && method != "cmhanet")
-    throw cmhanet::InputError("method", "expected auto, classical or cmhanet, got '" + method + "'");
-  r.method = method == "auto" ? (o.model.empty() ? "classical" : "cmhanet") : method;
-  r.model_path = o.model;
-  pnh.param("device", r.device, r.device);
+  in.read("method", method, oneOf({"auto", "classical", "cmhanet"}));
+  r.method = method == "auto" ? (model.empty() ? "classical" : "cmhanet") : method;
+  r.model_path = model;
+  in.read("device", r.device, oneOf({"cpu", "cuda"}));
   // estimator "" = the front end's own: LGR for the network's grouped matches, RANSAC for FPFH.
   std::string estimator;
-  pnh.param("estimator", estimator, estimator);
+  in.read("estimator", estimator, oneOf({"", "ransac", "lgr", "svd"}));
   r.estimator = estimator.empty() ? (r.method == "cmhanet" ? cmhanet::Estimator::Lgr : cmhanet::Estimator::Ransac)
                                   : cmhanet::estimatorFromString(estimator);
-  double voxel = r.voxel, icp_voxel = r.icp_voxel;
-  pnh.param("voxel", voxel, voxel);
-  pnh.param("icp_voxel", icp_voxel, icp_voxel);
-  cmhanet::setVoxelSizes(r, static_cast<float>(voxel), static_cast<float>(icp_voxel));
-  double value = r.depth.depth_min;
-  pnh.param("depth_min", value, value);
-  r.depth.depth_min = static_cast<float>(value);
-  value = r.depth.depth_max;
-  pnh.param("depth_max", value, value);
-  r.depth.depth_max = static_cast<float>(value);
-  pnh.param("refine_icp", r.refine_icp, r.refine_icp);
-  pnh.param("icp_anchor_weight", r.icp_anchor_weight, r.icp_anchor_weight);
-  pnh.param("icp_degeneracy", r.icp.degeneracy_ratio, r.icp.degeneracy_ratio);
-  pnh.param("threads", r.threads, r.threads);
-  pnh.param("min_inliers", r.min_inliers, r.min_inliers);
-  pnh.param("min_overlap", r.min_overlap, r.min_overlap);
-  pnh.param("min_inlier_ratio", r.min_inlier_ratio, r.min_inlier_ratio);
-  pnh.param("min_fitness", r.min_fitness, r.min_fitness);
-  pnh.param("max_rmse", r.max_rmse, r.max_rmse);
-  pnh.param("max_free_space", r.max_free_space, r.max_free_space);
-  pnh.param("min_structure_overlap", r.min_structure_overlap, r.min_structure_overlap);
-  pnh.param("min_colour_agreement", r.min_colour_agreement, r.min_colour_agreement);
-  pnh.param("plane_vote", r.lgr.plane_vote, r.lgr.plane_vote);
-  pnh.param("lgr_hypotheses", r.lgr.hypotheses, r.lgr.hypotheses);
-  pnh.param("lgr_consensus_seeds", r.lgr.consensus.seeds, r.lgr.consensus.seeds);
-  pnh.param("lgr_consensus_matches", r.lgr.consensus.max_matches, r.lgr.consensus.max_matches);
-  pnh.param("lgr_refine_candidates", r.lgr.refine_candidates, r.lgr.refine_candidates);
-  pnh.param("hypothesis_min_overlap", r.hypothesis_min_overlap, r.hypothesis_min_overlap);
-  pnh.param("ransac_second_opinion", r.ransac_second_opinion, r.ransac_second_opinion);
-  pnh.param("refined_second_opinion", r.refined_second_opinion, r.refined_second_opinion);
+  // Below 5 mm the grids hold every depth pixel and the front ends take minutes.
+  float voxel = r.voxel, icp_voxel = r.icp_voxel;
+  in.read("voxel", voxel, range(0.005, 1.0));
+  in.read("icp_voxel", icp_voxel, range(0.005, 1.0));
+  cmhanet::setVoxelSizes(r, voxel, icp_voxel);
+  cmhanet::DepthOptions depth = r.depth;
+  in.read("depth_min", depth.depth_min, range(0.0, 100.0));
+  in.read("depth_max", depth.depth_max, range(0.01, 100.0));
+  if (depth.depth_min < depth.depth_max)
+    r.depth = depth;
+  else
+    in.refuse("depth_min/depth_max", "need depth_min < depth_max, got " + std::to_string(depth.depth_min) + " and " +
+                                         std::to_string(depth.depth_max) + "; keeping both defaults");
+  in.read("refine_icp", r.refine_icp);
+  in.read("icp_anchor_weight", r.icp_anchor_weight, nonNegative());
+  in.read("icp_degeneracy", r.icp.degeneracy_ratio, inRange<double>(0.0, 0.999));
+  in.read("threads", r.threads, intRange(1, 256));
+  in.read("min_inliers", r.min_inliers, intRange(0, 1000000));
+  in.read("min_overlap", r.min_overlap, fraction());
+  in.read("min_inlier_ratio", r.min_inlier_ratio, fraction());
+  in.read("min_fitness", r.min_fitness, fraction());
+  in.read("max_rmse", r.max_rmse, above(0.0));
+  in.read("max_free_space", r.max_free_space, fraction());
+  in.read("min_structure_overlap", r.min_structure_overlap, fraction());
+  in.read("min_colour_agreement", r.min_colour_agreement, range(-1.0, 1.0));
+  in.read("plane_vote", r.lgr.plane_vote, nonNegative());
+  in.read("lgr_hypotheses", r.lgr.hypotheses, intRange(1, 100));
+  in.read("lgr_consensus_seeds", r.lgr.consensus.seeds, intRange(0, 100000));
+  in.read("lgr_consensus_matches", r.lgr.consensus.max_matches, intRange(3, 100000));
+  in.read("lgr_refine_candidates", r.lgr.refine_candidates);
+  in.read("hypothesis_min_overlap", r.hypothesis_min_overlap, fraction());
+  in.read("ransac_second_opinion", r.ransac_second_opinion);
+  in.read("refined_second_opinion", r.refined_second_opinion);
   // Off in the node unless asked for: a look's answer is never claimed, and the
   // node uses claimed results only (tf, keyframe checks, relocalisation), so the
   // looks would cost a rejected check their four encodes for nothing; the
   // register service's estimate of a rejected pair is what they improve.
-  pnh.param("rotated_looks_deg", r.rotated_looks_deg, 0.0);
+  r.rotated_looks_deg = 0.0;
+  in.read("rotated_looks_deg", r.rotated_looks_deg, range(0.0, 180.0));
   std::string ransac_score = cmhanet::ransacScoreName(r.ransac.geometric_score);
-  pnh.param("ransac_score", ransac_score, ransac_score);
-  r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);
-  pnh.param("ransac_free_space_penalty", r.ransac.free_space_penalty, r.ransac.free_space_penalty);
-  pnh.param("classical_fallback", r.classical_fallback, r.classical_fallback);
-  pnh.param("cross_check", r.cross_check, r.cross_check);
-  pnh.param("register_cross_check", o.register_cross_check, o.register_cross_check);
-  pnh.param("uniqueness_check", r.uniqueness.enabled, r.uniqueness.enabled);
-  pnh.param("uniqueness_probe_deg", r.uniqueness.probe_deg, r.uniqueness.probe_deg);
-  pnh.param("uniqueness_probe_m", r.uniqueness.probe_m, r.uniqueness.probe_m);
-  pnh.param("uniqueness_fitness_ratio", r.uniqueness.fitness_ratio, r.uniqueness.fitness_ratio);
+  if (in.read("ransac_score", ransac_score, oneOf({"matches", "geometry"})))
+    r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);
+  in.read("ransac_free_space_penalty", r.ransac.free_space_penalty, nonNegative());
+  in.read("classical_fallback", r.classical_fallback);
+  in.read("cross_check", r.cross_check);
+  in.read("uniqueness_check", r.uniqueness.enabled);
+  in.read("uniqueness_probe_deg", r.uniqueness.probe_deg, range(0.0, 90.0));
+  in.read("uniqueness_probe_m", r.uniqueness.probe_m, range(0.0, 10.0));
+  in.read("uniqueness_fitness_ratio", r.uniqueness.fitness_ratio, range(0.0, 10.0));
+}
 
-  auto& t = o.odometry;
-  pnh.param("keyframe_delta_trans", t.keyframe_delta_trans, t.keyframe_delta_trans);
-  pnh.param("keyframe_delta_angle", t.keyframe_delta_angle_deg, t.keyframe_delta_angle_deg);
-  pnh.param("keyframe_min_inlier_fraction", t.keyframe_min_inlier_fraction, t.keyframe_min_inlier_fraction);
-  pnh.param("lost_retry_seconds", t.lost_retry_seconds, t.lost_retry_seconds);
-  pnh.param("lost_chain_interval", t.lost_chain_interval, t.lost_chain_interval);
-  if (!(t.lost_retry_seconds >= 0.0)) throw cmhanet::InputError("lost_retry_seconds", "needs a value >= 0 (seconds)");
-  if (!(t.lost_chain_interval >= 0.0)) throw cmhanet::InputError("lost_chain_interval", "needs a value >= 0 (seconds)");
-  pnh.param("tracker_min_inlier_fraction", t.dense.min_inlier_fraction, t.dense.min_inlier_fraction);
-  pnh.param("tracker_max_rmse", t.dense.max_rmse, t.dense.max_rmse);
-  pnh.param("tracker_min_conditioning", t.dense.min_conditioning, t.dense.min_conditioning);
-  pnh.param("tracker_finest_stride", t.dense.finest_stride, t.dense.finest_stride);
-  pnh.param("tracker_photometric_weight", t.dense.photometric_weight, t.dense.photometric_weight);
+void readOdometry(ParameterReader& in, FrameOdometryOptions& t) {
+  in.read("keyframe_delta_trans", t.keyframe_delta_trans, above(0.0));
+  in.read("keyframe_delta_angle", t.keyframe_delta_angle_deg, range(1e-3, 180.0));
+  in.read("keyframe_min_inlier_fraction", t.keyframe_min_inlier_fraction, fraction());
+  in.read("lost_retry_seconds", t.lost_retry_seconds, range(0.0, 3600.0));
+  in.read("lost_chain_interval", t.lost_chain_interval, range(0.0, 3600.0));
+  in.read("tracker_min_inlier_fraction", t.dense.min_inlier_fraction, range(1e-3, 0.999));
+  in.read("tracker_max_rmse", t.dense.max_rmse, above(0.0));
+  in.read("tracker_min_conditioning", t.dense.min_conditioning, nonNegative());
+  in.read("tracker_finest_stride", t.dense.finest_stride, intRange(1, 8));
+  in.read("tracker_photometric_weight", t.dense.photometric_weight, range(0.0, 0.999));
   auto& n = t.step_noise;
   std::vector<double> noise{n.trans_m, n.trans_per_m, n.trans_per_rad, n.rot_rad, n.rot_per_rad};
-  pnh.param("tracker_step_noise", noise, noise);
-  if (noise.size() != 5 || std::any_of(noise.begin(), noise.end(), [](double v) { return !(v >= 0.0); }))
-    throw cmhanet::InputError("tracker_step_noise", "needs 5 values >= 0: [m, m per m, m per rad, rad, rad per rad]");
-  n = {noise[0], noise[1], noise[2], noise[3], noise[4]};
-  t.dense.depth = r.depth;
-  auto& k = o.keyframes;
-  pnh.param("keyframe_check_max_translation", k.max_disagreement_m, k.max_disagreement_m);
-  pnh.param("keyframe_check_max_rotation", k.max_disagreement_deg, k.max_disagreement_deg);
-  pnh.param("keyframe_check_correct", k.correct, k.correct);
-  int candidates = static_cast<int>(k.relocalise_candidates);
-  pnh.param("relocalise_candidates", candidates, candidates);
-  pnh.param("keyframe_check_nice", o.keyframe_check_nice, o.keyframe_check_nice);
-  if (o.keyframe_check_nice < 0 || o.keyframe_check_nice > 19)
-    throw cmhanet::InputError("keyframe_check_nice", "must be in [0, 19] (a lower priority than the node's)");
+  if (in.read("tracker_step_noise", noise, ParameterCheck<std::vector<double>>([](const std::vector<double>& v) {
+                if (v.size() == 5 && std::all_of(v.begin(), v.end(), [](double x) { return x >= 0.0 && x < 1e3; }))
+                  return std::string();
+                return std::string("needs 5 values in [0, 1000): [m, m per m, m per rad, rad, rad per rad]");
+              })))
+    n = {noise[0], noise[1], noise[2], noise[3], noise[4]};
+}
 
-  if (max_keyframes < 1) throw cmhanet::InputError("max_keyframes", "must be >= 1");
-  if (candidates < 0) throw cmhanet::InputError("relocalise_candidates", "must be >= 0 (0 = every keyframe)");
-  if (!(t.dense.min_inlier_fraction > 0.0 && t.dense.min_inlier_fraction < 1.0))
-    throw cmhanet::InputError("tracker_min_inlier_fraction", "must be in (0, 1)");
-  if (!(t.dense.max_rmse > 0.0)) throw cmhanet::InputError("tracker_max_rmse", "must be > 0");
-  if (!(t.dense.photometric_weight >= 0.0 && t.dense.photometric_weight < 1.0))
-    throw cmhanet::InputError("tracker_photometric_weight", "must be in [0, 1)");
-  if (t.dense.finest_stride < 1 || t.dense.finest_stride > 8)
-    throw cmhanet::InputError("tracker_finest_stride", "must be in [1, 8]");
-  if (o.topic_queue_size < 1 || o.sync_queue_size < 1)
-    throw cmhanet::InputError("topic_queue_size/sync_queue_size", "must be >= 1");
-  if (o.marker_target_offset.size() != 3) throw cmhanet::InputError("marker_target_offset", "needs [x, y, z]");
-  o.max_keyframes = static_cast<size_t>(max_keyframes);
-  k.relocalise_candidates = static_cast<size_t>(candidates);
+}  // namespace
+
+NodeOptions loadNodeOptions(const ros::NodeHandle& pnh, ParameterReport* report) {
+  NodeOptions o;
+  ParameterReader in(pnh);
+  in.declare("diagnostic_period");  // diagnostic_updater's own
+  in.read("frame_id", o.frame_id, frameName(true));
+  if (o.frame_id == "none") o.frame_id.clear();  // roslaunch cannot pass an empty arg from the command line
+  in.read("odom_frame_id", o.odom_frame_id, frameName(false));
+  in.read("guess_frame_id", o.guess_frame_id, frameName(true));
+  in.read("wait_for_transform_duration", o.wait_for_transform_duration, range(0.0, 10.0));
+  in.read("publish_null_when_lost", o.publish_null_when_lost);
+  readInitialPose(in, o.initial_pose);
+  in.read("publish_tf", o.publish_tf);
+  in.read("subscribe_cloud", o.subscribe_cloud);
+  in.read("rgb/image_transport", o.rgb_transport, oneOf({"raw", "compressed"}));
+  in.read("depth/image_transport", o.depth_transport, oneOf({"raw", "compressedDepth"}));
+  in.read("max_image_pixels", o.max_image_pixels, intRange(64 * 64, 1 << 28));
+  in.read("approx_sync", o.approx_sync);
+  in.read("approx_sync_max_interval", o.approx_sync_max_interval, range(0.0, 10.0));
+  in.read("topic_queue_size", o.topic_queue_size, intRange(1, 1000));
+  // Each queued set holds decoded images: a few seconds of a 30 Hz camera at most.
+  in.read("sync_queue_size", o.sync_queue_size, intRange(1, 100));
+  in.read("model", o.model);
+  if (o.model == "none") o.model.clear();  // roslaunch cannot pass an empty arg from the command line
+  int max_keyframes = static_cast<int>(o.max_keyframes);
+  if (in.read("max_keyframes", max_keyframes, intRange(1, 100000))) o.max_keyframes = max_keyframes;
+  in.read("warn_period", o.warn_period, range(0.1, 3600.0));
+  in.read("marker_target_offset", o.marker_target_offset,
+          ParameterCheck<std::vector<double>>([](const std::vector<double>& v) {
+            if (v.size() == 3 && std::all_of(v.begin(), v.end(), [](double x) { return std::abs(x) <= 100.0; }))
+              return std::string();
+            return std::string("needs [x, y, z], each within 100 m");
+          }));
+  readRegistration(in, o.model, o.registration);
+  in.read("register_cross_check", o.register_cross_check);
+  readOdometry(in, o.odometry);
+  o.odometry.dense.depth = o.registration.depth;
+  auto& k = o.keyframes;
+  in.read("keyframe_check_max_translation", k.max_disagreement_m, above(0.0));
+  in.read("keyframe_check_max_rotation", k.max_disagreement_deg, range(1e-3, 180.0));
+  in.read("keyframe_check_correct", k.correct);
+  int candidates = static_cast<int>(k.relocalise_candidates);
+  if (in.read("relocalise_candidates", candidates, intRange(0, 100000))) k.relocalise_candidates = candidates;
+  in.read("keyframe_check_nice", o.keyframe_check_nice, intRange(0, 19));
+  if (report) {
+    report->problems = in.problems();
+    report->unknown = in.unknownNames();
+  }
   return o;
 }
 

@@ -26,6 +26,12 @@ Covariance6 adjoint(const Eigen::Matrix4d& T_a_b) {
   return Ad;
 }
 
+Covariance6 positionCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& left_perturbation) {
+  Covariance6 J = Covariance6::Identity();
+  J.topRightCorner<3, 3>() = -skew(T_a_b.topRightCorner<3, 1>());
+  return J * left_perturbation * J.transpose();
+}
+
 Covariance6 composeCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& cov_a_b, const Covariance6& cov_b_c) {
   const Covariance6 Ad = adjoint(T_a_b);
   return cov_a_b + Ad * cov_b_c * Ad.transpose();

@@ -25,6 +25,9 @@ namespace cmhanet_ros {
 
 namespace {
 
+// rtabmap's BAD_COVARIANCE: the variance of a quantity nothing is known of.
+constexpr double kUnknownVariance = 9999.0;
+
 uint8_t toStatusState(TrackingState state) {
   switch (state) {
     case TrackingState::Initializing:
@@ -56,6 +59,8 @@ RegistrationNodelet::~RegistrationNodelet() {
   reset_srv_.shutdown();
   reset_to_pose_srv_.shutdown();
   pause_srv_.shutdown();
+  for (ros::ServiceServer* alias : {&reset_odom_srv_, &reset_odom_to_pose_srv_, &pause_odom_srv_, &resume_odom_srv_})
+    alias->shutdown();
   resume_srv_.shutdown();
   {
     std::lock_guard<std::mutex> lock(pending_mutex_);
@@ -75,21 +80,14 @@ RegistrationNodelet::~RegistrationNodelet() {
 void RegistrationNodelet::onInit() {
   ros::NodeHandle& nh = getNodeHandle();
   ros::NodeHandle& pnh = getPrivateNodeHandle();
-  try {
-    options_ = loadNodeOptions(pnh);
-  } catch (const cmhanet::InputError& e) {
-    NODELET_ERROR("bad parameter %s; falling back to the defaults", e.what());
-    options_ = NodeOptions{};
-  }
-  try {
-    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
-  } catch (const std::exception& e) {  // model::ModelError, InputError: a model that cannot be used
-    model_problem_ = e.what();
-    NODELET_ERROR("cannot use the CMHANet model: %s; falling back to the classical front end", e.what());
-    options_.registration.method = "classical";
-    options_.registration.estimator = cmhanet::Estimator::Ransac;
-    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
-  }
+  ParameterReport report;
+  options_ = loadNodeOptions(pnh, &report);
+  parameter_problems_ = report.problems;
+  unknown_parameters_ = report.unknown;
+  for (const auto& problem : report.problems) NODELET_ERROR("parameter %s", problem.c_str());
+  for (const auto& name : report.unknown)
+    NODELET_WARN("parameter %s is not one of this node's (misspelt?); ignored", pnh.resolveName(name).c_str());
+  makeRegistrar();
   store_ = std::make_unique<KeyframeStore>(options_.max_keyframes, [registrar = registrar_.get()](const auto& frame) {
     return registrar->forStorage(frame);
   });
@@ -127,6 +125,10 @@ void RegistrationNodelet::onInit() {
   reset_to_pose_srv_ = request_nh.advertiseService("reset_to_pose", &RegistrationNodelet::resetToPose, this);
   pause_srv_ = request_nh.advertiseService("pause", &RegistrationNodelet::pause, this);
   resume_srv_ = request_nh.advertiseService("resume", &RegistrationNodelet::resume, this);
+  reset_odom_srv_ = request_nh.advertiseService("reset_odom", &RegistrationNodelet::resetOdom, this);
+  reset_odom_to_pose_srv_ = request_nh.advertiseService("reset_odom_to_pose", &RegistrationNodelet::resetToPose, this);
+  pause_odom_srv_ = request_nh.advertiseService("pause_odom", &RegistrationNodelet::pause, this);
+  resume_odom_srv_ = request_nh.advertiseService("resume_odom", &RegistrationNodelet::resume, this);
   request_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &request_queue_);
   request_spinner_->start();
   ros::NodeHandle service_nh(pnh);
@@ -145,6 +147,49 @@ void RegistrationNodelet::onInit() {
       options_.approx_sync ? "approximate" : "exact", nh.resolveName("rgb/image").c_str(),
       nh.resolveName("rgb/camera_info").c_str(),
       nh.resolveName(options_.subscribe_cloud ? "cloud" : "depth/image").c_str());
+  NODELET_INFO(
+      "cmhanet registration: tf %s -> %s%s; transports rgb %s, depth %s; depth registered to colour unless "
+      "%s and the depth -> colour transform come; model %s",
+      options_.odom_frame_id.c_str(),
+      options_.frame_id.empty() ? "the colour image's frame" : options_.frame_id.c_str(),
+      options_.publish_tf ? "" : " (not published)", options_.rgb_transport.c_str(),
+      options_.subscribe_cloud ? "cloud" : options_.depth_transport.c_str(),
+      nh.resolveName("depth/camera_info").c_str(), options_.model.empty() ? "none" : options_.model.c_str());
+}
+
+void RegistrationNodelet::makeRegistrar() {
+  try {
+    registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
+    return;
+  } catch (const std::exception& e) {  // model::ModelError, InputError: a model that cannot be used
+    if (options_.registration.method == "classical") {
+      // Options the registrar refuses that loadNodeOptions let through.
+      parameter_problems_.push_back(e.what());
+      NODELET_ERROR("registration parameters refused: %s; using the registrar's defaults", e.what());
+      cmhanet::RegistrationOptions defaults;
+      defaults.rotated_looks_deg = 0.0;
+      options_.registration = defaults;
+      registrar_ = std::make_unique<cmhanet::Registrar>(options_.registration);
+      return;
+    }
+    model_problem_ = e.what();
+    NODELET_ERROR("cannot use the CMHANet model: %s; falling back to the classical front end", e.what());
+  }
+  options_.registration.method = "classical";
+  options_.registration.estimator = cmhanet::Estimator::Ransac;
+  makeRegistrar();
+}
+
+cmhanet::DecodeLimits RegistrationNodelet::decodeLimits(const std::string& topic) {
+  cmhanet::DecodeLimits limits;
+  limits.max_pixels = static_cast<uint64_t>(options_.max_image_pixels);
+  std::lock_guard<std::mutex> lock(depth_info_mutex_);
+  // Depth is registered to colour or has a camera_info of its own.
+  if (topic != "rgb/image" && depth_info_ && depth_info_->width != 0)
+    limits.expected_size = std::make_pair(depth_info_->width, depth_info_->height);
+  else
+    limits.expected_size = rgb_info_size_;
+  return limits;
 }
 
 void RegistrationNodelet::subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
@@ -163,12 +208,15 @@ void RegistrationNodelet::subscribeImage(ros::NodeHandle& nh, const std::string&
   subscriber = input_gate_.subscribe<sensor_msgs::CompressedImage>(
       nh, name, q, [this, topic, name, &out, decode](const sensor_msgs::CompressedImageConstPtr& m) {
         monitor_.received(topic, m->header.stamp.toSec());
+        sensor_msgs::ImagePtr image;
         try {
-          out.add(decode(*m, name));
-        } catch (const cmhanet::InputError& e) {
+          image = decode(*m, name, decodeLimits(topic));
+        } catch (const std::exception& e) {  // InputError; anything else must not reach the manager either
           NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
           publishFailure(m->header.stamp, e.what(), true);
+          return;
         }
+        out.add(image);
       });
 }
 
@@ -180,6 +228,10 @@ void RegistrationNodelet::subscribe(ros::NodeHandle& nh, DepthInput& depth_input
   input_topics_ = {"rgb/image", "rgb/camera_info", depth_topic};
   info_sub_ = input_gate_.subscribe<Info>(nh, "rgb/camera_info", q, [this](const sensor_msgs::CameraInfoConstPtr& m) {
     monitor_.received("rgb/camera_info", m->header.stamp.toSec());
+    if (m->width != 0) {
+      std::lock_guard<std::mutex> lock(depth_info_mutex_);
+      rgb_info_size_ = std::make_pair(m->width, m->height);
+    }
     info_in_.add(m);
   });
   if constexpr (std::is_same_v<Depth, Image>) {
@@ -270,6 +322,13 @@ std::optional<DepthCamera> RegistrationNodelet::depthCamera(const std::string& r
               "', and tf cannot relate them yet (publish the driver's static transforms): " + why;
     return std::nullopt;
   }
+  // Two lenses of one sensor: a depth camera metres away is a wrong transform.
+  const double distance = T->topRightCorner<3, 1>().norm();
+  if (!(distance <= 1.0)) {
+    waiting = "the depth -> colour transform ('" + depth_frame + "' in '" + rgb_frame + "') on tf is " +
+              std::to_string(distance) + " m long, not two lenses of one camera: fix the driver's static transforms";
+    return std::nullopt;
+  }
   camera.T_color_depth = Eigen::Isometry3d(*T);
   return camera;
 }
@@ -301,9 +360,13 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   }
   Pending pending;
   pending.stamp = rgb_header.stamp;
+  pending.arrival = ros::WallTime::now();
   // An image without a frame id is taken to be in frame_id (no extrinsic).
   pending.camera_frame = points_frame.empty() ? options_.frame_id : points_frame;
-  pending.frame_id = options_.frame_id.empty() ? pending.camera_frame : options_.frame_id;
+  // A bare camera moves the colour camera's frame, also when the points are in an
+  // unregistered depth camera's: that one is the driver's child of the colour frame.
+  const std::string& colour_frame = rgb_header.frame_id.empty() ? pending.camera_frame : rgb_header.frame_id;
+  pending.frame_id = options_.frame_id.empty() ? colour_frame : options_.frame_id;
   if (pending.frame_id.empty()) {
     NODELET_WARN_ONCE("frames have an empty frame_id and the frame_id parameter is empty: they are refused");
     publishFailure(rgb_header.stamp,
@@ -311,6 +374,17 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
                    true);
     return;
   }
+  // tf2 would refuse such names or, worse, publish them.
+  const auto bad_frame_name = [&](const std::string& field, const std::string& frame) {
+    const std::string why = frame.empty() ? std::string() : frameIdProblem(frame);
+    if (why.empty()) return false;
+    NODELET_WARN_THROTTLE(5.0, "rejected frame: %s: %s", field.c_str(), why.c_str());
+    publishFailure(rgb_header.stamp, field + ": " + why, true);
+    return true;
+  };
+  if (bad_frame_name("rgb/image.header.frame_id", rgb_header.frame_id) ||
+      bad_frame_name(input_topics_.back() + ".header.frame_id", depth_frame))
+    return;
   // The previous stamp comes from the same locked check: two manager threads may
   // hand over frames at once.
   double last_stamp = -1.0;
@@ -334,10 +408,16 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   }
   try {
     pending.frame = std::make_shared<const cmhanet::RgbdFrame>(convert());
-  } catch (const cmhanet::InputError& e) {
+  } catch (const std::exception& e) {  // InputError; anything else must not reach the manager either
     NODELET_WARN_THROTTLE(5.0, "rejected frame: %s", e.what());
     publishFailure(rgb_header.stamp, e.what(), true);
     return;
+  }
+  {
+    std::lock_guard<std::mutex> lock(stats_mutex_);
+    depth_path_ = pending.frame->depth_registered_to_color
+                      ? "registered to colour"
+                      : "unregistered: depth/camera_info and the depth -> colour extrinsic from tf";
   }
   {
     std::lock_guard<std::mutex> lock(pending_mutex_);
@@ -404,8 +484,32 @@ std::optional<Eigen::Matrix4d> RegistrationNodelet::guessedBase(const Pending& p
   return T;
 }
 
+std::string RegistrationNodelet::reparentingProblem(const std::string& child) {
+  // Decided once per frame: after the node publishes odom -> child, tf shows odom
+  // as its parent whatever the driver had published.
+  const auto known = tf_children_.find(child);
+  if (known != tf_children_.end()) return known->second;
+  std::string parent, why;
+  if (tf_buffer_->_getParent(child, ros::Time(0), parent) && !parent.empty() && parent != options_.odom_frame_id)
+    why = "frame_id '" + child + "' already has the parent '" + parent + "' on tf; publishing " +
+          options_.odom_frame_id + " -> " + child +
+          " would take that frame over and break its tree: set frame_id to the root of the camera's tree (the "
+          "driver's camera_link) or of the robot's (base_link), or publish_tf false";
+  tf_children_[child] = why;
+  if (!why.empty()) NODELET_ERROR("%s", why.c_str());
+  return why;
+}
+
 void RegistrationNodelet::process(const Pending& pending) {
   try {
+    if (options_.publish_tf) {
+      const std::string why =
+          reparentingProblem(options_.guess_frame_id.empty() ? pending.frame_id : options_.guess_frame_id);
+      if (!why.empty()) {
+        publishFailure(pending.stamp, why, false);
+        return;
+      }
+    }
     const std::optional<Eigen::Matrix4d> T_base_camera = baseFromCamera(pending);
     if (!T_base_camera) return;
     const std::optional<Eigen::Matrix4d> T_guess_base = guessedBase(pending);
@@ -447,10 +551,14 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
                                         const std::optional<Eigen::Matrix4d>& T_guess_base) {
   const cmhanet::DenseTrackResult& r = update.dense;
   if (!update.success && options_.publish_null_when_lost) {
-    nav_msgs::Odometry null;  // all zeros, the quaternion too: "no pose" for rtabmap-style consumers
+    // rtabmap's "no pose": a zero pose with a valid quaternion and BAD_COVARIANCE
+    // (9999) on every diagonal, so that a filter gives it no weight.
+    nav_msgs::Odometry null;
     null.header.stamp = pending.stamp;
     null.header.frame_id = options_.odom_frame_id;
     null.child_frame_id = pending.frame_id;
+    null.pose.pose.orientation.w = 1.0;
+    for (int k = 0; k < 6; ++k) null.pose.covariance[k * 7] = null.twist.covariance[k * 7] = kUnknownVariance;
     odom_pub_.publish(null);
   }
   if (update.success) {
@@ -481,7 +589,8 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
       odom.twist.twist.angular.x = v(3), odom.twist.twist.angular.y = v(4), odom.twist.twist.angular.z = v(5);
       for (int k = 0; k < 36; ++k) odom.twist.covariance[k] = base.twist_covariance(k / 6, k % 6);
     } else {
-      odom.twist.covariance[0] = -1.0;  // first frame after a start or a loss: no motion known yet
+      // First frame after a start or a loss: no motion known yet (rtabmap's BAD_COVARIANCE).
+      for (int k = 0; k < 6; ++k) odom.twist.covariance[k * 7] = kUnknownVariance;
     }
     odom_pub_.publish(odom);
     if (update.origin) display_->reset();  // a start, ~reset or a restarted clock: a new trajectory
@@ -509,6 +618,7 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
   status.stage_seconds = {static_cast<float>(update.pyramid_seconds), static_cast<float>(update.track_seconds)};
   status.keyframe_id = static_cast<uint32_t>(std::max(update.keyframe_id, 0));
   status.latency_seconds = static_cast<float>((ros::Time::now() - pending.stamp).toSec());
+  const double wall_latency = (ros::WallTime::now() - pending.arrival).toSec();
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++processed_;
@@ -516,6 +626,7 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
     last_keyframe_id_ = std::max(update.keyframe_id, 0);
     last_state_ = update.state;
     last_latency_ = status.latency_seconds;
+    last_wall_latency_ = wall_latency;
     last_tracker_seconds_ = update.pyramid_seconds + update.track_seconds;
     last_problem_ = update.success ? "" : update.message;
     fillCounters(status);
@@ -742,7 +853,7 @@ bool RegistrationNodelet::addKeyframe(AddKeyframe::Request&, AddKeyframe::Respon
     res.frame_id = frame->frame_id;
     res.success = true;
     res.message = "stored keyframe " + std::to_string(res.id) + " (" + std::to_string(store_->size()) + " in store)";
-  } catch (const cmhanet::InputError& e) {
+  } catch (const std::exception& e) {  // InputError, or the front end's own failure
     res.success = false;
     res.message = std::string("latest frame cannot be a keyframe: ") + e.what();
   }
@@ -777,9 +888,14 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
     }
   }
   const Eigen::Matrix4d guess = fromTransformMsg(req.initial_guess);
-  const cmhanet::RegistrationResult r =
-      registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr,
-                        options_.registration.cross_check || options_.register_cross_check);
+  cmhanet::RegistrationResult r;
+  try {
+    r = registrar_->align(*source->frame, *target->frame, req.use_initial_guess ? &guess : nullptr,
+                          options_.registration.cross_check || options_.register_cross_check);
+  } catch (const std::exception& e) {
+    res.message = std::string("registration failed: ") + e.what();
+    return true;
+  }
   res.success = r.success;
   res.message = r.message;
   res.transform = toTransformMsg(r.T_target_source);
@@ -814,19 +930,25 @@ void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& in
 }
 
 bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {
-  resetOdometry(std::nullopt);
+  resetOdometry(options_.initial_pose);
   res.success = true;
-  res.message = "keyframes cleared; the next frame is the new odometry origin";
+  res.message =
+      "keyframes cleared; the next frame is the new odometry origin, with " + options_.frame_id + " at initial_pose";
+  return true;
+}
+
+bool RegistrationNodelet::resetOdom(std_srvs::Empty::Request&, std_srvs::Empty::Response&) {
+  resetOdometry(options_.initial_pose);
+  NODELET_INFO("reset_odom: keyframes cleared; the next frame is the new odometry origin");
   return true;
 }
 
 bool RegistrationNodelet::resetToPose(ResetPose::Request& req, ResetPose::Response& res) {
-  for (const double v : {req.x, req.y, req.z, req.roll, req.pitch, req.yaw})
-    if (!std::isfinite(v)) {
-      res.success = false;
-      res.message = "the pose holds a NaN or infinite value";
-      return true;
-    }
+  if (const std::string why = poseProblem(req.x, req.y, req.z, req.roll, req.pitch, req.yaw); !why.empty()) {
+    res.success = false;
+    res.message = "pose refused, odometry unchanged: " + why;
+    return true;
+  }
   resetOdometry(poseFromXyzRpy(req.x, req.y, req.z, req.roll, req.pitch, req.yaw));
   res.success = true;
   res.message = "keyframes cleared; the next frame is the new origin, with " + options_.frame_id + " at the given pose";
@@ -881,6 +1003,18 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   for (const auto& [topic, rate] : input_rates_) status.add(topic + " rate (Hz)", rate);
   status.add("rgb - depth stamp offset (s)", last_stamp_offset_);
   status.add("latency, stamp to tf (s)", last_latency_);
+  status.add("latency, arrival to tf, wall clock (s)", last_wall_latency_);
+  status.add("odom frame", options_.odom_frame_id);
+  status.add("moving frame", options_.frame_id.empty() ? std::string("the colour image's") : options_.frame_id);
+  status.add("rgb transport", options_.rgb_transport);
+  status.add("depth transport", options_.subscribe_cloud ? std::string("cloud") : options_.depth_transport);
+  status.add("depth path", depth_path_);
+  status.add("parameters refused", parameter_problems_.size());
+  for (size_t k = 0; k < parameter_problems_.size(); ++k)
+    status.add("parameter problem " + std::to_string(k + 1), parameter_problems_[k]);
+  std::string unknown;
+  for (const auto& name : unknown_parameters_) unknown += (unknown.empty() ? "" : ", ") + name;
+  status.add("parameters not this node's (ignored)", unknown.empty() ? std::string("none") : unknown);
   status.add("frames received", received_);
   status.add("frames processed", processed_);
   status.add("frames dropped (newest-frame policy)", dropped_);

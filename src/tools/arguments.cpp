@@ -3,6 +3,7 @@
 #include <cerrno>
 #include <cmath>
 #include <cstdlib>
+#include <fstream>
 #include <iomanip>
 #include <iostream>
 #include <sstream>
@@ -137,8 +138,24 @@ int runGuarded(const std::function<int()>& body) {
     std::cerr << "error: " << e.what() << "\n";
   } catch (const model::ModelError& e) {
     std::cerr << "error: " << e.what() << "\n";
+  } catch (const std::exception& e) {  // a library's own (OpenCV, PCL, libtorch): still a message and a status
+    std::cerr << "error: " << e.what() << "\n";
+    return 1;
   }
   return 2;
+}
+
+std::ofstream openOutput(const std::string& path, const std::string& option) {
+  std::ofstream out(path);
+  if (!out) throw InputError("--" + option, "cannot write '" + path + "'");
+  return out;
+}
+
+void writeText(const std::string& path, const std::string& text, const std::string& option) {
+  std::ofstream out = openOutput(path, option);
+  out << text;
+  out.close();
+  if (!out) throw InputError("--" + option, "writing '" + path + "' failed");
 }
 
 std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b) {
@@ -220,10 +237,13 @@ std::vector<std::string> Arguments::list(const std::string& name) const {
 }
 
 std::vector<double> Arguments::numbers(const std::string& name, const std::vector<double>& fallback, double min,
-                                       double max) const {
+                                       double max, size_t max_count) const {
   if (!has(name)) return fallback;
+  const std::vector<std::string> words = list(name);
+  if (words.size() > max_count)
+    fail("--" + name + " takes at most " + std::to_string(max_count) + " values, got " + std::to_string(words.size()));
   std::vector<double> values;
-  for (const std::string& word : list(name)) values.push_back(numberFrom("--" + name, word, min, max));
+  for (const std::string& word : words) values.push_back(numberFrom("--" + name, word, min, max));
   return values;
 }
 

@@ -1,5 +1,6 @@
 #pragma once
 // Command-line parsing shared by the tools: "--key value" options and "--flag" switches.
+#include <fstream>
 #include <functional>
 #include <map>
 #include <set>
@@ -30,9 +31,9 @@ class Arguments {
   int integer(const std::string& name, int fallback, int min = 0, int max = 1 << 30) const;
   /// The items of a required comma-separated list (at least one).
   std::vector<std::string> list(const std::string& name) const;
-  /// A comma-separated list of numbers, each under number()'s rules.
+  /// A comma-separated list of at most `max_count` numbers, each under number()'s rules.
   std::vector<double> numbers(const std::string& name, const std::vector<double>& fallback, double min = -1e300,
-                              double max = 1e300) const;
+                              double max = 1e300, size_t max_count = 16) const;
   /// The same rules for a word that is not an option's value (e.g. one item of a list).
   int integerFrom(const std::string& what, const std::string& word, int min, int max) const;
   double numberFrom(const std::string& what, const std::string& word, double min, double max) const;
@@ -57,6 +58,11 @@ RegistrationOptions registrationOptions(const Arguments& args);
 /// Runs a tool's body; bad input or an unusable model ends it with the message
 /// and exit code 2 instead of an uncaught exception.
 int runGuarded(const std::function<int()>& body);
+
+/// A file the tool writes for option --`option`; throws InputError when it cannot.
+std::ofstream openOutput(const std::string& path, const std::string& option);
+/// Writes `text` to `path` and checks that it all went (InputError otherwise).
+void writeText(const std::string& path, const std::string& text, const std::string& option);
 
 /// Merges option sets (tool-specific + shared).
 std::set<std::string> merged(std::set<std::string> a, const std::set<std::string>& b);

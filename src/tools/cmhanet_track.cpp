@@ -67,7 +67,7 @@ int main(int argc, char** argv) {
     std::map<int, Eigen::Matrix4d> keyframe_truth;  // keyframe id -> its frame's ground-truth pose
     std::ofstream steps;
     if (args.has("steps")) {
-      steps.open(args.text("steps", ""));
+      steps = tools::openOutput(args.text("steps", ""), "steps");
       steps << "frame,keyframe,step_m,step_deg,ex,ey,ez,eroll,epitch,eyaw,cxx,cyy,czz,croll,cpitch,cyaw\n";
     }
     for (size_t index = 0; index < dataset->size(); ++index) {
@@ -105,8 +105,8 @@ int main(int argc, char** argv) {
       errors.push_back(translationErrorM(estimate, truth));
       // The published covariance against the error it should describe: position
       // error in odom axes (odom is the first frame), per axis and as NEES.
-      const Eigen::Vector3d e = (estimate * truth.inverse()).topRightCorner<3, 1>();
-      const Eigen::Matrix3d C = u.covariance.topLeftCorner<3, 3>();
+      const Eigen::Vector3d e = estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>();
+      const Eigen::Matrix3d C = cmhanet_ros::positionCovariance(estimate, u.covariance).topLeftCorner<3, 3>();
       if (C.determinant() > 0.0) {
         nees.push_back(e.dot(C.ldlt().solve(e)));
         for (int k = 0; k < 3; ++k) within_2_sigma += std::abs(e(k)) < 2.0 * std::sqrt(C(k, k));
@@ -141,7 +141,7 @@ int main(int argc, char** argv) {
       std::cout << "covariance: " << 100.0 * out["position_within_2_sigma"].get<double>()
                 << " % of the position errors (per axis, odom) within 2 sigma (95 if calibrated), mean NEES "
                 << out["position_nees_mean"].get<double>() << " (3 if calibrated)\n";
-    if (args.has("json")) std::ofstream(args.text("json", "")) << out.dump(1) << "\n";
+    if (args.has("json")) tools::writeText(args.text("json", ""), out.dump(1) + "\n", "json");
     return 0;
   });
 }

@@ -25,8 +25,8 @@ sensor_msgs::Image someImage(FuzzedDataProvider& in, uint32_t width, uint32_t he
   static const char* const kEncodings[] = {"rgb8",  "bgr8",  "rgba8", "bgra8",       "mono8",    "16UC1", "mono16",
                                            "32FC1", "rgb16", "8UC3",  "bayer_rggb8", "nonsense", ""};
   sensor_msgs::Image m;
-  m.width = in.ConsumeBool() ? width : someSize(in, 64);
-  m.height = in.ConsumeBool() ? height : someSize(in, 64);
+  m.width = in.ConsumeBool() ? width : someSize(in, 96);
+  m.height = in.ConsumeBool() ? height : someSize(in, 96);
   m.encoding = in.PickValueInArray(kEncodings);
   m.is_bigendian = in.ConsumeBool();
   m.step = in.ConsumeBool() ? m.width * in.ConsumeIntegralInRange<uint32_t>(1, 4) : someSize(in, 512);
@@ -70,8 +70,9 @@ sensor_msgs::PointCloud2 someCloud(FuzzedDataProvider& in, uint32_t width, uint3
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {
   FuzzedDataProvider in(data, size);
-  const uint32_t width = in.ConsumeIntegralInRange<uint32_t>(0, 48);
-  const uint32_t height = in.ConsumeIntegralInRange<uint32_t>(0, 48);
+  // Around the smallest size converted (64 x 64) and a little above.
+  const uint32_t width = in.ConsumeIntegralInRange<uint32_t>(0, 96);
+  const uint32_t height = in.ConsumeIntegralInRange<uint32_t>(0, 96);
   const bool with_cloud = in.ConsumeBool();
   const sensor_msgs::Image rgb = someImage(in, width, height);
   const sensor_msgs::CameraInfo info = someInfo(in, width, height);

@@ -107,6 +107,22 @@ TEST(PoseUncertainty, StepNoiseGrowsWithTheStep) {
   EXPECT_NEAR(std::sqrt(moved(3, 3)), model.rot_rad + angle * model.rot_per_rad, 1e-9);
 }
 
+TEST(PoseUncertainty, PositionCovarianceGrowsWithRotationUncertaintyAndDistance) {
+  // 2 m along x with only yaw uncertain: the position is uncertain along y, by 2 m per radian.
+  Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
+  T(0, 3) = 2.0;
+  cmhanet_ros::Covariance6 left = cmhanet_ros::Covariance6::Zero();
+  left(5, 5) = 0.01;
+  const cmhanet_ros::Covariance6 C = cmhanet_ros::positionCovariance(T, left);
+  EXPECT_NEAR(C(0, 0), 0.0, 1e-12);
+  EXPECT_NEAR(C(1, 1), 4 * 0.01, 1e-12);
+  EXPECT_NEAR(C(2, 2), 0.0, 1e-12);
+  EXPECT_NEAR(C(1, 5), 2 * 0.01, 1e-12);
+  EXPECT_NEAR(C(5, 5), 0.01, 1e-12);
+  // At the origin the two conventions agree.
+  EXPECT_TRUE(cmhanet_ros::positionCovariance(Eigen::Matrix4d::Identity(), left).isApprox(left));
+}
+
 TEST(FrameOdometry, CovarianceIsOfTheSizeOfTheError) {
   // With the step noise model (fitted on the training rooms, pose_uncertainty.hpp)
   // most errors fall within 2 sigma (83 % here; 97.6 % over redkitchen 0-699). The

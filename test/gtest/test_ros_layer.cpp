@@ -201,6 +201,38 @@ TEST(FrameConversion, NonFiniteIntrinsicsAreNamed) {
   EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, info, m.depth); }), "rgb/camera_info.K");
 }
 
+TEST(FrameConversion, StepThatCvMatRefusesIsNamed) {
+  // 2 x width + 1 bytes a row, step x height bytes sent: cv::Mat threw from cv_bridge.
+  const Msgs m = shippedMsgs();
+  sensor_msgs::Image odd = m.depth;
+  odd.step = 2 * odd.width + 1;
+  odd.data.resize(static_cast<size_t>(odd.step) * odd.height);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), odd); }), "depth/image.step");
+  sensor_msgs::Image metres = m.depth;
+  metres.encoding = "32FC1";
+  metres.step = 4 * metres.width + 2;
+  metres.data.resize(static_cast<size_t>(metres.step) * metres.height);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, infoMsg(585), metres); }), "depth/image.step");
+}
+
+TEST(FrameConversion, ImagesTooSmallToTrackAreRefused) {
+  const cv::Mat one_rgb(1, 1, CV_8UC3, cv::Scalar(1, 2, 3)), one_depth(1, 1, CV_16UC1, cv::Scalar(1000));
+  EXPECT_EQ(
+      errorField([&] { toRgbdFrame(imageMsg(one_rgb, "rgb8"), infoMsg(585, 1, 1), imageMsg(one_depth, "16UC1")); }),
+      "depth/image");
+}
+
+TEST(FrameConversion, ImpossibleFocalLengthsAndDistortionAreNamed) {
+  const Msgs m = shippedMsgs();
+  sensor_msgs::CameraInfo info = infoMsg(1e-30);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, info, m.depth); }), "rgb/camera_info.K");
+  info = infoMsg(1e9);
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, info, m.depth); }), "rgb/camera_info.K");
+  info = infoMsg(585);
+  info.D = {0.1, std::nan(""), 0, 0, 0};
+  EXPECT_EQ(errorField([&] { toRgbdFrame(m.rgb, info, m.depth); }), "rgb/camera_info.D");
+}
+
 TEST(InputMonitor, ExplainsWhySyncNeverFires) {
   const std::vector<std::string> topics{"rgb/image", "rgb/camera_info", "depth/image"};
   InputMonitor::Window w;
@@ -329,4 +361,45 @@ TEST(CompressedImage, DecodesColourAndBothDepthFormatsAndNamesBadInput) {
   } catch (const cmhanet::InputError& e) {
     EXPECT_NE(std::string(e.what()).find("rgb/image/compressed"), std::string::npos) << e.what();
   }
+}
+
+TEST(CompressedImage, LyingHeadersTruncationAndCorruptQuantisationAreRefusedBeforeDecoding) {
+  const cmhanet::RgbdFrame frame = cmhanet::test::shippedFrame(100);
+  // A PNG whose IHDR claims 60000 x 60000 (OpenCV threw from imdecode and the manager died).
+  std::vector<uint8_t> png;
+  cv::imencode(".png", cv::Mat(8, 8, CV_16UC1, cv::Scalar(1000)), png);
+  for (int k = 0; k < 2; ++k) {
+    const uint32_t side = 60000;
+    for (int b = 0; b < 4; ++b) png[16 + 4 * k + b] = static_cast<uint8_t>(side >> (8 * (3 - b)));
+  }
+  sensor_msgs::CompressedImage depth;
+  depth.format = "16UC1; compressedDepth png";
+  depth.data.assign(12, 0);
+  depth.data.insert(depth.data.end(), png.begin(), png.end());
+  EXPECT_EQ(errorField([&] { decodeCompressedDepth(depth, "depth/image/compressedDepth"); }),
+            "depth/image/compressedDepth.data");
+  sensor_msgs::CompressedImage colour;
+  colour.format = "rgb8; png compressed bgr8";
+  colour.data.assign(png.begin(), png.end());
+  EXPECT_EQ(errorField([&] { decodeCompressedColour(colour, "rgb/image/compressed"); }), "rgb/image/compressed.data");
+
+  // The camera's size is known: another size is refused before it is decoded.
+  cmhanet::DecodeLimits camera;
+  camera.expected_size = std::make_pair(320u, 240u);
+  cv::imencode(".jpg", frame.color, colour.data);
+  EXPECT_EQ(errorField([&] { decodeCompressedColour(colour, "rgb/image/compressed", camera); }),
+            "rgb/image/compressed.data");
+  // A truncated JPEG (libjpeg fills the rest with grey) is refused as in the tools.
+  colour.data.resize(colour.data.size() / 2);
+  EXPECT_EQ(errorField([&] { decodeCompressedColour(colour, "rgb/image/compressed"); }), "rgb/image/compressed.data");
+
+  // 32FC1 with a NaN quantisation parameter: no depth could come of it.
+  cv::imencode(".png", cv::Mat(64, 64, CV_16UC1, cv::Scalar(500)), png);
+  const float a = std::numeric_limits<float>::quiet_NaN(), b = 10.f;
+  depth.format = "32FC1; compressedDepth png";
+  depth.data.assign(12, 0);
+  std::memcpy(depth.data.data() + 4, &a, 4);
+  std::memcpy(depth.data.data() + 8, &b, 4);
+  depth.data.insert(depth.data.end(), png.begin(), png.end());
+  EXPECT_EQ(errorField([&] { decodeCompressedDepth(depth, "d"); }), "d.data");
 }

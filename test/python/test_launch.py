@@ -75,3 +75,21 @@ def test_replay_launch_needs_a_bag_and_then_resolves():
     assert player.type == "play_when_subscribed.py" and "--topics /camera/rgb/image_raw" in " ".join(player.args.split())
     assert node(config, "replay_report").required
     assert config.params["/use_sim_time"].value is True
+
+
+def test_replay_launch_takes_transports_and_topics_from_the_command_line():
+    config = load("replay.launch", "bag:=/tmp/c.bag", "report:=true", "rgb_transport:=compressed",
+                  "depth_transport:=compressedDepth", "depth_topic:=/camera/depth/image_raw",
+                  "depth_info_topic:=/camera/depth/camera_info")
+    assert config.params["/cmhanet/rgb/image_transport"].value == "compressed"
+    assert config.params["/cmhanet/depth/image_transport"].value == "compressedDepth"
+    # A bare camera by a named value (roslaunch drops `frame_id:=` from a command line).
+    assert config.params["/cmhanet/frame_id"].value == "none"
+    remaps = dict(node(config, "cmhanet").remap_args)
+    assert remaps["depth/image"] == "/camera/depth/image_raw"
+    assert remaps["depth/camera_info"] == "/camera/depth/camera_info"
+    # Playback waits for the topics the node subscribes to: the compressed ones here.
+    player = " ".join(node(config, "player").args.split())
+    assert "--topics /camera/rgb/image_raw/compressed /camera/rgb/camera_info " \
+           "/camera/depth/image_raw/compressedDepth --" in player
+    assert "--rgb-topic '/camera/rgb/image_raw/compressed'" in node(config, "replay_report").args

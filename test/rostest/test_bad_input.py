@@ -1,7 +1,9 @@
 #!/usr/bin/python3
 """rostest (e): wrong encodings, missing camera_info, empty depth, a step that
-wraps in 32 bits, stamp 0, an empty frame_id, unknown keyframe ids and NaN or
-non-unit initial guesses leave the node alive with a status that says why."""
+wraps in 32 bits or that cv::Mat refuses, a 1x1 image, stamp 0, an empty or
+malformed frame_id, a driver's frame that frame_id "" would take over, unknown
+keyframe ids and NaN or non-unit initial guesses leave the node alive with a
+status that says why."""
 import os
 import sys
 import time
@@ -13,8 +15,10 @@ import rostest
 from cmhanet_ros.msg import RegistrationStatus
 from cmhanet_ros.srv import AddKeyframe, Register
 from diagnostic_msgs.msg import DiagnosticArray
-from geometry_msgs.msg import Quaternion, Transform, Vector3
+from geometry_msgs.msg import Quaternion, Transform, TransformStamped, Vector3
 from sensor_msgs.msg import CameraInfo, Image
+from tf2_msgs.msg import TFMessage
+import tf2_ros
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 sys.path.insert(0, os.path.join(ROOT, "scripts"))
@@ -152,6 +156,53 @@ class BadInput(unittest.TestCase):
         self.statuses.clear()
         self.send(rgb, depth)
         self.wait_for(lambda s: "frame_id is empty" in s.message)
+
+    def test_5d_depth_step_that_cv_mat_refuses(self):
+        """2 x width + 1 bytes a row: cv_bridge's cv::Mat threw and the manager aborted."""
+        rgb, depth = self.good(100)
+        depth.step = 2 * depth.width + 1
+        depth.data = bytes(depth.step * depth.height)
+        self.statuses.clear()
+        self.send(rgb, depth)
+        s = self.wait_for(lambda s: "depth/image.step" in s.message)
+        self.assertIn("not a multiple", s.message)
+
+    def test_5e_one_pixel_image(self):
+        rgb = image_msg(np.zeros((1, 1, 3), np.uint8), "rgb8", rospy.Time.now())
+        depth = image_msg(np.full((1, 1), 1000, "<u2"), "16UC1", rospy.Time.now())
+        self.statuses.clear()
+        self.send(rgb, depth)
+        s = self.wait_for(lambda s: "smaller than" in s.message)
+        self.assertGreaterEqual(s.frames_rejected, 1)
+
+    def test_5f_malformed_frame_id(self):
+        rgb, depth = self.good(100)
+        rgb.header.frame_id = depth.header.frame_id = "/bad frame//x"
+        self.statuses.clear()
+        self.send(rgb, depth)
+        self.wait_for(lambda s: "rgb/image.header.frame_id" in s.message)
+
+    def test_5g_a_drivers_frame_is_not_taken_over(self):
+        """frame_id "": the image's frame moves under odom, unless tf already gives it another parent."""
+        published = []
+        sub = rospy.Subscriber("/tf", TFMessage,
+                               lambda m: published.extend(t.child_frame_id for t in m.transforms), queue_size=50)
+        t = tf2_ros.StaticTransformBroadcaster()
+        static = TransformStamped()
+        static.header.stamp = rospy.Time.now()
+        static.header.frame_id, static.child_frame_id = "driver_link", "driver_optical_frame"
+        static.transform.rotation.w = 1.0
+        t.sendTransform(static)
+        time.sleep(1.0)
+        rgb, depth = self.good(100)
+        rgb.header.frame_id = depth.header.frame_id = "driver_optical_frame"
+        self.statuses.clear()
+        self.send(rgb, depth)
+        s = self.wait_for(lambda s: "already has the parent 'driver_link'" in s.message)
+        self.assertFalse(s.success)
+        time.sleep(0.5)
+        sub.unregister()
+        self.assertNotIn("driver_optical_frame", published)
 
     def test_6_still_registers_good_frames(self):
         self.statuses.clear()

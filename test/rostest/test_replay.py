@@ -169,7 +169,7 @@ class Replay(unittest.TestCase):
         self.assertTrue(all(m.child_frame_id == BASE and m.header.frame_id == "odom" for m in msgs))
         variance = [m.pose.covariance[0] + m.pose.covariance[7] + m.pose.covariance[14] for m in msgs]
         self.assertGreater(variance[-1], variance[1])  # accumulated along the keyframe chain
-        with_twist = [m for m in msgs if m.twist.covariance[0] > 0]
+        with_twist = [m for m in msgs if 0 < m.twist.covariance[0] < 9999]  # 9999: no motion known yet
         self.assertGreaterEqual(len(with_twist), len(msgs) // 2)
         speeds = [np.linalg.norm([m.twist.twist.linear.x, m.twist.twist.linear.y, m.twist.twist.linear.z])
                   for m in with_twist]

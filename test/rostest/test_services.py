@@ -2,7 +2,9 @@
 """rostest (services.test): frames are refused with a reason until base_link ->
 camera is on tf; then odom -> base_link starts at initial_pose; ~pause stops
 tracking and ~resume restarts it; a covered lens publishes a null odometry
-(publish_null_when_lost); ~reset_to_pose starts again at the given pose."""
+(publish_null_when_lost, rtabmap's convention: identity quaternion, 9999 on the
+covariance diagonals); ~reset_to_pose starts again at the given pose and ~reset
+back at initial_pose; rtabmap's service names reach the same controls."""
 import math
 import os
 import sys
@@ -19,7 +21,7 @@ from cmhanet_ros.srv import ResetPose
 from geometry_msgs.msg import TransformStamped
 from nav_msgs.msg import Odometry
 from sensor_msgs.msg import CameraInfo, Image
-from std_srvs.srv import Empty
+from std_srvs.srv import Empty, Trigger
 from tf2_msgs.msg import TFMessage
 
 ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
@@ -117,6 +119,11 @@ class Services(unittest.TestCase):
         self.assertIsNone(self.status_for(paused, timeout=2.0))
         rospy.ServiceProxy("/cmhanet/resume", Empty)()
         self.assertTrue(self.status_for(self.send(103)).success)
+        # rtabmap's names for the same.
+        rospy.ServiceProxy("/cmhanet/pause_odom", Empty)()
+        self.assertIsNone(self.status_for(self.send(102), timeout=2.0))
+        rospy.ServiceProxy("/cmhanet/resume_odom", Empty)()
+        self.assertTrue(self.status_for(self.send(103)).success)
 
         # 4. A covered lens while tracking: LOST, no tf, and a null odometry message.
         time.sleep(0.3)
@@ -128,7 +135,9 @@ class Services(unittest.TestCase):
         with self.lock:
             null = [m for m in self.odom if m.header.stamp == lost]
         self.assertEqual(len(null), 1)
-        self.assertEqual(null[0].pose.pose.orientation.w, 0.0)  # all zeros: "no pose"
+        self.assertEqual(null[0].pose.pose.orientation.w, 1.0)  # a valid quaternion ...
+        self.assertEqual([null[0].pose.covariance[k * 7] for k in range(6)], [9999.0] * 6)  # ... of no weight
+        self.assertEqual([null[0].twist.covariance[k * 7] for k in range(6)], [9999.0] * 6)
         self.assertNotIn(lost.to_sec(), self.poses)
 
         # 5. reset_to_pose: the next frame is the origin, at the given pose.
@@ -136,6 +145,9 @@ class Services(unittest.TestCase):
         self.assertTrue(res.success, res.message)
         self.assertFalse(rospy.ServiceProxy("/cmhanet/reset_to_pose", ResetPose)(
             float("nan"), 0, 0, 0, 0, 0).success)
+        huge = rospy.ServiceProxy("/cmhanet/reset_to_pose", ResetPose)(1e308, 0, 0, 0, 0, 0)
+        self.assertFalse(huge.success)
+        self.assertIn("1e6 m", huge.message)
         stamp = self.send(104)
         self.assertTrue(self.status_for(stamp).success)
         time.sleep(0.5)
@@ -143,6 +155,27 @@ class Services(unittest.TestCase):
         self.assertAlmostEqual(pose[0, 3], 1.0, places=6)
         self.assertAlmostEqual(pose[1, 3], 2.0, places=6)
         self.assertAlmostEqual(pose[1, 0], 1.0, places=6)  # base x now points along odom y
+
+        # 6. reset (and rtabmap's reset_odom): back at initial_pose, not at the last reset_to_pose.
+        for service, kind in (("/cmhanet/reset", None), ("/cmhanet/reset_odom", Empty)):
+            if kind is None:
+                self.assertTrue(rospy.ServiceProxy(service, Trigger)().success)
+            else:
+                rospy.ServiceProxy(service, kind)()
+            time.sleep(0.3)
+            stamp = self.send(100)
+            self.assertTrue(self.status_for(stamp).success, service)
+            time.sleep(0.5)
+            pose = self.poses[stamp.to_sec()]
+            self.assertAlmostEqual(pose[0, 3], 0.5, places=6, msg=service)
+            self.assertAlmostEqual(pose[1, 3], 0.0, places=6, msg=service)
+        # reset_odom_to_pose: rtabmap's name for reset_to_pose.
+        self.assertTrue(rospy.ServiceProxy("/cmhanet/reset_odom_to_pose", ResetPose)(0, 3.0, 0, 0, 0, 0).success)
+        time.sleep(0.3)
+        stamp = self.send(101)
+        self.assertTrue(self.status_for(stamp).success)
+        time.sleep(0.5)
+        self.assertAlmostEqual(self.poses[stamp.to_sec()][1, 3], 3.0, places=6)
 
 
 if __name__ == "__main__":

@@ -11,10 +11,11 @@ import unittest
 import rospy
 import rostest
 from cmhanet_ros.srv import AddKeyframe, Register
+from tf2_msgs.msg import TFMessage
 
 from track_recorder import TrackRecorder
 
-CAMERA = "camera_rgb_optical_frame"  # frame_id: the colour camera, placed on the depth camera by tf
+CAMERA = "camera_rgb_optical_frame"  # a bare camera moves the colour camera; depth is placed on it by tf
 MAX_TRANSLATION_M = 0.08  # as test_replay.py: the ground truth's own offset on these frames
 
 
@@ -22,6 +23,9 @@ class Unregistered(unittest.TestCase):
     def test_coloured_through_the_depth_camera_and_tracked(self):
         rospy.init_node("test_unregistered")
         run = TrackRecorder(CAMERA)
+        published = set()
+        rospy.Subscriber("/tf", TFMessage, lambda m: published.update(
+            (t.header.frame_id, t.child_frame_id) for t in m.transforms), queue_size=200)
         rospy.wait_for_service("/cmhanet/add_keyframe", timeout=60)
         add = rospy.ServiceProxy("/cmhanet/add_keyframe", AddKeyframe)
         deadline = time.time() + 60
@@ -38,6 +42,9 @@ class Unregistered(unittest.TestCase):
         self.assertEqual(last.frames_rejected, 0, problems)
         self.assertEqual(last.frames_lost, 0, problems)
         self.assertGreaterEqual(last.frames_processed, 60, problems)
+        # The colour frame moves under odom; the depth frame keeps the driver's parent.
+        self.assertEqual(run.parents, {"odom"})
+        self.assertNotIn(("odom", "camera_depth_optical_frame"), published)
         errors = run.errors()
         self.assertGreaterEqual(len(errors), 60)
         self.assertLess(max(e[2] for e in errors), MAX_TRANSLATION_M)
