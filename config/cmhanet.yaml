@@ -73,10 +73,10 @@ tracker_max_rmse: 0.012            # ... or the point-to-plane residual exceeds 
 tracker_min_conditioning: 1.0e-4   # ... or the geometry leaves a direction unconstrained
 tracker_finest_stride: 2           # every 2nd pixel each way while iterating at 320x240 (the test uses all)
 tracker_photometric_weight: 0.5    # share of the colour term beside point-to-plane (0 = depth alone)
-# odom covariance: each step from the keyframe gets, per axis, sigma_t = 0.003 m + 4.5 % of
-# its length + 0.024 m per radian turned and sigma_r = 0.0017 rad + 10 % of its angle, on
-# top of the tracker's own (fitted on the training rooms; pose_uncertainty.hpp)
-tracker_step_noise: [0.003, 0.045, 0.024, 0.0017, 0.10]
+# odom covariance: each step from the keyframe gets, per axis, sigma_t = 3.75 mm + 5.6 % of
+# its length + 0.03 m per radian turned and sigma_r = 0.002125 rad + 12.5 % of its angle, on
+# top of the tracker's own (fitted on the training rooms: doc/decisions/odometry-covariance.md)
+tracker_step_noise: [0.00375, 0.05625, 0.03, 0.002125, 0.125]
 keyframe_delta_trans: 0.10         # m from the keyframe before the frame becomes a keyframe
 keyframe_delta_angle: 10.0         # deg from the keyframe before the frame becomes a keyframe
 keyframe_min_inlier_fraction: 0.6  # fewer tracked pixels also make a new keyframe

@@ -25,19 +25,15 @@ Covariance6 positionCovariance(const Eigen::Matrix4d& T_a_b, const Covariance6& 
 
 /// What a tracked step (frame to keyframe) is really off by, beyond what the
 /// tracker's normal equations say: sigma^2 (J^T J)^-1 over thousands of
-/// neighbouring pixels treats their residuals as independent, and comes out 50
-/// to 400 times too small against the ground truth. Per axis, sigma grows with
-/// the step. Fitted (maximum likelihood, per-axis Gaussian) on the steps of the
-/// two training rooms, 1001 steps of redkitchen 0-699 and TUM fr1/rpy 30-344
-/// (`cmhanet_track --steps`, then bench/fit_step_noise.py); on those steps 96 %
-/// (redkitchen) and 94 % (fr1/rpy) of the per-axis errors are within 2 sigma.
-/// 7-Scenes' own ground truth is off by millimetres, so the floor is partly its.
+/// neighbouring pixels treats their residuals as independent and is far too
+/// small against the ground truth. Per axis, sigma grows with the step. The
+/// values are fitted on the training rooms (doc/decisions/odometry-covariance.md).
 struct StepNoiseModel {
-  double trans_m = 0.003;        ///< translation sigma of a zero step, metres per axis
-  double trans_per_m = 0.045;    ///< ... plus this share of the step's length
-  double trans_per_rad = 0.024;  ///< ... plus metres per radian the step turns
-  double rot_rad = 0.0017;       ///< rotation sigma of a zero step, radians per axis (0.1 deg)
-  double rot_per_rad = 0.10;     ///< ... plus this share of the step's angle
+  double trans_m = 0.00375;      ///< translation sigma of a zero step, metres per axis
+  double trans_per_m = 0.05625;  ///< ... plus this share of the step's length
+  double trans_per_rad = 0.03;   ///< ... plus metres per radian the step turns
+  double rot_rad = 0.002125;     ///< rotation sigma of a zero step, radians per axis (0.12 deg)
+  double rot_per_rad = 0.125;    ///< ... plus this share of the step's angle
 };
 
 /// Diagonal covariance (ROS order) of a step T from the model.
