@@ -158,6 +158,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::vector<std::string> unknown_parameters_;     // set under ~ but not this node's
   double last_wall_latency_ = 0.0;                  // arrival to tf, wall clock
   std::string depth_path_ = "none yet";             // registered, or unregistered through the extrinsic
+  uint32_t trim_countdown_ = 0;                     // watchdog ticks, for returning freed memory
   std::map<std::string, std::string> tf_children_;  // child -> "" (ours to publish) or why not
   TrackingState last_state_ = TrackingState::Initializing;
   bool warned_frame_ids_ = false;

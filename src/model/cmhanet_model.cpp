@@ -27,8 +27,8 @@ namespace cmhanet::model {
 namespace {
 
 // Debian's OpenBLAS (libopenblas0-pthread) keeps its own thread pool beside
-// libtorch's OpenMP one; on a 2-core machine the two fight, and single-threaded
-// BLAS made encode and match about 2x faster and far steadier (libtorch still
+// libtorch's OpenMP one; on a small machine the two fight, and single-threaded
+// BLAS makes encode and match much faster and far steadier (libtorch still
 // runs its own threads across operators). Looked up at run time: other BLAS
 // builds have no such call and are left alone.
 void singleThreadedBlas() {
@@ -37,17 +37,21 @@ void singleThreadedBlas() {
 }
 
 // glibc hands every freed block over 128 kB (adaptively up to 32 MB) back to
-// the kernel, so each encode page-faulted its large tensors in afresh (the
+// the kernel, so each encode would page-fault its large tensors in afresh (the
 // pairwise geometry of 300 superpoints alone is several MB): keeping freed
-// memory in the heap made the encoder 7 % (C++, one A/B) to 10-15 % (Python,
-// four A/Bs) faster here with the angle_k 3 model. 32 MB is the largest mmap
+// memory in the heap makes the encoder faster. 32 MB is the largest mmap
 // threshold every 64-bit glibc accepts; the trim threshold is only raised when
 // that took, as setting it alone would pin the mmap threshold at 128 kB.
 // Process-wide (every nodelet in the manager), and it only changes when memory
 // goes back to the system, not how much is used at the peak.
+// Two arenas: with one per thread (glibc's default, up to 8 per core) every
+// thread that encodes (keyframe checks, relocalisation, the register service,
+// libtorch's workers) keeps its own freed working set, and the node's memory
+// grows with the number of threads instead of with the work.
 void keepFreedMemoryInHeap() {
 #ifdef __GLIBC__
   if (mallopt(M_MMAP_THRESHOLD, 32 << 20) == 1) mallopt(M_TRIM_THRESHOLD, 1 << 30);
+  mallopt(M_ARENA_MAX, 2);
 #endif
 }
 
@@ -151,8 +155,8 @@ struct FrameEncoding {
   c10::Dict<std::string, at::Tensor> tensors;
   /// Those and the frame's attention memory (the model's `memory` method: the geometric
   /// embedding, the image token features; ~10 MB), built once after encode so that
-  /// no match builds it again; empty in a compact encoding and for models exported
-  /// before the method, whose match builds it itself.
+  /// no match builds it again; empty in a compact encoding and for model files
+  /// without the method, whose match builds it itself.
   c10::Dict<std::string, at::Tensor> working;
 
   const c10::Dict<std::string, at::Tensor>& forMatch() const { return working.empty() ? tensors : working; }
@@ -188,7 +192,7 @@ struct TorchModel::Impl {
   std::string hash;
   torch::Device device{torch::kCPU};
   mutable torch::jit::Module module;
-  bool has_memory = false;  ///< the file exports `memory` (session 27 on)
+  bool has_memory = false;  ///< the file exports `memory` (older files do not)
 };
 
 TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Impl>()) {
@@ -295,8 +299,8 @@ std::shared_ptr<const FrameEncoding> TorchModel::encode(const RgbdFrame& frame, 
       {tensorList(pts), tensorList(nbr), tensorList(sub), tensorList(up), image, Kt, T});
   auto encoding = std::make_shared<FrameEncoding>();
   encoding->tensors = tensorDict(out, impl_->options.path, "encode");
-  // Model files exported before issue 10 also returned the image tokens, which
-  // feed the training loss only; today's encode returns only what match reads.
+  // Older model files also return the image tokens, which feed the training
+  // loss only; an encoding keeps only what match reads.
   encoding->tensors.erase("tokens");
   if (impl_->has_memory)
     encoding->working =

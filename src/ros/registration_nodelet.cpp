@@ -1,6 +1,7 @@
 #include "cmhanet_ros/registration_nodelet.hpp"
 
 #include <geometry_msgs/TransformStamped.h>
+#include <malloc.h>
 #include <nav_msgs/Odometry.h>
 #include <sys/resource.h>
 #include <tf2_eigen/tf2_eigen.h>
@@ -24,6 +25,12 @@
 namespace cmhanet_ros {
 
 namespace {
+
+void returnFreedMemory() {
+#ifdef __GLIBC__
+  malloc_trim(0);
+#endif
+}
 
 // rtabmap's BAD_COVARIANCE: the variance of a quantity nothing is known of.
 constexpr double kUnknownVariance = 9999.0;
@@ -988,6 +995,11 @@ void RegistrationNodelet::onWatchdog(const ros::WallTimerEvent& event) {
     NODELET_WARN("%s", explanation.c_str());
     publishFailure(ros::Time::now(), explanation, false);
   }
+  // The model keeps freed memory in the heap for the encoder's speed; what the
+  // last seconds freed (evicted keyframes, a relocalisation's working set) goes
+  // back to the system every five seconds, so that the heap holds one encode's
+  // working set, not the largest of every arena since the start.
+  if (registrar_->network() && ++trim_countdown_ % 5 == 0) returnFreedMemory();
   // force_update: update() paces itself by ros::Time, which stands still on sim
   // time when a replay's /clock stops or never starts, exactly when the node has
   // something to say. The watchdog's wall-clock second paces it instead.
@@ -995,7 +1007,15 @@ void RegistrationNodelet::onWatchdog(const ros::WallTimerEvent& event) {
 }
 
 void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& status) {
+  size_t checks_waiting = 0, relocalisations_waiting = 0;
+  {
+    std::lock_guard<std::mutex> lock(global_mutex_);
+    for (const GlobalRequest& r : global_queue_)
+      ++(r.kind == GlobalRequest::Kind::CheckKeyframe ? checks_waiting : relocalisations_waiting);
+  }
   std::lock_guard<std::mutex> lock(stats_mutex_);
+  status.add("keyframe checks waiting", checks_waiting);
+  status.add("relocalisations waiting", relocalisations_waiting);
   if (!last_problem_.empty())
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, last_problem_);
   else
