@@ -122,8 +122,8 @@ install(TARGETS registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTI
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The shipped network (the tools' default, and what the launch files' model:= points at).
-install(FILES models/cmhanet.pt models/README.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
-catkin_install_python(PROGRAMS scripts/replay_report.py scripts/play_when_subscribed.py
+install(FILES models/cmhanet.pt models/MODEL_CARD.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
+catkin_install_python(PROGRAMS scripts/replay_report.py scripts/play_when_subscribed.py scripts/static_transform.py
                       DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # The module replay_report.py imports from beside itself.
 install(FILES scripts/trajectory.py DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})

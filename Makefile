@@ -21,7 +21,7 @@ demo: build
 bench: build
 	bench/run_bench.sh $(DATA)
 
-# Training (hours on this CPU; see models/README.md). Continues from the last
+# Training (hours on this CPU; see doc/training.md). Continues from the last
 # checkpoint (training/runs/default/last.pt, else the committed models/checkpoint.pt).
 train: build
 	scripts/with_ros.sh /usr/bin/python3 -m training.train --resume $(ARGS)

@@ -32,7 +32,8 @@
   <depend>diagnostic_updater</depend>
   <depend>pcl_conversions</depend>
   <exec_depend>rosbag</exec_depend>
-  <exec_depend>rospy</exec_depend>  <!-- replay_report.py, play_when_subscribed.py -->
+  <exec_depend>rospy</exec_depend>  <!-- replay_report.py, play_when_subscribed.py, static_transform.py -->
+  <exec_depend>python3-numpy</exec_depend>  <!-- replay_report.py, trajectory.py -->
   <depend>eigen</depend>
   <depend>libopencv-dev</depend>
   <depend>libpcl-all-dev</depend>

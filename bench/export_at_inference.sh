@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The shipped weights exported with each switch off at inference (the ablation
 # rows "... off at inference" of `ABLATIONS=1 make bench` and of
-# validation_veto.sh), made once into OUT and shared by every run that needs them.
+# research/validation_veto.sh), made once into OUT and shared by every run that needs them.
 # They are made again only when the weights or the training code that exports
 # them changed: OUT/export.key holds a hash of both.
 # usage: export_at_inference.sh OUT   (writes OUT/cmhanet-no-<switch>-at-inference.pt)

@@ -1,6 +1,6 @@
 # shellcheck shell=bash
 # Sourced by the scripts that make benchmark sets from training frames
-# (make_synthetic_sets.sh, tuning_sets.sh). A set already on disk is kept only when
+# (make_synthetic_sets.sh, research/tuning_sets.sh). A set already on disk is kept only when
 # it was made by the same generator code with the same arguments: its folder holds
 # generator.key, a hash of both. Without it a changed renderer or cropper would
 # leave older sets in bench/results/ that every later run measures as new.

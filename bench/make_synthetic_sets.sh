@@ -2,8 +2,8 @@
 # The four synthetic-view sets `make bench` reports beside the validation sets:
 # real training frames (never validation ones) paired with their own depth
 # re-rendered from an orbiting camera, native and through another lens and
-# sensor (bench/make_synthetic_views.py). The kind of pair the hidden checks
-# build from other sensors' frames, made here from frames that may be tuned on.
+# sensor (bench/make_synthetic_views.py). The kind of pair that checks build
+# from other sensors' frames, made here from frames that may be tuned on.
 # usage: make_synthetic_sets.sh DATA OUT   (writes OUT/<set>/; a set already there is
 # kept only when it was made by the same generator code with the same arguments)
 set -euo pipefail

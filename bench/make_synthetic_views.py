@@ -4,8 +4,8 @@ training scene, seen once more from a camera that orbits it, its own depth
 re-rendered there (training/sensors.py's z-buffered splats, so occlusions are
 real and the ground truth exact at any overlap).
 
-Why: the hidden checks include real frames of other sensors paired with such
-re-rendered views, and nothing here measured that kind of pair. Built from
+Why: checks made from other sensors' frames pair real frames with such
+re-rendered views, and no recorded set here has that kind of pair. Built from
 training frames only (redkitchen 0-699, TUM fr1/rpy), so it can be tuned on.
 
 The folder is in the 7-Scenes layout cmhanet_bench reads (one camera-intrinsics.txt,

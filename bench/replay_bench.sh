@@ -1,5 +1,5 @@
 #!/usr/bin/env bash
-# Live benchmark (issue #12): replays bags at 1x through the real node and
+# Live benchmark: replays bags at 1x through the real node and
 # reports, per run, frames synchronised / tracked / dropped / lost /
 # relocalised, stamp-to-tf latency, tracker time and the trajectory error, next
 # to Open3D's RGB-D odometry on the same frames (those the node tracked live,
@@ -11,7 +11,7 @@
 # built here from ../shared/data by scripts/make_bag.py, not shipped).
 # --load N runs N busy processes beside the node (a loaded robot computer).
 # --config FILE: the node's parameters (default config/cmhanet.yaml), e.g. to
-# compare a setting against the default in the same session.
+# compare a setting against the default on the same machine and load.
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)

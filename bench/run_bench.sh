@@ -1,13 +1,17 @@
 #!/usr/bin/env bash
 # `make bench`: ours and the Open3D peer on the same pairs, in one go, then the
 # tables and the ratio of median times, for each validation set when the shared
-# data is there (DATA=../shared/data), else on the shipped frames.
+# data is there (DATA=../shared/data), else on the shipped frames; then the live
+# replay (bench/replay_bench.sh). Prints the tables and also writes them, with
+# the date, the machine and the command, to doc/benchmarks.md (rewritten on every
+# run, and only when the whole run succeeded).
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 bin="$root/build/ws/devel/lib/cmhanet_ros"
 data=${1:-}
 threads=${THREADS:-2}
+started=$(date -u '+%Y-%m-%d %H:%M UTC')  # for doc/benchmarks.md
 # Each set: name, frames folder, pairs file. The validation sets: redkitchen
 # 700-999 (the kitchen the network trained in, other frames) and TUM fr3
 # cabinet (another room and Kinect, never trained on); then the synthetic views.
@@ -32,9 +36,12 @@ fi
 # SETS="impostor-rk impostor-rpy": only those sets (and the live-node replay only
 # when SETS names "replay").
 wanted=${SETS:-}
-for set in "${sets[@]}"; do
-  read -r name frames pairs <<<"$set"
-  if [ -n "$wanted" ] && [[ " $wanted " != *" $name "* ]]; then continue; fi
+# Each section's stdout is kept in $sections too, for doc/benchmarks.md.
+sections=$(mktemp -d)
+trap 'rm -rf "$sections"' EXIT
+# One set: its header line, the pairs, then compare.py's tables.
+bench_set() {  # name, frames folder, pairs file
+  local name=$1 frames=$2 pairs=$3
   out="$root/bench/results/$name"
   mkdir -p "$out"
   echo "== $name"
@@ -65,7 +72,7 @@ for set in "${sets[@]}"; do
           "$out/$name.json" "$2"
         runs+=("$out/$name.json")
       }
-      exported="$root/bench/results/at-inference"  # shared with validation_veto.sh
+      exported="$root/bench/results/at-inference"  # shared with research/validation_veto.sh
       "$root/bench/export_at_inference.sh" "$exported"
       retrained="$root/models/ablations/cmhanet-full.pt"
       [ -f "$retrained" ] && ablation "$retrained" "full, retrained"
@@ -77,7 +84,63 @@ for set in "${sets[@]}"; do
     fi
   fi
   /usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
+}
+count=0
+for set in "${sets[@]}"; do
+  read -r name frames pairs <<<"$set"
+  if [ -n "$wanted" ] && [[ " $wanted " != *" $name "* ]]; then continue; fi
+  count=$((count + 1))
+  bench_set "$name" "$frames" "$pairs" | tee "$sections/$(printf %02d $count)-$name.txt"
   echo
 done
 echo
-if [ -z "$wanted" ] || [[ " $wanted " == *" replay "* ]]; then "$root/bench/replay_bench.sh"; fi
+if [ -z "$wanted" ] || [[ " $wanted " == *" replay "* ]]; then
+  "$root/bench/replay_bench.sh" | tee "$sections/99-replay.txt"
+fi
+
+# doc/benchmarks.md: this run only, written to a temporary file beside it and
+# moved into place, so a run that fails leaves the previous file whole.
+mkdir -p "$root/doc"
+doc="$root/doc/benchmarks.md"
+tmp=$(mktemp "$root/doc/.benchmarks.md.XXXXXX")
+trap 'rm -rf "$sections" "$tmp"' EXIT
+command="make bench DATA=$data"
+[ -n "${MAKELEVEL:-}" ] || command="bench/run_bench.sh${data:+ $data}"
+[ -z "${THREADS:-}" ] || command="THREADS=$THREADS $command"
+[ -z "$wanted" ] || command="SETS=\"$wanted\" $command"
+[ "${ABLATIONS:-0}" != 1 ] || command="ABLATIONS=1 $command"
+cpu=$(awk -F': *' '/^model name/ {print $2; exit}' /proc/cpuinfo 2>/dev/null || true)
+{
+  echo "# Benchmarks"
+  echo
+  echo "Written by \`make bench\` (bench/run_bench.sh); every run replaces this file."
+  echo
+  echo "- date: $started (finished $(date -u '+%Y-%m-%d %H:%M UTC'))"
+  echo "- machine: $(nproc) cores, ${cpu:-unknown CPU}, no GPU"
+  echo "- command: \`$command\`"
+  if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
+    echo "- data: \`$data\` ($(realpath "$data"))"
+  else
+    echo "- data: none, the shipped frames (test/data)"
+  fi
+  echo "- threads: $threads"
+  echo "- commit: $(GIT_OPTIONAL_LOCKS=0 git -C "$root" describe --always --dirty 2>/dev/null || echo unknown)"
+  for section in "$sections"/*.txt; do
+    [ -e "$section" ] || continue
+    title=$(basename "$section" .txt)
+    title=${title#*-}
+    echo
+    if [ "$title" = replay ]; then
+      echo "## replay (bench/replay_bench.sh)"
+    else
+      echo "## $title"
+    fi
+    echo
+    echo '```text'
+    cat "$section"
+    echo '```'
+  done
+} >"$tmp"
+chmod 644 "$tmp"
+mv "$tmp" "$doc"
+echo "wrote $doc" >&2

@@ -6,8 +6,8 @@ single_threaded_blas()
 
 # glibc hands every block over 128 kB (adaptively up to 32 MB) straight back to
 # the kernel, so each forward pass page-faults its large tensors in afresh;
-# keeping freed memory in the heap made the encoder 10-15 % faster here in four
-# A/Bs (the C++ runtime does the same, cmhanet_model.cpp). 32 MB is the largest
+# keeping freed memory in the heap makes the encoder faster (the C++ runtime
+# does the same, cmhanet_model.cpp). 32 MB is the largest
 # mmap threshold every 64-bit glibc accepts; the trim threshold is only raised
 # when that took (alone it would pin the mmap threshold at 128 kB).
 try:

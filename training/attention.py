@@ -164,7 +164,7 @@ class AttentionLayer(nn.Module):
             # No bias term (docstring): an (H, M, M) pass fewer.
             # (M, H, G) x (M, G, N): one batched product, with pairwise in the layout the
             # frame memory builds it in, so that each of its M products is a wide one
-            # (the (M, N, G) x (M, G, H) form was 1/4 slower at 300 superpoints); q k^T
+            # (the (M, N, G) x (M, G, H) form is slower at 300 superpoints); q k^T
             # is added into it by the GEMM itself (baddbmm).
             geometric = torch.bmm(q_e.transpose(0, 1), pairwise).transpose(0, 1)
             scores = torch.baddbmm(geometric, q, k.transpose(-1, -2))
@@ -198,7 +198,8 @@ class AttentionLayer(nn.Module):
         samples' and positions' own spaces instead (q . W x = (W^T q) . x), the key
         biases dropped (constant over a softmax row) and the value projection applied
         after the weighted sum. The same attention as the (M, T, D) form (to 1e-6) with
-        a tenth of the products: building keys and values per frame was 1/6 of a match."""
+        a tenth of the products: building keys and values per frame would be a sixth
+        of a match."""
         m = samples.shape[0]
         h, d = self.heads, self.dim // self.heads
         q = (self.q(x) + query_offset).reshape(m, h, d)

@@ -10,7 +10,7 @@ data:
   depth_min: 0.1
   depth_max: 4.0
 augmentation:
-  source_rotation_deg: 60.0  # random rotation of the source about its camera origin (15 before session 10: the network came to expect small turns)
+  source_rotation_deg: 60.0  # random rotation of the source about its camera origin (wide: trained on small turns, the network comes to expect small turns)
   camera:                    # another lens and resolution (sensors.resample_camera)
     probability: 0.7
     fx: [450.0, 650.0]       # at 640 px width
@@ -23,14 +23,14 @@ augmentation:
     max_translation: 0.5     # m
     min_overlap: 0.2         # share of source pixels the new view must see
   color_jitter: 0.2          # brightness / contrast
-  textureless: 0.3           # share of pairs whose two colour images are blurred to their low frequencies (data.without_texture; from session 18)
+  textureless: 0.3           # share of pairs whose two colour images are blurred to their low frequencies (data.without_texture; models/MODEL_CARD.md)
   textureless_blur: 12.0     # that blur's Gaussian sigma, pixels at 640 width
-  planar: 0.25               # share of pairs whose frames keep only their 3-4 largest planes, textureless (training/planar_scene.py; session 24)
+  planar: 0.25               # share of pairs whose frames keep only their 3-4 largest planes, textureless (training/planar_scene.py; models/MODEL_CARD.md)
   drop_patches: 3            # random rectangles of depth set to 0
   drop_patch_size: 60        # pixels at 640 width
 pyramid:
-  # Three stages from 5 cm (5 / 10 / 20 cm): a 2.5 cm stage cost 3/4 of the
-  # encoder's time on 2 cores for no finer dense or superpoint level.
+  # Three stages from 5 cm (5 / 10 / 20 cm): a 2.5 cm stage would take most of
+  # the encoder's time for no finer dense or superpoint level.
   num_stages: 3
   voxel: 0.05                # stage 0; stage s uses voxel * 2^s
   radius_factor: 2.5
@@ -53,14 +53,14 @@ model:
   rounds: 2                  # hybrid attention rounds (self -> aggregation -> cross)
   sigma_d: 0.2               # distance embedding scale (m)
   sigma_a: 15.0              # angle embedding scale (deg)
-  angle_k: 1                 # one reference neighbour: the embedding stays linear and is folded into the keys (attention.py), 3 cost ~20 ms per frame more
+  angle_k: 1                 # one reference neighbour: the embedding stays linear and is folded into the keys (attention.py); 3 costs more time per frame
   image_branch: true         # ablation switch: images off
   aggregation_attention: true  # ablation switch: superpoints do not attend to the image (the image still trains them: cross-modal loss)
   hybrid_attention: true     # ablation switch: no attention (backbone features only)
-  cross_geometry: false      # the paper's E^P, E^Q term in the cross-attention (absolute positions; measured in session 19, models/README.md)
+  cross_geometry: false      # the paper's E^P, E^Q term in the cross-attention (absolute positions; off: no gain, why: doc/decisions/model-cross-geometry-term.md)
 matching:
   sinkhorn_iterations: 20   # paper: L = 50; 20 ranks the same top-k at 2/5 of the time
-  superpoint_matches: 128   # 192 / 256 (GeoTransformer: 256) measured in session 20 on the training scenes: 382 / 379 of 431 pairs against 381, fewer inliers (models/README.md)
+  superpoint_matches: 128   # GeoTransformer takes 256; more register no more training-scene pairs, with fewer inliers (why: doc/decisions/model-superpoint-matches.md)
   fine_topk: 3
   fine_confidence: 0.05
   acceptance_radius: 0.1

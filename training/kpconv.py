@@ -166,8 +166,8 @@ class KPConvFPN(nn.Module):
         super().__init__()
         self.num_stages = len(dims)
         self.dense_stage = dense_stage
-        # The linear stem is what models exported before the KPConv stem carry; it
-        # stays so that they still load (export, ablations, the parity test).
+        # Older model files carry a linear stem; it stays so that they still load
+        # (export, ablations, the parity test).
         self.stem = (ConvBlock(1, dims[0], num_kernel_points, radius_factor * voxel, sigma * voxel)
                      if kpconv_stem else LinearStem(dims[0]))
         down, same = [], []

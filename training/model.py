@@ -23,7 +23,7 @@ class CMHANet(nn.Module):
         self.image_height = int(cfg["image"]["height"])
         self.image_branch = bool(m["image_branch"])
         self.hybrid_attention = bool(m["hybrid_attention"])
-        # Models exported before the switch existed have no key: aggregation on.
+        # Model files without the key (older exports): aggregation on.
         self.aggregation_attention = bool(m.get("aggregation_attention", True))
         self.cross_geometry = bool(m.get("cross_geometry", False))
         self.hidden = int(m["hidden_dim"])
@@ -94,11 +94,11 @@ class CMHANet(nn.Module):
         out = {"superpoints": superpoints, "superpoint_feats": self.superpoint_proj(coarse),
                "dense_points": dense_points, "dense_feats": dense, "patch_idx": patch_idx,
                "patch_mask": patch_mask}
-        # A keyframe's cached encoding keeps no tensor that match can derive: with the
-        # (M, M, 32) geometric embedding and the per-round image keys and values it
-        # was 12.7 MB; frame_memory() rebuilds what the attention reads in match, by the
-        # same operations on the same inputs, from the superpoints, the image samples and
-        # their pixels (~1 MB kept; the keys and values themselves are no longer built).
+        # A keyframe's cached encoding keeps no tensor that match can derive (the
+        # (M, M, 32) geometric embedding alone is several MB); frame_memory() rebuilds
+        # what the attention reads in match, by the same operations on the same inputs,
+        # from the superpoints, the image samples and their pixels (~1 MB kept; the
+        # image keys and values themselves are never built).
         if self.image_branch:
             samples, pixels, token_mask = self.image_samples(image, K, T_cam_points, gather(dense_points, patch_idx),
                                                              patch_mask)
@@ -126,7 +126,7 @@ class CMHANet(nn.Module):
     def memory(self, enc: Dict[str, torch.Tensor]) -> Dict[str, torch.Tensor]:
         """The encoding with its frame memory (frame_memory): the C++ runtime calls this
         once per frame, after encode, so that no match builds the same frame's memory
-        again (about 6 ms a frame on 2 cores), and drops it again from a keyframe it
+        again (several ms a frame), and drops it again from a keyframe it
         keeps for later (~10 MB a frame against ~1 MB)."""
         return self.frame_memory(enc)
 

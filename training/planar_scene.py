@@ -7,7 +7,7 @@ training scene looks like it: both rooms are cluttered (ICP conditioning medians
 largest planes (a floor, a wall, cupboard doors) gives scenes whose geometry pins a
 pose down only through where the faces meet, from real depth and real noise. Used
 for training (augmentation.planar) and for a tunable benchmark set
-(bench/make_planar_set.py); never on a validation frame."""
+(bench/research/make_planar_set.py); never on a validation frame."""
 from typing import List, Tuple
 
 import numpy as np

@@ -108,11 +108,10 @@ def render_view(depth: np.ndarray, color: np.ndarray, K: np.ndarray,
     surface element, z-buffered (the nearest surface wins), so occlusions and
     disocclusions are those of a real second camera. Colour comes along with its
     pixel. An element is as wide as its pixel's footprint in the new view (z_old /
-    z_new pixels, rounded up after adding half a pixel; at least 2, the size of all
-    of them until session 22), as a surface mesh would be drawn: with fixed 2x2
-    splats a camera that moved closer saw the surface as a grid of dots with holes,
-    which no real sensor returns. Returns depth, colour and the share of the old
-    frame's pixels seen."""
+    z_new pixels, rounded up after adding half a pixel; at least 2), as a surface
+    mesh would be drawn: with fixed 2x2 splats a camera that moved closer would see
+    the surface as a grid of dots with holes, which no real sensor returns. Returns
+    depth, colour and the share of the old frame's pixels seen."""
     h, w = depth.shape
     v, u = np.nonzero(depth > 0)
     z = depth[v, u].astype(np.float64)

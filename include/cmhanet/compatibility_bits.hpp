@@ -25,8 +25,9 @@ class CompatibilityBits {
   /// How many matches agree with match i.
   int degree(int i) const;
   /// (how many matches agree with both i and j, j) for each listed j: the
-  /// second-order count, the costliest part of consensusPoses. One thread: on two,
-  /// 100 parallel regions a pair cost more than they saved (session 29).
+  /// second-order count, the costliest part of consensusPoses. One thread: a
+  /// parallel region per seed costs more than it saves.
+  /// Why: doc/decisions/model-lgr-consensus.md
   void common(int i, const std::vector<int>& js, std::vector<std::pair<int, int>>& counts) const;
   /// The matches that agree with match i, in index order.
   std::vector<int> members(int i) const;

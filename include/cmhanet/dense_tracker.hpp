@@ -29,20 +29,19 @@ struct DenseTrackerOptions {
   double max_normal_angle_deg = 30.0;  ///< between a pair's normals
   /// Share of the photometric term in the normal equations (as Open3D's 1 -
   /// lambda_hybrid_depth); 0 = geometry alone. Intensities are in [0, 1]. Chosen
-  /// with cmhanet_track on training frames only (redkitchen 0-699, four runs):
-  /// RMSE 0 -> 0.5 on the finest level: 4.6 -> 3.4 cm (100-179), 6.7 -> 3.9
-  /// (0-299), 5.4 -> 6.1 (300-599), 9.1 -> 7.5 (400-699); 0.3 and 0.9 within a
-  /// few mm of 0.5.
+  /// with cmhanet_track on training frames only (redkitchen 0-699): the colour
+  /// term brings most trajectories nearer the truth, and the error is flat around
+  /// 0.5. Why: doc/decisions/tracker-colour-term.md
   double photometric_weight = 0.5;
   /// The finest levels that use it; the coarser ones, depth alone, keep the wide
-  /// basin. 1: the finest level only. 2 was no nearer the truth over the four runs
-  /// above (3.0 / 5.5 / 6.0 / 7.3 cm) and took 1.7x the time.
+  /// basin. 1: the finest level only; a second level is no nearer the truth and
+  /// costs much more time. Why: doc/decisions/tracker-colour-term.md
   int photometric_levels = 1;
   double photometric_huber = 0.05;  ///< intensity difference beyond which a pair's weight falls off
   /// Source pixels used while iterating at the finest level: every `finest_stride`-th
   /// in each direction (the coarser levels have already converged near the
-  /// answer). Halves the tracker's time on 2 cores at the same trajectory error
-  /// (shipped bag at 1x: 18.9 -> 11.9 ms, RMSE 4.52 -> 4.56 cm).
+  /// answer). Halves the tracker's time at the same trajectory error.
+  /// Why: doc/decisions/tracker-colour-term.md
   int finest_stride = 2;
   /// The quality test, at the finest level: share of valid source pixels with a
   /// partner, point-to-plane RMS (metres) and IcpResult-style conditioning.

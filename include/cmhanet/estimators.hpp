@@ -54,18 +54,18 @@ struct RansacOptions {
   /// correspondence inlier ratio still sets the adaptive stop. Through another
   /// lens, or at low overlap, FPFH's few true matches lose a count to chance
   /// consensus among the wrong ones, while the pose they give explains the most
-  /// geometry. Off: it registered more of every set this project may tune on, but
-  /// on the unseen cabinet (flat faces, no texture) poses sliding the faces along
-  /// each other explain as much and the front end fell from 73.5 to 40.8 %
-  /// (models/README.md, session 23).
+  /// geometry. Off: it registers more of the tuning sets, but on scenes of flat
+  /// faces without texture poses that slide the faces along each other explain as
+  /// much geometry as the truth, and the score takes them.
+  /// Why: doc/decisions/model-ransac-geometric-score.md
   bool geometric_score = false;
   /// With the geometric score and RansacGeometry::target_seen: each source grid
   /// point the model puts clearly in front of what the target camera saw (space it
   /// saw through: FreeSpaceGrid) costs this many fitting points. Fitness alone
   /// prefers a pose that lays the big planes onto each other (a floor slid along
-  /// itself, a wall turned over), and such a pose puts the rest in free space. On
-  /// the training scenes (331 of 431 registered counting matches) a penalty of 0
-  /// registered 320, 3 registered 337 and 10 338 (but 2 synthetic views fewer).
+  /// itself, a wall turned over), and such a pose puts the rest in free space. 3
+  /// registers about as many training pairs as any larger penalty without losing
+  /// synthetic views. Why: doc/decisions/model-ransac-geometric-score.md
   double free_space_penalty = 3.0;
 };
 
@@ -106,17 +106,16 @@ struct LgrOptions {
   int min_group_size = 3;           ///< groups with fewer correspondences give no candidate
   int refinement_steps = 5;
   /// The refinement's last inlier radius: its steps shrink geometrically from
-  /// acceptance_radius to this (0: no shrinking). Not used by default: at 0.03
-  /// (network alone, CLI --lgr-refine-radius) the training scenes came out even
-  /// (train-tune 90.7 -> 89.8 %, fr1/rpy third 91.0 -> 91.0 %, low-overlap training
-  /// pairs 191 -> 191 of 223 right), so the training-scene rule does not take it.
+  /// acceptance_radius to this (0: no shrinking; CLI --lgr-refine-radius). Not used
+  /// by default: it gains nothing on the training scenes, so their rule does not
+  /// take it. Why: doc/decisions/model-lgr-refine-radius.md
   double refinement_radius = 0.0;
   /// What a match with Correspondence::on_planes counts for in a candidate's
   /// support (others count 1): near 0, the structure off the planes picks the
   /// pose and plane matches only break ties, so a scene that is one textured
-  /// wall still registers. On the training scenes' pairs, the network alone got
-  /// 89.8 -> 90.7 % (redkitchen train-tune) and 89.0 -> 91.0 % (fr1/rpy, every
-  /// third pair) with it at 0 instead of 1, all claims still right.
+  /// wall still registers; on the training scenes the network alone registers more
+  /// pairs with it near 0 than at 1, every claim right.
+  /// Why: doc/decisions/model-plane-vote.md
   double plane_vote = 0.01;
   /// Refine every candidate (the refinement below) before ranking them, instead
   /// of ranking the groups' raw local poses and refining the winner. A group's
@@ -134,19 +133,17 @@ struct LgrOptions {
   /// alternatives when the estimate fails its success test. Off (1) by default:
   /// the success test was fitted on one answer per pair, and every runner-up
   /// judged is one more chance for a wrong pose it cannot tell from the truth
-  /// to pass (the training scenes have too few such poses to refit it). On the
-  /// training scenes 6 was the best (bench/fit_runs.sh's pairs, with the fallback: TUM fr1/rpy far
-  /// pairs 65 -> 69 right claims of 104, its training pairs 244 -> 246 of 300,
-  /// redkitchen unchanged, none wrong; 8 no more), but on the cabinet it cost
-  /// RR 73.5 -> 69.4 % and claim precision 87.5 -> 82.9 % (README).
+  /// to pass (the training scenes have too few such poses to refit it): more
+  /// hypotheses gain a few training-scene claims but make wrong ones on unseen
+  /// scenes. Why: doc/decisions/model-lgr-runners-up.md
   int hypotheses = 1;
   /// Candidates beside the groups' own: consensusPoses over the matches
   /// (consensus.seeds 0: none). A group's pose comes from one patch and is often
   /// tens of degrees off even when its matches are right; a consistent set spans
-  /// the overlap. Ranked and refined like the groups' poses. On by default
-  /// (session 28's rule, chosen on training scenes only, network alone): training
-  /// sets 380 -> 383 of 431, synthetic views 230 -> 234 of 255 (below 0.3: 40 -> 44),
-  /// plane-only scenes 165 -> 169 of 175, every claim right; LGR about 1 -> 4.5 ms.
+  /// the overlap. Ranked and refined like the groups' poses. On by default: chosen
+  /// on the training scenes only (network alone), it registers more of every
+  /// tuning set with every claim right, for a few ms of LGR a pair.
+  /// Why: doc/decisions/model-lgr-consensus.md
   ConsensusOptions consensus;
   double distinct_deg = 10.0;
   double distinct_m = 0.2;

@@ -12,10 +12,9 @@ namespace cmhanet {
 struct IcpOptions {
   double max_correspondence_distance = 0.05;  ///< metres
   int max_iterations = 30;
-  /// A step smaller than both ends the pass. 1e-4 (0.1 mm, 0.006 deg): 1e-5 ran
-  /// about twice the iterations for a final pose at most 0.55 mm / 0.014 deg
-  /// away (cmhanet_register --method cmhanet, redkitchen training pairs 130-100,
-  /// 200-170, 450-420, 600-560: ICP 43-149 ms against 69-278).
+  /// A step smaller than both ends the pass. 1e-4 (0.1 mm, 0.006 deg): a tighter
+  /// bound about doubles the iterations and moves the final pose by under a
+  /// millimetre.
   double convergence_translation = 1e-4;  ///< metres per step
   double convergence_rotation = 1e-4;     ///< radians per step
   /// OpenMP threads of the nearest-neighbour searches (given: a std::thread has

@@ -87,20 +87,19 @@ struct RegistrationOptions {
   std::vector<double> icp_distances{0.05, 0.02};
   /// The network's matches pull ICP too, at this share (IcpOptions::anchor_weight;
   /// 0: point-to-plane alone), within 1.5 x voxel (the inlier threshold). Off by
-  /// default: on the training scenes (network alone, weights 0 / 0.1 / 0.5 / 1 / 2)
-  /// weight 1 held train-tune and fr1/rpy and got one more far training pair right, but on
-  /// the cabinet it locked in LGR's wrong poses (65.3 -> 61.2 %, claim precision
-  /// 84.6 -> 79.4 %): the matches within reach of a wrong pose are the ones that
-  /// agree with it. The network's front end only: FPFH's matches (inlier ratio
-  /// 16-37 % against 29-57 %) pulled the classical one off (train-tune 75.9 -> 74.1 %).
+  /// default: the matches within reach of a wrong pose are the ones that agree
+  /// with it, so the anchors lock in LGR's wrong poses on unseen scenes. The
+  /// network's front end only: FPFH's matches, with far more outliers, pull the
+  /// classical one off. Why: doc/decisions/model-icp-anchors.md
   double icp_anchor_weight = 0.0;
   /// The success test, one for every front end (the network's result and the
-  /// classical fallback's are judged alike). Chosen by bench/fit_success.py
-  /// (bench/fit_runs.sh) on pairs of the two training scenes (redkitchen 0-699,
-  /// TUM fr1/rpy; near and far pairs) for both front ends, as found and with the
-  /// ground truth slid along each target's dominant plane (hard negatives): the
-  /// most right claims while not one claim of either front end was wrong, never
-  /// laxer than the test before in any term (--tighten-only; README).
+  /// classical fallback's are judged alike). Chosen by bench/research/fit_success.py
+  /// (bench/research/fit_runs.sh) on pairs of the two training scenes (redkitchen
+  /// 0-699, TUM fr1/rpy; near and far pairs) for both front ends, as found and with
+  /// the ground truth slid along each target's dominant plane (hard negatives): the
+  /// most right claims with no wrong claim of either front end, no term laxer than
+  /// the test in use (--tighten-only).
+  /// Why: doc/decisions/success-test.md
   /// Success needs at least this many correspondences within the inlier
   /// threshold after refinement ...
   int min_inliers = 5;
@@ -123,27 +122,30 @@ struct RegistrationOptions {
   /// (RegistrationResult::colour_agreement; a pair that cannot be judged, e.g. a
   /// depth-only camera or a uniform wall, passes; -1 turns the term off). The
   /// training scenes have no wrong claim it must remove, so fit_success.py raises
-  /// it as far as 0.5 % of the right claims there allows (--colour-budget): 0.45
-  /// cost 6 of 1244. Wrong answers there are mostly below 0.5 (right ones: 1 %).
+  /// it as far as 0.5 % of the right claims there allows (--colour-budget); wrong
+  /// answers mostly fall below it, right ones rarely.
+  /// Why: doc/decisions/success-test.md
   double min_colour_agreement = 0.45;
   /// LGR's runners-up (LgrOptions::hypotheses > 1) are judged only when they lay
   /// at least this share of the source's feature grid onto the target before ICP
-  /// (the success test asks min_overlap after it). 0.05 judged 20 % fewer than 0
-  /// with the same answers on the training scenes; 0.1 lost a right claim there.
+  /// (the success test asks min_overlap after it): 0.05 spares the ICP of
+  /// runners-up that cannot pass and keeps every right training-scene claim.
+  /// Why: doc/decisions/model-lgr-runners-up.md
   double hypothesis_min_overlap = 0.05;
   /// Network path with LGR: when LGR's pose is rejected (by the success test or
   /// as ambiguous), RANSAC over the same matches, plane matches counting
   /// lgr.plane_vote, gives a second pose, judged and probed alike; it stands when
   /// it passes, else LGR's rejected result does. Before any classical fallback.
-  /// Off: on the training scenes it gained 3 of 431 pairs with no wrong claim, but
-  /// on the unseen cabinet it added a wrong claim in five of the seven ablation
-  /// rows of `make bench` (other weights), and with the fallback it changed no
-  /// validation answer of the shipped model (models/README.md, session 21).
+  /// Off: its few extra training-scene pairs do not outweigh the wrong claims it
+  /// makes on unseen scenes with other weights, and with the fallback it changes
+  /// no validation answer of the shipped model.
+  /// Why: doc/decisions/model-second-opinions.md
   bool ransac_second_opinion = false;
   /// Network path with LGR: when LGR's pose is rejected or missing (and the RANSAC
   /// second opinion, when on, did not pass), LGR again over the same matches with
   /// every candidate refined before ranking (LgrOptions::refine_candidates), judged
-  /// and probed alike; it stands when it passes. See models/README.md, session 24.
+  /// and probed alike; it stands when it passes. Off.
+  /// Why: doc/decisions/model-second-opinions.md
   bool refined_second_opinion = false;
   /// Network path: when its answer is still rejected, the source is encoded again
   /// with its points turned about its camera by +-this many degrees about the
@@ -154,10 +156,9 @@ struct RegistrationOptions {
   /// same pose) becomes the estimate, still rejected: a look's answer is never
   /// claimed, and the fallback runs after it as after any rejection. The
   /// network was trained with the source turned up to 60 deg and misses pairs
-  /// turned further (the synthetic views, models/README.md session 31). 0 turns
-  /// it off. Before any fallback. On by default since session 34 (what it gains
-  /// and why a look is not claimed: models/README.md); the node turns it off
-  /// (node_options.cpp: it uses claimed results only).
+  /// turned further (the synthetic views). 0 turns it off. Before any fallback.
+  /// On by default here; the node turns it off (node_options.cpp: it uses claimed
+  /// results only). Why: doc/decisions/model-rotated-looks.md
   /// The looks encode the ICP cloud, so they need refine_icp.
   double rotated_looks_deg = 45.0;
   /// Network path: when its own result is rejected, register the frames again

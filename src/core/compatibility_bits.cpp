@@ -13,8 +13,8 @@ struct Ends {
 };
 
 // Whether lengths a = sqrt(A) and b = sqrt(B) differ by less than t, without a
-// root: (a - b)^2 < t^2 <=> s = A + B - t^2 < 2ab <=> s < 0 or s^2 < 4AB (the two
-// roots were the costly part of the test). Both kernels below do these operations
+// root: (a - b)^2 < t^2 <=> s = A + B - t^2 < 2ab <=> s < 0 or s^2 < 4AB (two
+// roots would be the costly part of the test). Both kernels below do these operations
 // in this order, without fused multiply-adds, so they give the same bits.
 inline bool lengthsAgree(float A, float B, float t2) {
   const float s = (A + B) - t2;

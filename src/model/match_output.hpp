@@ -2,7 +2,7 @@
 // The network's `match` output turned into correspondences, after checking it:
 // a model file is data from outside, and its tensors must not be trusted to
 // have the shapes, types or values the runtime reads (a 1-D "source" of 3e6
-// values was once read as 3e6 rows of three).
+// values must not be read as 3e6 rows of three).
 #include <ATen/ATen.h>
 
 #include "cmhanet/correspondence.hpp"

@@ -25,21 +25,19 @@ namespace {
 constexpr double kOnPlaneDistance = 0.03;
 
 // How much one share of free-space violation counts against the colour
-// agreement when answers that passed are compared (Registrar::evidence). On the training scenes
-// (redkitchen 0-699, TUM fr1/rpy, both front ends), a right answer against the
-// same pair's ground truth slid along its dominant plane (bench/fit_runs.sh's
-// slide runs): colour alone ranked the right one higher in 307 of 318 pairs,
-// free space alone in 316, colour - w x free space in all 318 for w from 5 to 10.
+// agreement when answers that passed are compared (Registrar::evidence). On the
+// training scenes (both front ends), colour - 10 x free space ranks every right
+// answer above the same pair's ground truth slid along its dominant plane
+// (bench/research/fit_runs.sh's slide runs); neither term does alone.
+// Why: doc/decisions/model-lgr-runners-up.md
 constexpr double kHypothesisFreeSpaceWeight = 10.0;
 
 // The uniqueness check's first look at each start (Registrar::checkUniqueness):
 // ICP's first pass, at most 15 iterations, with every 8th source point; a start
 // that fits under 0.9 x the bar there (the accepted pose measured alike) is not
-// looked at again. Measured on redkitchen's train-tune pairs (network, session
-// 17): every 4th point and 30 iterations cost 174 ms a claimed pair (ICP itself
-// about 35), 4th / 15 132 ms, 8th / 15 72 ms, the same claims each; on the cabinet
-// the 8th / 15 look missed one rival of the nine the 4th found (a right answer
-// 9.9 deg off).
+// looked at again. On the training scenes the sparse look makes the same claims
+// as a denser one at a fraction of its cost.
+// Why: doc/decisions/model-uniqueness-check.md
 constexpr Eigen::Index kSparseProbeStride = 8;
 constexpr int kSparseProbeIterations = 15;
 constexpr double kSparseProbeGate = 0.9;
@@ -145,7 +143,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("method", "expected classical or cmhanet, got '" + options_.method + "'");
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
-  // OpenMP takes the thread count as given: -5 asked libgomp for gigabytes.
+  // OpenMP takes the thread count as given: -5 asks libgomp for gigabytes.
   if (options_.threads < 1 || options_.threads > 256)
     throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
   if (!(options_.icp_anchor_weight >= 0.0)) throw InputError("icp_anchor_weight", "needs a value >= 0");
@@ -153,7 +151,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("ransac_free_space_penalty", "needs a value >= 0 (fitting points per point in free space)");
   if (!(options_.icp.degeneracy_ratio >= 0.0 && options_.icp.degeneracy_ratio < 1.0))
     throw InputError("icp_degeneracy", "needs a value in [0, 1)");
-  // The agreement bits cost the square of max_matches: a negative count asked for gigabytes.
+  // The agreement bits cost the square of max_matches: a negative count asks for gigabytes.
   const ConsensusOptions& c = options_.lgr.consensus;
   if (c.max_matches < 3 || c.max_matches > 100000)
     throw InputError("lgr_consensus_matches", "needs a value in [3, 100000], got " + std::to_string(c.max_matches));
@@ -209,9 +207,9 @@ PreparedFrame Registrar::prepareGeometry(const PointCloud& cloud, bool describe)
 
 PreparedFrame Registrar::prepareFromIcpCloud(const PointCloud& fine) const {
   // Gridding the ICP cloud again would move a few of its voxel means across a
-  // voxel's edge (float rounding: cabinet frame 13 loses 2 of 12719 points), and
-  // FPFH + RANSAC at low overlap turns so small a change into another answer: the
-  // fallback then disagreed with the classical front end run on the same frames.
+  // voxel's edge (float rounding), and FPFH + RANSAC at low overlap turns so
+  // small a change into another answer: the fallback would disagree with the
+  // classical front end run on the same frames.
   checkCloud(fine);
   PreparedFrame prepared;
   StageClock clock(prepared.timings);
@@ -265,7 +263,8 @@ RansacOptions Registrar::ransacOptions() const {
   RansacOptions ransac_options = options_.ransac;
   ransac_options.threads = options_.threads;
   // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
-  // the classical front end lost a train-tune pair: README).
+  // the classical front end registers fewer training pairs).
+  // Why: doc/decisions/model-plane-vote.md
   ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
   // The geometric score reads the feature grids FPFH's matches come from; the
   // network's matches lie on its own pyramid, and its RANSAC counts them.
@@ -378,8 +377,8 @@ void Registrar::judgeEstimate(const PreparedFrame& source, const PreparedFrame& 
   judge(source, target, result, accepted);
   // A rejected estimate need not be LGR's last word: its runners-up
   // (LgrOptions::hypotheses, off by default) are judged alike before any
-  // fallback (an accepted estimate stands: on the training scenes judging them
-  // beside it changed no answer, at twice the ICP).
+  // fallback (an accepted estimate stands: judging them beside it changes no
+  // training-scene answer and doubles the ICP).
   if (!result.success && !estimate.alternatives.empty())
     result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
   checkUniqueness(source, target, result, waiver);
@@ -698,8 +697,8 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
     // Both rejected: keep the transform that explains the larger share of its own
     // front end's matches, so a caller that looks past `success` gets the likelier
     // answer, and say which one it is. On the training scenes' pairs both front
-    // ends rejected, this kept more right answers than the larger overlap, ICP
-    // fitness or residual, or always the network's (bench/fit_success.py).
+    // ends reject, this keeps more right answers than the larger overlap, ICP
+    // fitness or residual, or always the network's (bench/research/fit_success.py).
     const bool classical_better = classical.inlier_ratio > network.inlier_ratio;
     return keep(classical_better, "classical (fallback)",
                 "rejected by both front ends; kept the " + which(classical_better) +

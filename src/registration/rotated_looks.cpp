@@ -1,10 +1,11 @@
 // Registrar::rotatedLooks: the network's second look at a pair whose answer was
 // rejected, from the source turned about its camera. KPConv's features are not
 // rotation invariant; the network was trained with the source turned up to
-// 60 deg, and on the synthetic views it misses most pairs turned further (models/
-// README.md, session 31). Turning the source's points before encoding brings
-// such a pair back within what it learned; the matches' source ends are turned
-// back, so everything after the match sees the frames as they are.
+// 60 deg, and on the synthetic views it misses most pairs turned further.
+// Turning the source's points before encoding brings such a pair back within
+// what it learned; the matches' source ends are turned back, so everything
+// after the match sees the frames as they are.
+// Why: doc/decisions/model-rotated-looks.md
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <sstream>
@@ -66,8 +67,9 @@ bool Registrar::confirmsItself(const PreparedFrame& source, const PreparedFrame&
   // answer's error only, well within what the network learned, and it finds the
   // same pose again; neither frame is turned more than half the answer, so a
   // right answer far from the camera's own pose is still found (turning the
-  // source alone by all of it lost right answers at 84 and 125 deg). A near miss
-  // that passed the test (a sliding fit of bare structure) is pulled elsewhere.
+  // source alone by all of it would turn it beyond what the network learned). A
+  // near miss that passed the test (a sliding fit of bare structure) is pulled
+  // elsewhere.
   const Eigen::AngleAxisd whole(Eigen::Matrix3d(T_target_source.topLeftCorner<3, 3>()));
   const Eigen::Matrix3d half = Eigen::AngleAxisd(whole.angle() / 2, whole.axis()).matrix();
   RegistrationResult again;
@@ -116,9 +118,9 @@ RegistrationResult Registrar::rotatedLooks(const PreparedFrame& source, const Pr
     return rejected;
   }
   // The look's pose replaces the rejected one as the estimate, but is not
-  // claimed: on the cabinet set, weights weaker than the shipped ones passed and
-  // confirmed near-identity near misses this way (models/README.md, sessions
-  // 33-34), and nothing the frames show tells those from right second chances.
+  // claimed: on unseen scenes, weights weaker than the shipped ones pass and
+  // confirm near-identity near misses this way, and nothing the frames show
+  // tells those from right second chances (doc/decisions/model-rotated-looks.md).
   // The fallback, and a caller, treat it as any rejected answer.
   RegistrationResult best = std::move(*confirmed);
   best.success = false;

@@ -244,7 +244,7 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
     update.state = state_;
     // While a relocalisation is out, a frame only every lost_chain_interval: what
     // the tracker leaves of the cores goes to the relocalisation (on a loaded
-    // machine it took 10 s with every frame tracked, twice).
+    // machine, tracking every frame starves it).
     if (stamp - lost_chain_->last_stamp < options_.lost_chain_interval) {
       update.message = "tracker lost: relocalising; frame skipped (lost_chain_interval)";
       return update;
@@ -312,8 +312,8 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
     GlobalRequest check = takeKeyframe(frame, pyramid, stamp, frame_id, update.T_odom_frame, update.covariance);
     // While the keyframes of a placed lost chain wait to be checked (one request per
     // frame), this check queues behind them: checked in order, each against the one
-    // before. Holding the keyframe back instead lost the track under load, the view
-    // leaving the last keyframe before the queue had drained.
+    // before. Holding the keyframe back instead would lose the track under load,
+    // the view leaving the last keyframe before the queue has drained.
     if (deferred_checks_.empty())
       update.request = std::move(check);
     else

@@ -140,7 +140,6 @@ int runGuarded(const std::function<int()>& body) {
     std::cerr << "error: " << e.what() << "\n";
   } catch (const std::exception& e) {  // a library's own (OpenCV, PCL, libtorch): still a message and a status
     std::cerr << "error: " << e.what() << "\n";
-    return 1;
   }
   return 2;
 }

@@ -31,7 +31,7 @@ const std::string kUsage =
         "--dense registers with the frame-rate depth-image tracker from identity instead (small motions only).\n"
         "--perturb-deg A --perturb-m D: no front end; each pair is refined and judged from the ground truth\n"
         "  moved by a random rotation of up to A degrees and translation of up to D metres (seed --seed S):\n"
-        "  the hard negatives (and positives) bench/fit_success.py fits the success test on.\n"
+        "  the hard negatives (and positives) bench/research/fit_success.py fits the success test on.\n"
         "--perturb-plane: the rotation turns about the normal of the target's dominant plane (through its\n"
         "  centroid) and the translation lies in that plane: a floor or wall slid onto itself.\n"
         "Time per pair = preparing both frames + matching + estimation + ICP, from decoded images.\n\n") +

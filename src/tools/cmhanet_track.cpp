@@ -33,7 +33,7 @@ int main(int argc, char** argv) {
       "as a left perturbation in the keyframe's axes, ROS order) beside the step's size and the\n"
       "tracker's covariance diagonal: what the odometry noise model is fitted on. --step-noise-scale:\n"
       "the model's sigmas times S (0: the tracker's covariance alone). --min-inliers, --max-rmse,\n"
-      "--min-conditioning: the tracker's quality test (bench/fit_tracker.py fits it).\n";
+      "--min-conditioning: the tracker's quality test (bench/research/fit_tracker.py fits it).\n";
   const tools::Arguments args(argc, argv, usage,
                               {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
                                "keyframe-inliers", "photometric", "photometric-levels", "json", "steps",

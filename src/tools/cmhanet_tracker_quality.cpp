@@ -4,7 +4,7 @@
 // (no motion, and the previous gap's true motion: the tracker's constant-
 // velocity prediction), and writes one row per attempt: the test's inputs
 // (inlier fraction, residual, conditioning) beside the true error of the
-// answer. bench/fit_tracker.py picks the thresholds from these rows.
+// answer. bench/research/fit_tracker.py picks the thresholds from these rows.
 #include <Eigen/Geometry>
 #include <algorithm>
 #include <fstream>

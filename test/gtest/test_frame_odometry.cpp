@@ -124,8 +124,8 @@ TEST(PoseUncertainty, PositionCovarianceGrowsWithRotationUncertaintyAndDistance)
 }
 
 TEST(FrameOdometry, CovarianceIsOfTheSizeOfTheError) {
-  // With the step noise model (fitted on the training rooms, pose_uncertainty.hpp)
-  // most errors fall within 2 sigma (83 % here; 97.6 % over redkitchen 0-699). The
+  // With the step noise model (fitted on the training rooms, pose_uncertainty.hpp;
+  // doc/decisions/odometry-covariance.md) most errors fall within 2 sigma. The
   // tracker's normal equations alone put sigma at a fraction of a millimetre,
   // and almost no error within it: what a filter fusing odom would be misled by.
   FrameOdometryOptions options;
@@ -248,7 +248,7 @@ TEST(FrameOdometry, FramesWhileRelocalisingAreChainedToTheAnswer) {
         if (!u.request) continue;
         // The tracker takes keyframes as usual while the chain's checks drain
         // (their ids are at most frame 163's keyframe); its own queue behind
-        // them (holding them back lost the track under load).
+        // them (holding them back would lose the track under load).
         taken_while_checks_wait += u.new_keyframe && u.request->keyframe_id <= back.keyframe_id;
         checks.push_back(*u.request);
       }

@@ -71,7 +71,7 @@ TEST(ImageCodec, ReadsTheSizeFromPngAndJpegHeaders) {
 }
 
 TEST(ImageCodec, HeadersThatClaimHugeImagesAreRefusedBeforeDecoding) {
-  // A few dozen bytes that claim 60000 x 60000 made OpenCV throw from imdecode.
+  // A few dozen bytes that claim 60000 x 60000 would make OpenCV throw from imdecode.
   for (const auto& bytes : {lyingPng(60000, 60000), lyingJpeg(60000, 60000)}) {
     const std::string why = message([&] { decodeImage(bytes, "rgb/image/compressed.data"); });
     EXPECT_NE(why.find("rgb/image/compressed.data"), std::string::npos) << why;

@@ -113,8 +113,8 @@ TEST(Registrar, FramesThatShareNoSurfaceAreClaimedByNoFrontEnd) {
   // still finds a pose that lays 61 % of the desk on the room with 119 inliers,
   // ICP fitness 0.43 and a residual within the limit; the free-space term (it
   // puts points in front of surfaces the camera saw), the colour term and the
-  // uniqueness check each reject it. Every claim on such a pair is wrong: the
-  // 157 such training pairs of session 30 (models/README.md) got none.
+  // uniqueness check each reject it. Every claim on such a pair is wrong; the
+  // tuning sets' impostor pairs (training frames that share no surface) get none.
   const RgbdFrame desk = test::shippedTumFrame(60), room = test::shippedTumFrame(165);
   RegistrationOptions alone = networkLgrOptions();
   alone.classical_fallback = false;
@@ -347,7 +347,7 @@ TEST(Registrar, AStoredFrameKeepsATenthAndMatchesTheSame) {
 TEST(Registrar, TheFallbackJudgesAsTheClassicalFrontEndOnTheSameFrames) {
   // The fallback prepares its classical frames from the network's ICP clouds; they
   // must be the clouds the classical front end makes itself, or FPFH + RANSAC can
-  // answer otherwise (gridding them again merged 2 of 12719 points on a cabinet frame).
+  // answer otherwise (gridding them again merges a few points of a frame).
   RegistrationOptions options;
   options.min_overlap = 2.0;  // every result is rejected: the message lists the classical answer's evidence
   const RgbdFrame source = test::shippedFrame(100), target = test::shippedFrame(120);

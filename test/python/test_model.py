@@ -329,8 +329,8 @@ def test_cpp_and_python_agree_on_the_shipped_model(shipped, data, tool, tmp_path
 
 
 def test_cpp_and_python_agree_on_a_fresh_model(cfg, data, exported, tool, tmp_path):
-    """At random initialisation the features are meaningful too, now that the stem
-    is a KPConv (a linear stem on the constant input fed rounding noise into a
+    """At random initialisation the features are meaningful too, as the stem is a
+    KPConv (a linear stem on the constant input feeds rounding noise into a
     zero-variance GroupNorm). Untrained superpoint scores are nearly tied, so the
     top-k pairs are not compared here; the cached features are."""
     model, path = exported

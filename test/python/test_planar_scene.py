@@ -1,4 +1,4 @@
-"""training/planar_scene.py and bench/make_planar_set.py: a frame reduced to its
+"""training/planar_scene.py and bench/research/make_planar_set.py: a frame reduced to its
 largest planes must keep exactly the pixels on them (a plane stays whole, clutter
 goes), and the benchmark set must keep the recording's ground truth and refuse
 validation frames."""
@@ -12,7 +12,7 @@ from conftest import ROOT
 from training.data import FrameLoader
 from training.planar_scene import back_project, planes_only
 
-SCRIPT = str(ROOT / "bench" / "make_planar_set.py")
+SCRIPT = str(ROOT / "bench" / "research" / "make_planar_set.py")
 
 
 def test_a_flat_wall_is_kept_whole():

@@ -122,9 +122,9 @@ def test_register_refuses_bad_numbers_naming_the_option(tool, data, option, valu
                                   "cmhanet_make_pairs"])
 def test_every_option_the_usage_names_is_accepted(tool, name, tmp_path):
     """The usage text and the parser are two lists: an option shown in --help but
-    missing from the parser (--min-colour-agreement, until session 30) fails as
-    'unknown option'. Each named option gets a bad value and a folder that does not
-    exist, so the tool stops at once, but never at the option's name."""
+    missing from the parser fails as 'unknown option'. Each named option gets a bad
+    value and a folder that does not exist, so the tool stops at once, but never at
+    the option's name."""
     usage = run([tool(name), "--help"]).stdout
     options = sorted(set(re.findall(r"--[a-z][a-z0-9-]+", usage)) - {"--help"})
     assert len(options) >= 3, usage
@@ -180,7 +180,7 @@ def test_libtorch_is_loaded_only_with_a_model(tool, data):
 
 
 def test_tracker_quality_rows_hold_the_test_inputs_and_the_true_error(tool, data, tmp_path):
-    """cmhanet_tracker_quality (what bench/fit_tracker.py fits the tracker's quality test
+    """cmhanet_tracker_quality (what bench/research/fit_tracker.py fits the tracker's quality test
     on): one row per start, the constant-velocity start only where the frame one gap
     back exists, and one-frame steps tracked to within a centimetre and a degree, which the default test keeps."""
     out = tmp_path / "quality.csv"

@@ -150,12 +150,16 @@ class BadInput(unittest.TestCase):
         self.depth.publish(depth)
         self.wait_for(lambda s: "stamp is 0" in s.message)
 
-    def test_5c_empty_frame_id_is_refused(self):
+    def refused_in_frame(self, frame_id, words):
+        """A good frame sent in `frame_id` gets a status holding `words`."""
         rgb, depth = self.good(100)
-        rgb.header.frame_id = depth.header.frame_id = ""
+        rgb.header.frame_id = depth.header.frame_id = frame_id
         self.statuses.clear()
         self.send(rgb, depth)
-        self.wait_for(lambda s: "frame_id is empty" in s.message)
+        return self.wait_for(lambda s: words in s.message)
+
+    def test_5c_empty_frame_id_is_refused(self):
+        self.refused_in_frame("", "frame_id is empty")
 
     def test_5d_depth_step_that_cv_mat_refuses(self):
         """2 x width + 1 bytes a row: cv_bridge's cv::Mat threw and the manager aborted."""
@@ -176,11 +180,7 @@ class BadInput(unittest.TestCase):
         self.assertGreaterEqual(s.frames_rejected, 1)
 
     def test_5f_malformed_frame_id(self):
-        rgb, depth = self.good(100)
-        rgb.header.frame_id = depth.header.frame_id = "/bad frame//x"
-        self.statuses.clear()
-        self.send(rgb, depth)
-        self.wait_for(lambda s: "rgb/image.header.frame_id" in s.message)
+        self.refused_in_frame("/bad frame//x", "rgb/image.header.frame_id")
 
     def test_5g_a_drivers_frame_is_not_taken_over(self):
         """frame_id "": the image's frame moves under odom, unless tf already gives it another parent."""
@@ -194,11 +194,7 @@ class BadInput(unittest.TestCase):
         static.transform.rotation.w = 1.0
         t.sendTransform(static)
         time.sleep(1.0)
-        rgb, depth = self.good(100)
-        rgb.header.frame_id = depth.header.frame_id = "driver_optical_frame"
-        self.statuses.clear()
-        self.send(rgb, depth)
-        s = self.wait_for(lambda s: "already has the parent 'driver_link'" in s.message)
+        s = self.refused_in_frame("driver_optical_frame", "already has the parent 'driver_link'")
         self.assertFalse(s.success)
         time.sleep(0.5)
         sub.unregister()

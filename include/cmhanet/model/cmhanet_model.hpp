@@ -69,8 +69,8 @@ class CmhanetModel {
 
   /// The encoding without the frame memory encode built beside it (what match can
   /// build again: ~10 MB of a frame's ~11), for a keyframe kept for later. Its
-  /// matches are the same, each ~6 ms slower on 2 cores. The same pointer when
-  /// there is nothing to drop.
+  /// matches are the same, each a few ms slower (match rebuilds the memory). The
+  /// same pointer when there is nothing to drop.
   virtual std::shared_ptr<const FrameEncoding> compact(const std::shared_ptr<const FrameEncoding>& encoding) const = 0;
 
   /// Memory the encoding holds (its tensors' bytes; compact() for what a keyframe keeps).

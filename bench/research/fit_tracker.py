@@ -10,7 +10,7 @@ and the share of wrong ones among those it keeps, the current defaults marked, a
 the thresholds that keep the most right answers with at most MAX_WRONG wrong in
 every scene, if any. Never run on validation frames.
 
-    bench/fit_tracker.py [--out DIR] [--current 0.35 0.012 1e-4]"""
+    bench/research/fit_tracker.py [--out DIR] [--current 0.35 0.012 1e-4]"""
 import argparse
 import csv
 import itertools
@@ -18,7 +18,7 @@ import os
 import subprocess
 import sys
 
-ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
+ROOT = os.path.dirname(os.path.dirname(os.path.dirname(os.path.abspath(__file__))))
 DATA = os.path.join(ROOT, "..", "shared", "data")
 TOOL = os.path.join(ROOT, "build", "ws", "devel", "lib", "cmhanet_ros", "cmhanet_tracker_quality")
 # Training scenes only: (name, frames, last frame, anchor every, gaps in frame numbers).

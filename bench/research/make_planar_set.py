@@ -26,7 +26,7 @@ import sys
 
 import numpy as np
 
-sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), ".."))
+sys.path.insert(0, os.path.join(os.path.dirname(os.path.abspath(__file__)), "..", ".."))
 from bench.make_synthetic_views import overlap, write_frame, write_pairs  # noqa: E402  (imports cmhanet_py: run through scripts/with_ros.sh)
 from training.data import FrameLoader, without_texture  # noqa: E402
 from training.planar_scene import planes_only  # noqa: E402

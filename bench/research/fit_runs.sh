@@ -1,14 +1,14 @@
 #!/usr/bin/env bash
-# The runs bench/fit_success.py chooses the success test on: training scenes only
+# The runs bench/research/fit_success.py chooses the success test on: training scenes only
 # (redkitchen 0-699: the 108 train-tune pairs and 119 far ones; TUM fr1/rpy: its 300
 # training pairs and 104 far ones), each front end (the network alone: --no-fallback), on the pairs as
 # they are and on the ground truth slid along each target's dominant plane
 # (--perturb-plane: the hard negatives of plane-rich rooms). Then the fit.
-#   bench/fit_runs.sh [DATA (default ../shared/data)] [OUT (default bench/results/fit)]
+#   bench/research/fit_runs.sh [DATA (default ../shared/data)] [OUT (default bench/results/fit)]
 # About 35 minutes on 2 cores. Never the validation sets (redkitchen 700-999, TUM fr3 cabinet).
 set -euo pipefail
 export PATH=/usr/bin:$PATH
-root=$(cd "$(dirname "$0")/.." && pwd)
+root=$(cd "$(dirname "$0")/../.." && pwd)
 data=${1:-$root/../shared/data}
 out=${2:-$root/bench/results/fit}
 bench="$root/build/ws/devel/lib/cmhanet_ros/cmhanet_bench"
@@ -36,4 +36,4 @@ run far "$data/7scenes-redkitchen" "$root/bench/pairs/redkitchen-train-far.txt"
 run rpy-far "$data/tum-fr1-rpy" "$root/bench/pairs/tum-fr1-rpy-train-far.txt"
 run tune-slide "$data/7scenes-redkitchen" "$root/bench/pairs/redkitchen-train-tune.txt" "${slide[@]}" --seed 1
 run rpy-slide "$data/tum-fr1-rpy" "$data/pairs/tum-fr1-rpy-train.txt" "${slide[@]}" --seed 2
-/usr/bin/python3 "$root/bench/fit_success.py" --tighten-only "${runs[@]}"
+/usr/bin/python3 "$root/bench/research/fit_success.py" --tighten-only "${runs[@]}"

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The summary of bench/validation_veto.sh: for each run in a results folder, the
+"""The summary of bench/research/validation_veto.sh: for each run in a results folder, the
 right answers per overlap band (>= 0.6 / 0.3-0.6 / < 0.3), the claims and the wrong
 claims; with several folders (B first), each run's rows side by side."""
 import json

@@ -6,7 +6,7 @@ Runs made with --perturb-deg/--perturb-m (ground truth moved, then ICP: hard
 negatives where ICP ends in a wrong minimum, and positives where it comes back)
 count in the precision constraint and the right claims, not in the RR with the fallback.
 
-    bench/fit_success.py RUN.json [RUN.json ...]
+    bench/research/fit_success.py RUN.json [RUN.json ...]
 
 For every candidate test (minimum inliers, overlap, ICP fitness, inlier ratio,
 structure overlap and colour agreement, maximum ICP residual and free-space violation) it counts, per run, the claims and how many of them are
@@ -17,9 +17,9 @@ transform explains the larger share of its own matches). Among the tests whose c
 the time in every run, it keeps the one with the most right claims, summed over
 the runs, then the highest RR with the fallback (then the stricter test): a test
 that claims little loses no RR with the fallback (the classical retry and the
-better-supported answer still come back), so RR first chose tests that claimed a
-quarter of the right answers (session 14),
-and prints every run's figures under it and under the test in use."""
+better-supported answer still come back), so ranking by RR first picks tests that
+claim only a quarter of the right answers (doc/decisions/success-test.md). It
+prints every run's figures under it and under the test in use."""
 import argparse
 import itertools
 import json

@@ -9,7 +9,7 @@ on a grid. Run it on training scenes only, e.g.
   for a in 30 70 110 150 190 230 270 310; do   # fr1/rpy in pieces: the tracker alone
     $T --frames $D/tum-fr1-rpy --first $a --last $((a + 39)) --steps /tmp/rpy_$a.csv   # does not relocalise
   done
-  bench/fit_step_noise.py /tmp/rk.csv /tmp/rpy_*.csv
+  bench/research/fit_step_noise.py /tmp/rk.csv /tmp/rpy_*.csv
 """
 import itertools
 import sys

@@ -1,5 +1,5 @@
 #!/usr/bin/python3
-"""The summary of bench/tuning_sets.sh: for each set in a results folder (and for
+"""The summary of bench/research/tuning_sets.sh: for each set in a results folder (and for
 each folder given), the right answers, those below 0.3 overlap, and the claims
 with how many were right (on the impostor sets, pairs that share no surface, the
 claims alone: each is wrong, but for one that lands within the RR thresholds by

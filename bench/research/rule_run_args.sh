@@ -4,7 +4,7 @@
 # that what is left there is the cmhanet_bench options under test.
 set -euo pipefail
 export PATH=/usr/bin:$PATH
-root=$(cd "$(dirname "${BASH_SOURCE[0]}")/.." && pwd)
+root=$(cd "$(dirname "${BASH_SOURCE[0]}")/../.." && pwd)
 bin=${BIN:-$root/build/ws/devel/lib/cmhanet_ros}  # BIN: another build's tools (with LD_LIBRARY_PATH its libraries)
 data=$1
 out=$2

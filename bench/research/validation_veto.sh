@@ -1,13 +1,13 @@
 #!/usr/bin/env bash
-# The validation veto of a rule chosen on the tuning sets (models/README.md, since
-# session 31): both validation sets with the network, with the fallback and alone,
+# The validation veto of a rule chosen on the tuning sets (doc/decisions/tuning-sets.md):
+# both validation sets with the network, with the fallback and alone,
 # and each ablation model alone (the four retrained in models/ablations/ and the
 # shipped weights exported with each switch off), under the options given, then
 # each run's right answers per overlap band, claims and wrong claims. Validation
 # only vetoes: run it with and without the options (B) and compare the folders
-# with bench/veto_summary.py B_OUT OUT.
+# with bench/research/veto_summary.py B_OUT OUT.
 # usage: validation_veto.sh DATA OUT [cmhanet_bench options...]
-# shellcheck source=bench/rule_run_args.sh
+# shellcheck source=bench/research/rule_run_args.sh
 . "$(dirname "$0")/rule_run_args.sh"
 # The shipped weights with a switch off at inference, made once and shared by every run.
 exported="$root/bench/results/at-inference"
@@ -22,4 +22,4 @@ for set in "redkitchen-val 7scenes-redkitchen" "tum-fr3-cabinet-val tum-fr3-cabi
     "$bin/cmhanet_bench" "${common[@]}" --model "$model" --no-fallback --json "$out/$run.json" >"$out/$run.log" 2>&1
   done
 done
-/usr/bin/python3 "$root/bench/veto_summary.py" "$out"
+/usr/bin/python3 "$root/bench/research/veto_summary.py" "$out"

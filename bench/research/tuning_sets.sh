@@ -5,10 +5,11 @@
 # Runs cmhanet_bench on each, the network alone on one thread unless the arguments
 # say otherwise, two sets at a time, and prints each set's right answers, those
 # below 0.3 overlap and its claim precision (the impostors: their claims).
-# Every rule of models/README.md since session 28 is decided on these numbers.
+# The network's rules and defaults are chosen on these numbers, never on validation
+# (doc/decisions/tuning-sets.md); research/validation_veto.sh only vetoes.
 # usage: tuning_sets.sh DATA OUT [cmhanet_bench options...]
 #        SETS="train-tune synthetic-rpy ..." limits the sets.
-# shellcheck source=bench/rule_run_args.sh
+# shellcheck source=bench/research/rule_run_args.sh
 . "$(dirname "$0")/rule_run_args.sh"
 made="$root/bench/results"
 "$root/bench/make_synthetic_sets.sh" "$data" "$made/synthetic-views"
@@ -18,13 +19,13 @@ rpy=$data/tum-fr1-rpy
 awk '!/^#/ && (n++ % 3 == 0)' "$data/pairs/tum-fr1-rpy-train.txt" >"$made/tum-fr1-rpy-train-third.txt"
 # shellcheck source=bench/generated_sets.sh
 . "$root/bench/generated_sets.sh"
-planar_sources="$root/bench/make_planar_set.py $root/training/planar_scene.py $root/training/data.py"
+planar_sources="$root/bench/research/make_planar_set.py $root/training/planar_scene.py $root/training/data.py"
 planar_sources+=" $root/bench/make_synthetic_views.py"
 planar() {  # name, frames, pairs, extra arguments: made again only when the cropper or they change
   local name=$1 frames=$2 pairs=$3
   shift 3
   generated_set "$made/$name" "$planar_sources $pairs" "$root/scripts/with_ros.sh" /usr/bin/python3 \
-    "$root/bench/make_planar_set.py" --frames "$frames" --pairs "$pairs" --out "$made/$name" "$@"
+    "$root/bench/research/make_planar_set.py" --frames "$frames" --pairs "$pairs" --out "$made/$name" "$@"
 }
 planar planar-rk "$rk" "$root/bench/pairs/redkitchen-train-tune.txt"
 planar planar-rpy "$rpy" "$data/pairs/tum-fr1-rpy-train.txt" --every 3 --max-frame 1000000
@@ -50,4 +51,4 @@ for set in "${all[@]}"; do
   if [ $jobs -ge 2 ]; then wait -n; jobs=$((jobs - 1)); fi
 done
 wait
-/usr/bin/python3 "$root/bench/tuning_summary.py" "$out"
+/usr/bin/python3 "$root/bench/research/tuning_summary.py" "$out"

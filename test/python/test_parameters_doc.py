@@ -1,0 +1,28 @@
+"""doc/parameters.md is generated from the code and current; config/cmhanet.yaml
+lists exactly the parameters the node reads."""
+import subprocess
+import sys
+
+from conftest import ROOT
+
+sys.path.insert(0, str(ROOT / "scripts"))
+import parameters_doc  # noqa: E402
+
+
+def test_the_config_lists_exactly_what_the_node_reads():
+    in_config = {name for _, name, _, _ in parameters_doc.yaml_entries()[0]}
+    read = set(parameters_doc.ranges())
+    assert read - in_config == set(), "read by node_options.cpp but missing from config/cmhanet.yaml"
+    assert in_config - read == set(), "in config/cmhanet.yaml but never read by the node"
+
+
+def test_every_range_the_node_enforces_is_described():
+    assert all(text != "see meaning" or name in ("tracker_step_noise", "marker_target_offset")
+               for name, text in parameters_doc.ranges().items())
+
+
+def test_doc_parameters_is_current(tool):
+    tool("cmhanet_register")  # the tools' --help goes into the file: they must be built
+    result = subprocess.run([sys.executable, str(ROOT / "scripts" / "parameters_doc.py"), "--check"],
+                            capture_output=True, text=True)
+    assert result.returncode == 0, result.stdout[-3000:] + result.stderr
