@@ -3,8 +3,10 @@
 // is tested without a roscore): a frame with stamp 0, the stamp of a frame
 // already taken, or an older stamp is refused (tf would otherwise get a pose for
 // the beginning of time, the same instant twice, or a past that is already
-// published); when the clock itself jumped back (a bag started again or looped)
-// the stream has restarted, and the node starts over from that frame.
+// published); when the clock itself jumped back (a bag started again or looped),
+// or a stamp is more than that jump older than the last one while the clock is
+// behind the last one too (the replayed past after a late frame of the run
+// before), the stream has restarted, and the node starts over from that frame.
 #include <mutex>
 #include <string>
 

@@ -8,9 +8,14 @@ StampPolicy::Verdict StampPolicy::check(double stamp, double now, double* previo
   std::lock_guard<std::mutex> lock(mutex_);
   if (previous) *previous = last_stamp_;
   const bool clock_went_back = last_now_ >= 0.0 && now < last_now_ - clock_jump_;
+  // A frame from before the jump can arrive after it and start the new run with
+  // its late stamp; the replayed frames behind it are then older than that stamp
+  // while the clock is too: a restart as well, not frames out of order (a live
+  // clock is never behind a stamp it has taken).
+  const bool replayed_past = last_stamp_ >= 0.0 && stamp < last_stamp_ - clock_jump_ && now > 0.0 && now < last_stamp_;
   last_now_ = now;
   if (stamp <= 0.0) return Verdict::Zero;
-  if (clock_went_back) {
+  if (clock_went_back || replayed_past) {
     last_stamp_ = stamp;
     return Verdict::Restart;
   }

@@ -308,6 +308,14 @@ TEST(StampPolicy, RefusesZeroRepeatedAndOlderStampsAndRestartsWhenTheClockJumpsB
   // A looped bag: the clock itself goes back (by more than 1 s), so does the stamp; a new start.
   EXPECT_EQ(policy.check(1000.0, 1000.05), V::Restart);
   EXPECT_EQ(policy.check(1000.033, 1000.08), V::Accept);
+  // A frame of the run before the jump handled after it restarts with its late
+  // stamp; the replayed frames behind it restart again instead of being refused.
+  EXPECT_EQ(policy.check(1002.6, 1002.7), V::Accept);
+  EXPECT_EQ(policy.check(1002.633, 1000.05), V::Restart);
+  EXPECT_EQ(policy.check(1000.066, 1000.1), V::Restart);
+  EXPECT_EQ(policy.check(1000.1, 1000.13), V::Accept);
+  // Live, the clock is ahead of every stamp: an old frame stays out of order.
+  EXPECT_EQ(policy.check(998.0, 1000.2), V::Older);
   EXPECT_NE(StampPolicy::explain(V::Older, 999.0, 1000.1).find("1.100 s older"), std::string::npos);
   policy.reset();
   EXPECT_EQ(policy.check(5.0, 1000.1), V::Accept);
