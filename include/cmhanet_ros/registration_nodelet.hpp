@@ -86,6 +86,10 @@ class RegistrationNodelet : public nodelet::Nodelet {
   /// "" when odom -> `child` may be published; else why not: `child` already has
   /// another parent on tf (a driver's frame), which the node must not take over.
   std::string reparentingProblem(const std::string& child);
+  /// Under global_mutex_: drops waiting requests of an earlier odometry generation
+  /// and the oldest keyframe checks beyond kMaxWaitingChecks; returns how many
+  /// checks the limit dropped.
+  size_t dropChecksBehind();
   /// `topic` raw, or its image_transport `transport` (compressed, compressedDepth)
   /// decoded here; either way into `out`, which feeds the synchroniser.
   void subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
@@ -148,6 +152,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   // Keyframe checks by the global front end.
   uint32_t checks_ = 0, disagreements_ = 0, disagreements_kept_ = 0, unverified_ = 0;
   uint32_t relocalisations_ = 0, relocalisation_attempts_ = 0;
+  uint32_t checks_skipped_ = 0;  // waiting checks dropped because the global front end was behind
   double last_tracker_seconds_ = 0.0;
   int last_keyframe_id_ = 0;  // what the worker last reported (tracker_ is the worker's)
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;

@@ -32,6 +32,9 @@ void returnFreedMemory() {
 #endif
 }
 
+// Keyframe checks that may wait for the global front end (doc/decisions/node-memory.md).
+constexpr size_t kMaxWaitingChecks = 8;
+
 // rtabmap's BAD_COVARIANCE: the variance of a quantity nothing is known of.
 constexpr double kUnknownVariance = 9999.0;
 
@@ -491,6 +494,28 @@ std::optional<Eigen::Matrix4d> RegistrationNodelet::guessedBase(const Pending& p
   return T;
 }
 
+size_t RegistrationNodelet::dropChecksBehind() {
+  // Each waiting check holds its frame and depth pyramid (a few MB): when the
+  // global front end cannot keep up (a loaded computer, a bag played fast), the
+  // oldest checks give way, as the newest frame does for the tracker. Requests of
+  // an earlier odometry generation would be skipped when served; they go now.
+  const uint64_t generation = odometry_->generation();
+  for (auto it = global_queue_.begin(); it != global_queue_.end();)
+    it = it->generation != generation ? global_queue_.erase(it) : std::next(it);
+  size_t dropped = 0;
+  size_t waiting = std::count_if(global_queue_.begin(), global_queue_.end(),
+                                 [](const GlobalRequest& r) { return r.kind == GlobalRequest::Kind::CheckKeyframe; });
+  for (auto it = global_queue_.begin(); waiting > kMaxWaitingChecks && it != global_queue_.end();)
+    if (it->kind == GlobalRequest::Kind::CheckKeyframe) {
+      it = global_queue_.erase(it);
+      --waiting;
+      ++dropped;
+    } else {
+      ++it;
+    }
+  return dropped;
+}
+
 std::string RegistrationNodelet::reparentingProblem(const std::string& child) {
   // Decided once per frame: after the node publishes odom -> child, tf shows odom
   // as its parent whatever the driver had published.
@@ -533,14 +558,25 @@ void RegistrationNodelet::process(const Pending& pending) {
       base = base_odometry_.toBase(update, *T_base_camera);
     }
     if (update.request) {
+      size_t skipped = 0;
       {
         std::lock_guard<std::mutex> lock(global_mutex_);
         // A relocalisation goes first: no pose is published until it is answered,
         // while a keyframe check only confirms poses already out.
-        if (update.request->kind == GlobalRequest::Kind::Relocalise)
+        if (update.request->kind == GlobalRequest::Kind::Relocalise) {
           global_queue_.push_front(std::move(*update.request));
-        else
+        } else {
           global_queue_.push_back(std::move(*update.request));
+          skipped = dropChecksBehind();
+        }
+      }
+      if (skipped > 0) {
+        NODELET_WARN_THROTTLE(10.0,
+                              "the global front end is behind the keyframes: %zu keyframe checks skipped (the "
+                              "oldest waiting ones; their keyframes are not stored)",
+                              skipped);
+        std::lock_guard<std::mutex> lock(stats_mutex_);
+        checks_skipped_ += static_cast<uint32_t>(skipped);
       }
       global_cv_.notify_all();  // two threads wait, each for its own kind
     }
@@ -1015,6 +1051,7 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   }
   std::lock_guard<std::mutex> lock(stats_mutex_);
   status.add("keyframe checks waiting", checks_waiting);
+  status.add("keyframe checks skipped (the global front end was behind)", checks_skipped_);
   status.add("relocalisations waiting", relocalisations_waiting);
   if (!last_problem_.empty())
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, last_problem_);
