@@ -162,7 +162,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::vector<std::string> parameter_problems_;     // refused parameters, each kept at its default
   std::vector<std::string> unknown_parameters_;     // set under ~ but not this node's
   double last_wall_latency_ = 0.0;                  // arrival to tf, wall clock
-  std::string depth_path_ = "none yet";             // registered, or unregistered through the extrinsic
+  std::optional<bool> depth_registered_;            // the last frame's depth path (none before the first)
   uint32_t trim_countdown_ = 0;                     // watchdog ticks, for returning freed memory
   std::map<std::string, std::string> tf_children_;  // child -> "" (ours to publish) or why not
   TrackingState last_state_ = TrackingState::Initializing;

@@ -425,9 +425,7 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
   }
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
-    depth_path_ = pending.frame->depth_registered_to_color
-                      ? "registered to colour"
-                      : "unregistered: depth/camera_info and the depth -> colour extrinsic from tf";
+    depth_registered_ = pending.frame->depth_registered_to_color;
   }
   {
     std::lock_guard<std::mutex> lock(pending_mutex_);
@@ -1065,7 +1063,10 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("moving frame", options_.frame_id.empty() ? std::string("the colour image's") : options_.frame_id);
   status.add("rgb transport", options_.rgb_transport);
   status.add("depth transport", options_.subscribe_cloud ? std::string("cloud") : options_.depth_transport);
-  status.add("depth path", depth_path_);
+  status.add("depth path", !depth_registered_   ? std::string("none yet")
+                           : *depth_registered_ ? std::string("registered to colour")
+                                                : std::string("unregistered: depth/camera_info and the depth -> "
+                                                              "colour extrinsic from tf"));
   status.add("parameters refused", parameter_problems_.size());
   for (size_t k = 0; k < parameter_problems_.size(); ++k)
     status.add("parameter problem " + std::to_string(k + 1), parameter_problems_[k]);
