@@ -33,7 +33,7 @@ generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
   INCLUDE_DIRS include
-  LIBRARIES cmhanet_core cmhanet_model cmhanet_registration cmhanet_ros_layer
+  LIBRARIES cmhanet_core cmhanet_model cmhanet_registration cmhanet_odometry cmhanet_ros_layer
   CATKIN_DEPENDS message_runtime std_msgs geometry_msgs ${CMHANET_ROS_DEPS}
 )
 
@@ -62,6 +62,7 @@ add_library(cmhanet_core
   src/core/datasets.cpp
   src/core/image_codec.cpp
   src/core/fragments.cpp
+  src/core/parameter_table.cpp
 )
 # PUBLIC: what links the core compiles against its PCL types and definitions too.
 #catkin_lint: ignore_once external_interface_path
@@ -80,19 +81,25 @@ target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIE
 # ---- registration: Registrar over core + model -----------------------------
 # The model runtime is not linked: loadModel() opens it when a model is given,
 # so that the classical path never loads libtorch (built first all the same).
-add_library(cmhanet_registration src/registration/registration.cpp src/registration/rotated_looks.cpp
+add_library(cmhanet_registration src/registration/registration.cpp src/registration/registration_parameters.cpp
             src/registration/model_loader.cpp)
 target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS})
 add_dependencies(cmhanet_registration cmhanet_model)
 
-# ---- ros: thin wrapper over the core ----------------------------------------
+# ---- odometry: ROS-free tracking, keyframes and their checks ------------------
+# What the node and cmhanet_track share; the ROS wrapper below only converts.
+add_library(cmhanet_odometry
+  src/odometry/keyframe_store.cpp
+  src/odometry/frame_odometry.cpp
+  src/odometry/keyframe_registration.cpp
+  src/odometry/pose_uncertainty.cpp
+  src/odometry/base_frame.cpp
+  src/odometry/motion_guess.cpp
+)
+target_link_libraries(cmhanet_odometry PUBLIC cmhanet_registration)
+
+# ---- ros: thin wrapper over the odometry library ------------------------------
 add_library(cmhanet_ros_layer
-  src/ros/keyframe_store.cpp
-  src/ros/frame_odometry.cpp
-  src/ros/keyframe_registration.cpp
-  src/ros/pose_uncertainty.cpp
-  src/ros/base_frame.cpp
-  src/ros/motion_guess.cpp
   src/ros/compressed_image.cpp
   src/ros/frame_conversion.cpp
   src/ros/ros_output.cpp
@@ -105,10 +112,18 @@ add_library(cmhanet_ros_layer
 # PUBLIC: the ROS layer's headers take ROS messages, so whatever includes them needs ROS's.
 #catkin_lint: ignore_once external_interface_path
 target_include_directories(cmhanet_ros_layer PUBLIC include ${catkin_INCLUDE_DIRS})
-target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_registration ${catkin_LIBRARIES})
+target_link_libraries(cmhanet_ros_layer PUBLIC cmhanet_odometry ${catkin_LIBRARIES})
 add_dependencies(cmhanet_ros_layer ${PROJECT_NAME}_generate_messages_cpp)
 
-add_library(cmhanet_nodelets src/ros/registration_nodelet.cpp src/ros/point_cloud_xyzrgb_nodelet.cpp)
+add_library(cmhanet_nodelets
+  src/ros/registration_nodelet.cpp
+  src/ros/nodelet_inputs.cpp
+  src/ros/nodelet_tracking.cpp
+  src/ros/nodelet_global.cpp
+  src/ros/nodelet_services.cpp
+  src/ros/nodelet_status.cpp
+  src/ros/point_cloud_xyzrgb_nodelet.cpp
+)
 target_link_libraries(cmhanet_nodelets cmhanet_ros_layer)
 
 add_executable(registration_node src/ros/registration_node.cpp)
@@ -154,10 +169,10 @@ endforeach()
 
 # The node's odometry offline (ROS-free classes of the ROS layer).
 add_executable(cmhanet_track src/tools/cmhanet_track.cpp)
-target_link_libraries(cmhanet_track cmhanet_tools_common cmhanet_ros_layer)
+target_link_libraries(cmhanet_track cmhanet_tools_common cmhanet_odometry)
 install(TARGETS cmhanet_track RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 
-install(TARGETS cmhanet_core cmhanet_model cmhanet_registration cmhanet_tools_common
+install(TARGETS cmhanet_core cmhanet_model cmhanet_registration cmhanet_odometry cmhanet_tools_common
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
   LIBRARY DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION})
 install(DIRECTORY include/cmhanet/ DESTINATION ${CATKIN_GLOBAL_INCLUDE_DESTINATION}/cmhanet)
@@ -184,7 +199,11 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(test_model_output PRIVATE ${TORCH_CXX_FLAGS})
   target_link_libraries(test_model_output cmhanet_model ${TORCH_LIBRARIES} gtest_main)
 
-  catkin_add_gtest(test_ros_layer test/gtest/test_frame_odometry.cpp test/gtest/test_ros_layer.cpp)
+  catkin_add_gtest(test_odometry test/gtest/test_frame_odometry.cpp)
+  target_compile_definitions(test_odometry PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
+  target_link_libraries(test_odometry cmhanet_odometry gtest_main)
+
+  catkin_add_gtest(test_ros_layer test/gtest/test_ros_layer.cpp)
   target_compile_definitions(test_ros_layer PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_ros_layer cmhanet_ros_layer gtest_main)
 

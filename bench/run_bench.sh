@@ -12,24 +12,10 @@ bin="$root/build/ws/devel/lib/cmhanet_ros"
 data=${1:-}
 threads=${THREADS:-2}
 started=$(date -u '+%Y-%m-%d %H:%M UTC')  # for doc/benchmarks.md
-# Each set: name, frames folder, pairs file. The validation sets: redkitchen
-# 700-999 (the kitchen the network trained in, other frames) and TUM fr3
-# cabinet (another room and Kinect, never trained on); then the synthetic views.
+# Each set: name, frames folder, pairs file (bench/sets.sh).
 if [ -n "$data" ] && [ -d "$data/7scenes-redkitchen" ]; then
-  sets=("redkitchen-val $data/7scenes-redkitchen $data/pairs/redkitchen-val.txt"
-        "tum-fr3-cabinet-val $data/tum-fr3-cabinet $data/pairs/tum-fr3-cabinet-val.txt")
-  # Synthetic second views of training frames (other lenses and sensors, exact
-  # ground truth): not validation, the kind of pair other sensors' checks use.
-  synthetic="$root/bench/results/synthetic-views"
-  "$root/bench/make_synthetic_sets.sh" "$data" "$synthetic"
-  for name in rk rk-lens rpy rpy-lens; do
-    sets+=("synthetic-$name $synthetic/$name $synthetic/$name/pairs.txt")
-  done
-  # Impostors: training frames that share no surface (bench/pairs/*-impostors.txt).
-  # Every claim there is wrong: how often each front end says it registered what
-  # cannot be registered.
-  sets+=("impostor-rk $data/7scenes-redkitchen $root/bench/pairs/redkitchen-train-impostors.txt"
-         "impostor-rpy $data/tum-fr1-rpy $root/bench/pairs/tum-fr1-rpy-train-impostors.txt")
+  source "$root/bench/sets.sh"
+  bench_sets "$data"
 else
   sets=("shipped $root/test/data $root/test/data/pairs.txt")
 fi
@@ -57,7 +43,7 @@ bench_set() {  # name, frames folder, pairs file
     runs+=("$out/cmhanet.json")
     # The network alone (no classical retry of rejected results): what the rows below ablate.
     "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet --model "$model" \
-      --no-fallback --json "$out/cmhanet-network-only.json" >/dev/null
+      --classical-fallback false --json "$out/cmhanet-network-only.json" >/dev/null
     runs+=("$out/cmhanet-network-only.json")
     if [ "${ABLATIONS:-0}" = "1" ] && [[ $name != synthetic-* && $name != impostor-* ]]; then
       # Retrained ablations (make ablations: the full model and each switch off, the
@@ -67,7 +53,7 @@ bench_set() {  # name, frames folder, pairs file
         local name
         name=$(basename "$1" .pt)
         "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --method cmhanet \
-          --model "$1" --no-fallback --json "$out/$name.json" >/dev/null
+          --model "$1" --classical-fallback false --json "$out/$name.json" >/dev/null
         /usr/bin/python3 -c 'import json, sys; p = sys.argv[1]; d = json.load(open(p)); d["method"] += " (" + sys.argv[2] + ")"; json.dump(d, open(p, "w"))' \
           "$out/$name.json" "$2"
         runs+=("$out/$name.json")

@@ -31,26 +31,19 @@ warn_period: 5.0           # s without a synchronised frame before the node expl
 method: auto               # auto: cmhanet when `model` is set, else classical (FPFH) | classical | cmhanet
 model: ""                  # CMHANet TorchScript file (the launch files pass the shipped one); "" or none = classical; one that cannot be loaded falls back to classical with an error
 device: cpu                # cpu | cuda for the model (cuda without CUDA is refused, then classical)
-estimator: ""              # "" = the front end's own (lgr for cmhanet, ransac for classical) | ransac | lgr | svd
+estimator: auto            # auto = the front end's own (lgr for cmhanet, ransac for classical) | ransac | lgr | svd
 plane_vote: 0.01           # lgr: what a match of dominant plane to dominant plane counts for in a pose's support (1: as any other)
-lgr_hypotheses: 1          # lgr: distinct poses kept; when the best fails the success test the others are judged alike (1: the best alone; why: doc/decisions/model-lgr-runners-up.md)
 lgr_consensus_seeds: 100   # lgr: up to this many more candidates, each from a set of matches agreeing on their lengths (0: the groups' poses only; why: doc/decisions/model-lgr-consensus.md)
 lgr_consensus_matches: 1000  # lgr: those sets come from this many most confident matches (their agreement bits cost the square; why: doc/decisions/model-lgr-consensus.md)
-lgr_refine_candidates: false  # lgr: refine every group's pose over its inliers before ranking (false: only the winner is refined; why: doc/decisions/model-lgr-refined-candidates.md)
-hypothesis_min_overlap: 0.05  # a runner-up is judged only if it lays this share of the source on the target before ICP
-ransac_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, RANSAC over the same matches tries before any fallback (why off: doc/decisions/model-second-opinions.md)
-refined_second_opinion: false  # cmhanet with lgr: when LGR's pose is rejected, LGR again with every candidate refined before ranking (lgr_refine_candidates) tries before any fallback (why off: doc/decisions/model-second-opinions.md)
-rotated_looks_deg: 0.0     # cmhanet: when its answer is rejected, encode the source again turned +- this many degrees about the camera's x and y axes and judge each look before any fallback; a look that passes and that both frames, encoded again turned half its answer each way, find again becomes the estimate, never claimed (0: off, the node's default: it uses claimed results only; 45 makes the register service's estimate of a rejected pair better, as in cmhanet_bench's default; why: doc/decisions/model-rotated-looks.md)
-ransac_score: matches      # classical: RANSAC ranks poses by agreeing matches | geometry (the share of the source grid laid on the target; why matches: doc/decisions/model-ransac-geometric-score.md)
-ransac_free_space_penalty: 3.0  # ransac_score geometry: a source point put in front of what the target saw costs this many fitting points
 voxel: 0.05                # m, feature grid; RANSAC inlier threshold = 1.5 x voxel
 icp_voxel: 0.025           # m, ICP grid; ICP passes at 2 x and 0.8 x this distance
 refine_icp: true           # point-to-plane ICP after the estimator (gives the covariance)
-icp_anchor_weight: 0.0     # cmhanet: the network's matches pull ICP too, at this share against the geometry (0: point-to-plane alone; why 0: doc/decisions/model-icp-anchors.md)
-icp_degeneracy: 0.0        # ICP takes no step along a motion whose eigenvalue is below this share of the largest (0: every motion steps; why 0: doc/decisions/model-icp-degeneracy.md)
+icp_distances: []          # m, one ICP pass per distance, coarse to fine ([]: 2 x and 0.8 x icp_voxel)
+icp_iterations: 30         # at most, per ICP pass
+mutual_filter: true        # classical: keep only mutual nearest FPFH matches
 depth_min: 0.1             # m, nearer depth is invalid
 depth_max: 4.0             # m, farther depth is invalid
-threads: 1                 # threads of the global front end (libtorch, OpenMP); the frame-rate tracker has a core of its own
+threads: 1                 # threads of the global front end (libtorch, OpenMP); the frame-rate tracker has a thread of its own
 # The success test, the same for both front ends (chosen on the training scenes by bench/research/fit_runs.sh;
 # why: doc/decisions/success-test.md):
 min_inliers: 5             # success needs this many matches within the inlier threshold ...

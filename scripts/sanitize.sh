@@ -18,7 +18,7 @@ case "$mode" in
     ws="$root/build/sanitize"
     sanitizers="address,undefined"
     flags="-fsanitize=$sanitizers -fno-sanitize-recover=undefined $common"
-    tests=(test_core test_ros_layer test_model_output)
+    tests=(test_core test_odometry test_ros_layer test_model_output)
     targets=("${tests[@]}")
     # Leaks are not checked: ROS and libtorch keep process-lifetime singletons.
     export ASAN_OPTIONS=detect_leaks=0:abort_on_error=1 UBSAN_OPTIONS=print_stacktrace=1:halt_on_error=1

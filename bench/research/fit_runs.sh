@@ -1,7 +1,7 @@
 #!/usr/bin/env bash
 # The runs bench/research/fit_success.py chooses the success test on: training scenes only
 # (redkitchen 0-699: the 108 train-tune pairs and 119 far ones; TUM fr1/rpy: its 300
-# training pairs and 104 far ones), each front end (the network alone: --no-fallback), on the pairs as
+# training pairs and 104 far ones), each front end (the network alone: --classical-fallback false), on the pairs as
 # they are and on the ground truth slid along each target's dominant plane
 # (--perturb-plane: the hard negatives of plane-rich rooms). Then the fit.
 #   bench/research/fit_runs.sh [DATA (default ../shared/data)] [OUT (default bench/results/fit)]
@@ -19,7 +19,7 @@ run() {  # name frames pairs [extra options]
   shift 3
   for front_end in classical cmhanet; do
     local extra=()
-    [ "$front_end" = cmhanet ] && extra=(--method cmhanet --model "$root/models/cmhanet.pt" --no-fallback)
+    [ "$front_end" = cmhanet ] && extra=(--method cmhanet --model "$root/models/cmhanet.pt" --classical-fallback false)
     echo "== $name, $front_end"
     "$bench" --frames "$frames" --pairs "$pairs" --threads 2 "${extra[@]}" "$@" --json "$out/$name-$front_end.json" \
       | head -3

@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Chooses the registrar's success test (one for every front end) on training
 scenes only, from cmhanet_bench JSON runs of each front end (the network alone:
---no-fallback) on training pairs; every record carries the features the test reads.
+--classical-fallback false) on training pairs; every record carries the features the test reads.
 Runs made with --perturb-deg/--perturb-m (ground truth moved, then ICP: hard
 negatives where ICP ends in a wrong minimum, and positives where it comes back)
 count in the precision constraint and the right claims, not in the RR with the fallback.

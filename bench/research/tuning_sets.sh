@@ -45,7 +45,7 @@ jobs=0
 for set in "${all[@]}"; do
   read -r name frames pairs <<<"$set"
   if [ -n "$wanted" ] && [[ " $wanted " != *" $name "* ]]; then continue; fi
-  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads 1 --method cmhanet --no-fallback "$@" \
+  "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads 1 --method cmhanet --classical-fallback false "$@" \
     --json "$out/$name.json" >"$out/$name.log" 2>&1 &
   jobs=$((jobs + 1))
   if [ $jobs -ge 2 ]; then wait -n; jobs=$((jobs - 1)); fi

@@ -19,7 +19,7 @@ for set in "redkitchen-val 7scenes-redkitchen" "tum-fr3-cabinet-val tum-fr3-cabi
   "$bin/cmhanet_bench" "${common[@]}" --json "$out/$name.fallback.json" >"$out/$name.fallback.log" 2>&1
   for model in "${models[@]}"; do
     run="$name.$(basename "$model" .pt)"
-    "$bin/cmhanet_bench" "${common[@]}" --model "$model" --no-fallback --json "$out/$run.json" >"$out/$run.log" 2>&1
+    "$bin/cmhanet_bench" "${common[@]}" --model "$model" --classical-fallback false --json "$out/$run.json" >"$out/$run.log" 2>&1
   done
 done
 /usr/bin/python3 "$root/bench/research/veto_summary.py" "$out"

@@ -3,7 +3,6 @@
 // of the registration covariance.
 #include <Eigen/Core>
 
-#include "cmhanet/correspondence.hpp"
 #include "cmhanet/kdtree.hpp"
 #include "cmhanet/point_cloud.hpp"
 
@@ -20,24 +19,6 @@ struct IcpOptions {
   /// OpenMP threads of the nearest-neighbour searches (given: a std::thread has
   /// the process default, every core, not its creator's setting).
   int threads = 1;
-  /// Front-end matches that also pull the pose (point to point), each within
-  /// anchor_radius of its target at the current pose, weighted by its weight and
-  /// a Cauchy kernel of scale anchor_radius / 2. Where the geometry lets the pose
-  /// slide (a box on a floor, a corridor), point-to-plane ICP alone keeps wherever
-  /// the estimator put it; the matches say where along the slide it belongs.
-  /// Null or anchor_weight 0: plain point-to-plane ICP.
-  const Correspondences* anchors = nullptr;
-  /// The anchors' share of the normal equations against the geometric pairs'
-  /// (both averaged per pair).
-  double anchor_weight = 0.0;
-  double anchor_radius = 0.075;  ///< metres
-  /// Motions the pairs barely see (an eigenvalue of J^T J below this share of the
-  /// largest, rotations about the pairs' centroid scaled by their RMS radius: as
-  /// IcpResult::conditioning) get no step, so the pose stays where the front end put
-  /// it along them: on a floor, a wall or a box seen from one side point-to-plane ICP
-  /// otherwise slides along the flat valley on the sensor's noise. 0: every direction
-  /// steps (plain Gauss-Newton). Without anchors only.
-  double degeneracy_ratio = 0.0;
 };
 
 struct IcpResult {

@@ -26,17 +26,47 @@ class CmhanetModel;
 struct FrameEncoding;
 }  // namespace model
 
-enum class Estimator { Ransac, Lgr, WeightedSvd };
+/// Auto: the front end's own, LGR for the network's grouped matches, RANSAC for FPFH's.
+enum class Estimator { Auto, Ransac, Lgr, WeightedSvd };
 
-/// Parses "ransac", "lgr", "svd"; throws InputError("estimator", ...) otherwise.
+/// Which front end gave a result: the classical one alone, the network, or the
+/// classical one after the network (its fallback for a rejection, or its cross-check).
+enum class FrontEnd { Classical, Network, ClassicalFallback, ClassicalCrossCheck };
+/// "classical", "cmhanet", "classical (fallback)", "classical (cross-check)": for display and JSON.
+std::string toString(FrontEnd front_end);
+/// Whether the classical front end answered after the network.
+inline bool classicalAfterNetwork(FrontEnd f) {
+  return f == FrontEnd::ClassicalFallback || f == FrontEnd::ClassicalCrossCheck;
+}
+
+/// Why a result is not claimed.
+enum class Rejection {
+  None,               ///< claimed
+  NothingToRegister,  ///< an empty frame, or one prepared without the network
+  NoConsensus,        ///< the estimator found no pose
+  FailedTest,         ///< the pose failed a term of the success test (RegistrationResult::failed_terms)
+  Ambiguous,          ///< it passed, but a distinct pose nearby passes as well (UniquenessOptions)
+};
+/// "none", "nothing to register", "no consensus", "failed the success test", "ambiguous".
+std::string toString(Rejection rejection);
+
+/// The success test's terms, as bits of RegistrationResult::failed_terms.
+enum SuccessTerm : unsigned {
+  kInliers = 1u << 0,
+  kInlierRatio = 1u << 1,
+  kOverlap = 1u << 2,
+  kFitness = 1u << 3,
+  kResidual = 1u << 4,
+  kFreeSpace = 1u << 5,
+  kStructureOverlap = 1u << 6,
+  kColourAgreement = 1u << 7,
+};
+/// The names of the terms set in `terms` ("inliers", "colour agreement", ...).
+std::vector<std::string> successTermNames(unsigned terms);
+
+/// Parses "auto", "ransac", "lgr", "svd"; throws InputError("estimator", ...) otherwise.
 Estimator estimatorFromString(const std::string& name);
 std::string toString(Estimator estimator);
-
-/// Parses RANSAC's score, "matches" or "geometry" (RansacOptions::geometric_score);
-/// throws InputError("ransac_score", ...) otherwise.
-bool geometricScoreFromString(const std::string& name);
-/// The name geometricScoreFromString reads back.
-std::string ransacScoreName(bool geometric_score);
 
 /// Whether an accepted pose is the only one the frames support. ICP is started
 /// again from the pose turned by +-probe_deg about each axis (through the
@@ -73,25 +103,24 @@ struct RegistrationOptions {
   std::string model_path;            ///< TorchScript model for "cmhanet"
   std::string device = "cpu";        ///< "cpu" or "cuda" for the model
   DepthOptions depth;
-  float voxel = 0.05f;                ///< classical front end: features on this grid
+  float voxel = 0.05f;                ///< features on this grid; matches within 1.5 x voxel are inliers
   float normal_radius_factor = 2.0f;  ///< normal radius = factor * voxel
   float fpfh_radius_factor = 5.0f;    ///< FPFH radius = factor * voxel
   bool mutual_filter = true;
-  Estimator estimator = Estimator::Ransac;
-  RansacOptions ransac;
-  LgrOptions lgr;
+  Estimator estimator = Estimator::Auto;
+  /// What a match of dominant plane to dominant plane counts for in a pose's
+  /// support (LgrOptions::plane_vote; the network's RANSAC too, FPFH's counts 1).
+  /// Why: doc/decisions/model-plane-vote.md
+  double plane_vote = 0.01;
+  /// LGR's candidates from sets of agreeing matches (LgrOptions::consensus).
+  /// Why: doc/decisions/model-lgr-consensus.md
+  ConsensusOptions consensus;
   bool refine_icp = true;
   float icp_voxel = 0.025f;  ///< ICP runs on this finer grid
-  IcpOptions icp;            ///< per pass; max_correspondence_distance comes from the schedule
-  /// Coarse-to-fine ICP: one pass per correspondence distance (metres).
-  std::vector<double> icp_distances{0.05, 0.02};
-  /// The network's matches pull ICP too, at this share (IcpOptions::anchor_weight;
-  /// 0: point-to-plane alone), within 1.5 x voxel (the inlier threshold). Off by
-  /// default: the matches within reach of a wrong pose are the ones that agree
-  /// with it, so the anchors lock in LGR's wrong poses on unseen scenes. The
-  /// network's front end only: FPFH's matches, with far more outliers, pull the
-  /// classical one off. Why: doc/decisions/model-icp-anchors.md
-  double icp_anchor_weight = 0.0;
+  int icp_iterations = 30;   ///< at most, per ICP pass
+  /// Coarse-to-fine ICP: one pass per correspondence distance (metres); empty: 2 x
+  /// and 0.8 x icp_voxel.
+  std::vector<double> icp_distances;
   /// The success test, one for every front end (the network's result and the
   /// classical fallback's are judged alike). Chosen by bench/research/fit_success.py
   /// (bench/research/fit_runs.sh) on pairs of the two training scenes (redkitchen
@@ -126,41 +155,6 @@ struct RegistrationOptions {
   /// answers mostly fall below it, right ones rarely.
   /// Why: doc/decisions/success-test.md
   double min_colour_agreement = 0.45;
-  /// LGR's runners-up (LgrOptions::hypotheses > 1) are judged only when they lay
-  /// at least this share of the source's feature grid onto the target before ICP
-  /// (the success test asks min_overlap after it): 0.05 spares the ICP of
-  /// runners-up that cannot pass and keeps every right training-scene claim.
-  /// Why: doc/decisions/model-lgr-runners-up.md
-  double hypothesis_min_overlap = 0.05;
-  /// Network path with LGR: when LGR's pose is rejected (by the success test or
-  /// as ambiguous), RANSAC over the same matches, plane matches counting
-  /// lgr.plane_vote, gives a second pose, judged and probed alike; it stands when
-  /// it passes, else LGR's rejected result does. Before any classical fallback.
-  /// Off: its few extra training-scene pairs do not outweigh the wrong claims it
-  /// makes on unseen scenes with other weights, and with the fallback it changes
-  /// no validation answer of the shipped model.
-  /// Why: doc/decisions/model-second-opinions.md
-  bool ransac_second_opinion = false;
-  /// Network path with LGR: when LGR's pose is rejected or missing (and the RANSAC
-  /// second opinion, when on, did not pass), LGR again over the same matches with
-  /// every candidate refined before ranking (LgrOptions::refine_candidates), judged
-  /// and probed alike; it stands when it passes. Off.
-  /// Why: doc/decisions/model-second-opinions.md
-  bool refined_second_opinion = false;
-  /// Network path: when its answer is still rejected, the source is encoded again
-  /// with its points turned about its camera by +-this many degrees about the
-  /// camera's x axis and about its y axis (four looks; the image sampled where the
-  /// points really lie), each look matched, estimated, judged and probed alike; of
-  /// the looks that pass, the best evidence that confirms itself (both frames
-  /// encoded once more, turned half its rotation each way, the network finds the
-  /// same pose) becomes the estimate, still rejected: a look's answer is never
-  /// claimed, and the fallback runs after it as after any rejection. The
-  /// network was trained with the source turned up to 60 deg and misses pairs
-  /// turned further (the synthetic views). 0 turns it off. Before any fallback.
-  /// On by default here; the node turns it off (node_options.cpp: it uses claimed
-  /// results only). Why: doc/decisions/model-rotated-looks.md
-  /// The looks encode the ICP cloud, so they need refine_icp.
-  double rotated_looks_deg = 45.0;
   /// Network path: when its own result is rejected, register the frames again
   /// with the classical front end (FPFH + RANSAC) and keep that if it succeeds.
   bool classical_fallback = true;
@@ -171,12 +165,10 @@ struct RegistrationOptions {
   /// The last term of the success test: the accepted pose must be the only one
   /// nearby that passes (UniquenessOptions).
   UniquenessOptions uniqueness;
-  int threads = 2;
+  /// Threads of every stage (OpenMP, libtorch). One: a node shares its computer
+  /// with the tracker and the driver; the tools take --threads N.
+  int threads = 1;
 };
-
-/// Sets both grids and the thresholds that scale with them: RANSAC inliers at
-/// 1.5 x voxel, ICP passes at 2 x and 0.8 x icp_voxel.
-void setVoxelSizes(RegistrationOptions& options, float voxel, float icp_voxel);
 
 /// What a frame costs to prepare once: reusable for any number of pairs (a
 /// keyframe is prepared once, then matched against every new frame).
@@ -199,10 +191,6 @@ struct PreparedFrame {
   Descriptors descriptors;     ///< classical front end
   std::shared_ptr<const model::FrameEncoding> encoding;  ///< CMHANet front end
   std::vector<StageTiming> timings;                      ///< points, voxel, normals, fpfh | encode
-  /// The frame without its depth (colour, camera models): what a rotated look
-  /// (RegistrationOptions::rotated_looks_deg) encodes again. Kept only when they are on.
-  std::optional<RgbdFrame> colour_view;
-
   /// The classical fallback's own preparation of `fine` (its grid, normals, FPFH),
   /// made the first time a fallback needs it and then kept, shared by copies: a
   /// keyframe, or a frame being relocalised, meets the fallback again and again.
@@ -218,11 +206,11 @@ struct PreparedFrame {
 struct RegistrationResult {
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();
   bool success = false;
-  std::string message;    ///< why it failed, or what was used
-  std::string front_end;  ///< "classical", "cmhanet", "classical (fallback)" or "classical (cross-check)"
-  /// Which of the estimator's poses this is: 1 its best supported, k its k-th
-  /// distinct one (LgrOptions::hypotheses).
-  int hypothesis = 1;
+  std::string message;  ///< why it failed, or what was used
+  FrontEnd front_end = FrontEnd::Classical;
+  Rejection rejection = Rejection::NothingToRegister;  ///< None exactly when `success`
+  unsigned failed_terms = 0;                           ///< SuccessTerm bits the pose failed
+  bool failed(SuccessTerm term) const { return (failed_terms & term) != 0; }
   int inliers = 0;
   double inlier_ratio = 0.0;
   double overlap = 0.0;       ///< fraction of source points (feature grid) with a target within 5 cm
@@ -289,21 +277,6 @@ class Registrar {
   /// benchmark's hard negatives (perturbed ground truth) are made of.
   RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
                             const Eigen::Matrix4d& T_target_source) const;
-  /// Refines and judges each candidate so, and keeps the one the estimator's
-  /// runners-up are chosen by: of those that pass, the best colour agreement
-  /// less free-space violation; the first when none passes (a candidate that lays
-  /// under hypothesis_min_overlap of the frames on each other is not judged).
-  /// RegistrationResult::hypothesis says which (1-based). Throws InputError when
-  /// there is none.
-  RegistrationResult refine(const PreparedFrame& source, const PreparedFrame& target,
-                            const std::vector<Eigen::Matrix4d>& candidates) const;
-  /// The rotated looks' guard (network front end; the source prepared with the
-  /// looks on, so that both frames keep their colour views): whether the source
-  /// encoded again turned by half this pose's rotation, and the target by the
-  /// inverse half, lead the network, LGR and ICP back to this pose, within
-  /// UniquenessOptions' distinct_deg/_m.
-  bool confirmsItself(const PreparedFrame& source, const PreparedFrame& target,
-                      const Eigen::Matrix4d& T_target_source) const;
 
  private:
   /// A result that says why the frames cannot be registered (message empty when they can).
@@ -311,9 +284,11 @@ class Registrar {
   Correspondences matches(const PreparedFrame& source, const PreparedFrame& target) const;
   EstimateResult estimate(const PreparedFrame& source, const PreparedFrame& target,
                           const Correspondences& correspondences) const;
+  /// The estimators' options: the registrar's thread count, inlier threshold and plane vote.
   RansacOptions ransacOptions() const;
-  /// options.lgr with the registrar's thread count (LgrOptions::threads).
   LgrOptions lgrOptions() const;
+  /// Matches within this distance of their target agree with a pose: 1.5 x voxel.
+  double inlierThreshold() const;
   /// ICP from result.T_target_source, then the success test: fills the evidence,
   /// `success` and the message (`accepted` when it passes).
   void judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
@@ -334,39 +309,15 @@ class Registrar {
   /// What ranks answers that passed the success test: the colour agreement (the
   /// least that passes when unjudged) less 10 x the free-space violation.
   double evidence(const RegistrationResult& result) const;
-  /// Judges `alternatives` (numbered 2, 3, ...) beside `best`, already judged,
-  /// and returns the one kept.
-  RegistrationResult chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
-                                      const std::vector<PoseHypothesis>& alternatives, RegistrationResult best) const;
   /// The uniqueness check (UniquenessOptions) of a passing result of align on these
   /// frames: rejects it as ambiguous when a distinct pose passes as well. Nothing
   /// when the result did not pass, the check is off, or `waiver` (may be null)
   /// says the pose agrees with the caller's own estimate.
   void checkUniqueness(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
                        const UniquenessWaiver* waiver) const;
-  /// A second estimator's pose over `rejected`'s matches (RANSAC for
-  /// ransac_second_opinion, LGR with refined candidates for refined_second_opinion),
-  /// judged and probed; returned when it passes, else `rejected` as it was.
-  RegistrationResult secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
-                                   RegistrationResult rejected, const UniquenessWaiver* waiver, bool refined_lgr) const;
-  /// An estimator's pose (and its runners-up when the pose fails) judged into
-  /// `result`, then probed by the uniqueness check: align's first look and each
-  /// rotated look alike.
+  /// An estimator's pose judged into `result`, then probed by the uniqueness check.
   void judgeEstimate(const PreparedFrame& source, const PreparedFrame& target, const EstimateResult& estimate,
                      RegistrationResult& result, const std::string& accepted, const UniquenessWaiver* waiver) const;
-  /// The rotated looks (RegistrationOptions::rotated_looks_deg) at a rejected
-  /// network answer: the best look that passes and confirms itself, as a rejected
-  /// result with the look's pose, else `rejected` as it was.
-  RegistrationResult rotatedLooks(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult rejected,
-                                  const UniquenessWaiver* waiver) const;
-  /// The frame's encoding with its points turned by `turn` about its camera (needs
-  /// colour_view), or the encoding it has when the turn is none.
-  std::shared_ptr<const model::FrameEncoding> encodeTurned(const PreparedFrame& frame,
-                                                           const Eigen::Matrix3d& turn) const;
-  /// The network's matches of the two frames, each encoded turned by its own turn,
-  /// the matches' ends turned back.
-  Correspondences matchTurned(const PreparedFrame& source, const PreparedFrame& target,
-                              const Eigen::Matrix3d& source_turn, const Eigen::Matrix3d& target_turn) const;
   /// Marks the correspondences whose two ends lie on their frames' dominant planes.
   static void markPlaneMatches(const PreparedFrame& source, const PreparedFrame& target,
                                Correspondences& correspondences);
@@ -375,6 +326,7 @@ class Registrar {
                                        const UniquenessWaiver* waiver) const;
 
   RegistrationOptions options_;
+  double acceptance_radius_ = LgrOptions{}.acceptance_radius;  ///< LGR's: the model file's, when there is one
   std::shared_ptr<const model::CmhanetModel> model_;
   std::shared_ptr<const Registrar> fallback_;  ///< classical, for classical_fallback
 };

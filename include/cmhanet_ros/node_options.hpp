@@ -7,8 +7,7 @@
 #include <vector>
 
 #include "cmhanet/registration.hpp"
-#include "cmhanet_ros/frame_odometry.hpp"
-#include "cmhanet_ros/keyframe_registration.hpp"
+#include "cmhanet_ros/odometry.hpp"
 
 namespace cmhanet_ros {
 
@@ -41,7 +40,8 @@ struct NodeOptions {
   /// way to the frame-rate tracker and to a relocalisation (their own threads).
   int keyframe_check_nice = 5;
   double warn_period = 5.0;  ///< seconds without a synchronised frame before explaining why
-  std::vector<double> marker_target_offset{0.0, 0.0, 0.0};
+  /// m in odom: the target ends of correspondence lines are drawn this far up (a z-up base).
+  std::vector<double> marker_target_offset{0.0, 0.0, 0.3};
   cmhanet::RegistrationOptions registration;
   /// The ~register service cross-checks the network with the classical front end
   /// (RegistrationOptions::cross_check) whatever registration.cross_check says:

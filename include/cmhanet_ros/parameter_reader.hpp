@@ -14,6 +14,8 @@
 #include <string>
 #include <vector>
 
+#include "cmhanet/parameter_table.hpp"
+
 namespace cmhanet_ros {
 
 /// "" when the value is acceptable, else why not ("must be >= 1").
@@ -117,5 +119,21 @@ ParameterCheck<T> atLeast(T lo) {
 /// > lo and finite.
 ParameterCheck<double> above(double lo);
 ParameterCheck<std::string> oneOf(const std::vector<std::string>& words);
+
+/// Reads the table's entry `p` into `options` under the entry's own type and
+/// range (ParameterReader::read's rules); returns whether it took a value.
+template <typename Options>
+bool readParameter(ParameterReader& in, const cmhanet::Parameter<Options>& p, Options& options) {
+  return std::visit(
+      [&](auto fallback) {
+        using T = decltype(fallback);
+        T value = std::get<T>(p.get(options));
+        const ParameterCheck<T> check = [&p](const T& v) { return cmhanet::parameterProblem(p, v); };
+        if (!in.read(p.name, value, check)) return false;
+        p.set(options, value);
+        return true;
+      },
+      p.fallback);
+}
 
 }  // namespace cmhanet_ros

@@ -37,16 +37,12 @@
 
 #include "cmhanet/image_codec.hpp"
 #include "cmhanet/registration.hpp"
-#include "cmhanet_ros/base_frame.hpp"
 #include "cmhanet_ros/display_publisher.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
-#include "cmhanet_ros/frame_odometry.hpp"
 #include "cmhanet_ros/input_gate.hpp"
 #include "cmhanet_ros/input_monitor.hpp"
-#include "cmhanet_ros/keyframe_registration.hpp"
-#include "cmhanet_ros/keyframe_store.hpp"
-#include "cmhanet_ros/motion_guess.hpp"
 #include "cmhanet_ros/node_options.hpp"
+#include "cmhanet_ros/odometry.hpp"
 #include "cmhanet_ros/stamp_policy.hpp"
 
 namespace cmhanet_ros {
@@ -94,6 +90,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   /// decoded here; either way into `out`, which feeds the synchroniser.
   void subscribeImage(ros::NodeHandle& nh, const std::string& topic, const std::string& transport,
                       ros::Subscriber& subscriber, message_filters::PassThrough<Image>& out, Decoder decode);
+  /// Subscribes the inputs the options ask for (images and depth, or a cloud).
+  void subscribeInputs(ros::NodeHandle& nh);
   template <typename Depth, typename DepthInput>
   void subscribe(ros::NodeHandle& nh, DepthInput& depth_input);
   void onImages(const sensor_msgs::ImageConstPtr& rgb, const sensor_msgs::CameraInfoConstPtr& info,

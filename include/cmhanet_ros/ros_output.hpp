@@ -7,6 +7,7 @@
 
 #include <Eigen/Core>
 
+#include "cmhanet/odometry/frame_odometry.hpp"
 #include "cmhanet/registration.hpp"
 #include "cmhanet_ros/CorrespondenceArray.h"
 
@@ -42,5 +43,8 @@ visualization_msgs::MarkerArray toCorrespondenceMarkers(const cmhanet::Registrat
 /// XYZRGB cloud of `cloud` moved by T into `frame_id`.
 sensor_msgs::PointCloud2 toCloudMsg(const cmhanet::PointCloud& cloud, const Eigen::Matrix4d& T,
                                     const std::string& frame_id, const ros::Time& stamp);
+
+/// The tracker's state as RegistrationStatus::state says it.
+uint8_t toStatusState(cmhanet::odometry::TrackingState state);
 
 }  // namespace cmhanet_ros

@@ -30,40 +30,6 @@ NormalEquations linearise(const Points& source, const PointCloud& target, const 
   return eq;
 }
 
-// Point-to-point rows of the anchors within `radius` at T: r = p - q per axis,
-// J = [(p x e)^T, e^T], Cauchy-weighted so that a wrong match pulls little.
-NormalEquations anchorEquations(const Correspondences& anchors, const Eigen::Matrix4d& T, double radius) {
-  NormalEquations eq;
-  const Eigen::Matrix3d R = T.topLeftCorner<3, 3>();
-  const Eigen::Vector3d t = T.topRightCorner<3, 1>();
-  const double scale_sq = 0.25 * radius * radius;
-  for (const auto& c : anchors) {
-    const Eigen::Vector3d p = R * c.source.cast<double>() + t;
-    const Eigen::Vector3d d = p - c.target.cast<double>();
-    const double d2 = d.squaredNorm();
-    if (d2 > radius * radius) continue;
-    const double w = c.weight / (1.0 + d2 / scale_sq);
-    for (int axis = 0; axis < 3; ++axis) {
-      const Eigen::Vector3d e = Eigen::Vector3d::Unit(axis);
-      detail::Vector6d J;
-      J << p.cross(e), e;
-      eq.addRow(J, d(axis), w);
-    }
-  }
-  return eq;
-}
-
-// The Gauss-Newton step of the geometric pairs, plus the anchors at their share.
-detail::Vector6d step(const NormalEquations& geometric, const Eigen::Matrix4d& T, const IcpOptions& options) {
-  if (!options.anchors || !(options.anchor_weight > 0.0))
-    return detail::solveWellConditionedStep(geometric, options.degeneracy_ratio);
-  const NormalEquations anchors = anchorEquations(*options.anchors, T, options.anchor_radius);
-  if (anchors.count == 0) return detail::solveWellConditionedStep(geometric, options.degeneracy_ratio);
-  // Per-pair averages mixed at anchor_weight : 1, as (1 - w) geometric + w anchors.
-  const double per_pair = options.anchor_weight * geometric.count / anchors.count;
-  return detail::solveStep(geometric, anchors, per_pair / (1.0 + per_pair));
-}
-
 }  // namespace
 
 IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const Eigen::Matrix4d& initial,
@@ -86,7 +52,7 @@ IcpResult pointToPlaneIcp(const Points& source, const PointCloud& target, const 
     eq = linearise(source, target, tree, result.T_target_source, max_sq, options.threads);
     result.iterations = it + 1;
     if (eq.count < 6) break;
-    const detail::Vector6d xi = step(eq, result.T_target_source, options);
+    const detail::Vector6d xi = detail::solveStep(eq);
     if (!xi.allFinite()) break;
     result.T_target_source = detail::exponential(xi) * result.T_target_source;
     if (xi.head<3>().norm() < options.convergence_rotation && xi.tail<3>().norm() < options.convergence_translation) {

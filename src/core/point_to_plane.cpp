@@ -78,22 +78,6 @@ bool centredFrame(const NormalEquations& eq, CentredFrame& out) {
 
 }  // namespace
 
-Vector6d solveWellConditionedStep(const NormalEquations& eq, double ratio) {
-  CentredFrame frame;
-  if (!(ratio > 0.0) || !centredFrame(eq, frame)) return solveStep(eq);
-  const Eigen::SelfAdjointEigenSolver<Matrix6d> eigen(frame.H);
-  const auto& values = eigen.eigenvalues();  // ascending
-  if (!(values(5) > 0.0)) return solveStep(eq);
-  const Vector6d gradient = frame.M.transpose() * eq.Jtr;
-  Vector6d z = Vector6d::Zero();
-  for (int k = 0; k < 6; ++k) {
-    if (values(k) < ratio * values(5)) continue;  // a motion the pairs cannot see stays where it is
-    const Vector6d v = eigen.eigenvectors().col(k);
-    z -= v * (v.dot(gradient) / values(k));
-  }
-  return frame.M * z;
-}
-
 double conditioning(const NormalEquations& eq) {
   CentredFrame frame;
   if (!centredFrame(eq, frame)) return 0.0;

@@ -34,13 +34,6 @@ Vector6d solveStep(const NormalEquations& eq);
 /// empty when `eq` has fewer than 6 pairs.
 Vector6d solveStep(const NormalEquations& eq, const NormalEquations& other, double w);
 
-/// The step of `eq` with the motions it cannot see left out (Zhang, Kaess and Singh,
-/// "On degeneracy of optimization-based state estimation problems", ICRA 2016):
-/// in the frame of `conditioning` (rotation about the matched points' centroid,
-/// scaled by their RMS radius), every eigen-direction of J^T J whose eigenvalue
-/// is below `ratio` times the largest gets no motion. 0 keeps every direction.
-Vector6d solveWellConditionedStep(const NormalEquations& eq, double ratio);
-
 /// Smallest over largest eigenvalue of J^T J with rotations about the matched
 /// points' centroid, scaled by their RMS radius (IcpResult::conditioning).
 double conditioning(const NormalEquations& eq);

@@ -40,14 +40,12 @@ bool edgeLengthsAgree(const Correspondences& c, const int sample[3], double rati
 
 struct Support {
   int count = 0;       // correspondence inliers (they set the adaptive stop)
-  double score = 0.0;  // what ranks models: inliers, plane matches counting plane_vote; or geometric fitness
-  double error = 0.0;  // geometric score: summed squared distances of the fitting points (breaks ties)
+  double score = 0.0;  // what ranks models: inliers, plane matches counting plane_vote
 };
 
 bool better(const Support& a, long a_iteration, const Support& b, long b_iteration) {
   if (a.score != b.score) return a.score > b.score;
   if (a.score <= 0.0) return false;
-  if (a.error != b.error) return a.error < b.error;
   return a_iteration < b_iteration;  // the same winner whatever the thread count
 }
 
@@ -63,51 +61,13 @@ Support support(const Correspondences& c, const Eigen::Matrix4d& T, float thresh
   return s;
 }
 
-// Open3D's fitness: source grid points the model lays within the threshold of a
-// target grid point (the score), and their summed squared distances. Stops early,
-// returning false, once the score can no longer reach `bound`: such a model cannot
-// win, so the answer is the same and most models cost a fraction of the grid.
-bool scoreGeometry(const RansacGeometry& geometry, const Eigen::Matrix4d& T, float threshold_sq, double bound,
-                   double free_space_penalty, Support& s) {
-  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
-  const Eigen::Vector3f t = T.topRightCorner<3, 1>().cast<float>();
-  const Eigen::Index n = geometry.source.rows();
-  s.score = 0.0;
-  s.error = 0.0;
-  float d2 = 0.f;
-  for (Eigen::Index i = 0; i < n; ++i) {
-    if (s.score + static_cast<double>(n - i) < bound) return false;
-    const Eigen::Vector3f p = R * geometry.source.row(i).transpose() + t;
-    // Within reach and strictly closer than the threshold, as with an unbounded search.
-    if (geometry.target.nearestWithin(p.data(), threshold_sq, d2) >= 0 && d2 < threshold_sq) {
-      s.score += 1.0;
-      s.error += d2;
-    } else if (geometry.target_seen && free_space_penalty > 0.0 &&
-               geometry.target_seen->judge(p) == FreeSpaceGrid::Verdict::InFront) {
-      s.score -= free_space_penalty;
-    }
-  }
-  return true;
-}
-
-// Open3D's CorrespondenceCheckerBasedOnDistance: the sample's own matches must fit its model.
-bool sampleFits(const Correspondences& c, const int sample[3], const Eigen::Matrix4d& T, float threshold_sq) {
-  const Eigen::Matrix3f R = T.topLeftCorner<3, 3>().cast<float>();
-  const Eigen::Vector3f t = T.topRightCorner<3, 1>().cast<float>();
-  for (int k = 0; k < 3; ++k)
-    if (!((R * c[sample[k]].source + t - c[sample[k]].target).squaredNorm() < threshold_sq)) return false;
-  return true;
-}
-
 }  // namespace
 
-EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options,
-                      const RansacGeometry* geometry) {
+EstimateResult ransac(const Correspondences& correspondences, const RansacOptions& options) {
   EstimateResult result;
   const int n = static_cast<int>(correspondences.size());
   if (n < 3) return result;
   const float threshold_sq = static_cast<float>(options.inlier_threshold * options.inlier_threshold);
-  const bool geometric = options.geometric_score && geometry && geometry->source.rows() > 0;
   const int batch = 256;
 
   Support best_support;
@@ -117,9 +77,6 @@ EstimateResult ransac(const Correspondences& correspondences, const RansacOption
   long done = 0;
   while (done < required) {
     const long end = std::min<long>(done + batch, required);
-    // Read once per batch, so that which models are cut short does not depend on
-    // the threads' timing (a model below the batch's start cannot win).
-    const double bound = best_support.score;
 #pragma omp parallel for num_threads(options.threads) schedule(dynamic, 16)
     for (long it = done; it < end; ++it) {
       int sample[3];
@@ -127,9 +84,7 @@ EstimateResult ransac(const Correspondences& correspondences, const RansacOption
       if (!edgeLengthsAgree(correspondences, sample, options.edge_length_ratio)) continue;
       const auto T = weightedSvd(correspondences, {sample[0], sample[1], sample[2]});
       if (!T) continue;
-      if (geometric && !sampleFits(correspondences, sample, *T, threshold_sq)) continue;
-      Support s = support(correspondences, *T, threshold_sq, options.plane_vote);
-      if (geometric && !scoreGeometry(*geometry, *T, threshold_sq, bound, options.free_space_penalty, s)) continue;
+      const Support s = support(correspondences, *T, threshold_sq, options.plane_vote);
 #pragma omp critical(cmhanet_ransac_best)
       if (s.count > 0 && better(s, it, best_support, best_iteration)) {
         best_support = s;

@@ -30,7 +30,7 @@ constexpr double kOnPlaneDistance = 0.03;
 // answer above the same pair's ground truth slid along its dominant plane
 // (bench/research/fit_runs.sh's slide runs); neither term does alone.
 // Why: doc/decisions/model-lgr-runners-up.md
-constexpr double kHypothesisFreeSpaceWeight = 10.0;
+constexpr double kEvidenceFreeSpaceWeight = 10.0;
 
 // The uniqueness check's first look at each start (Registrar::checkUniqueness):
 // ICP's first pass, at most 15 iterations, with every 8th source point; a start
@@ -87,14 +87,17 @@ void describeFeatureGrid(PreparedFrame& prepared, PointCloud coarse, bool descri
 }  // namespace
 
 Estimator estimatorFromString(const std::string& name) {
+  if (name == "auto") return Estimator::Auto;
   if (name == "ransac") return Estimator::Ransac;
   if (name == "lgr") return Estimator::Lgr;
   if (name == "svd") return Estimator::WeightedSvd;
-  throw InputError("estimator", "expected ransac, lgr or svd, got '" + name + "'");
+  throw InputError("estimator", "expected auto, ransac, lgr or svd, got '" + name + "'");
 }
 
 std::string toString(Estimator estimator) {
   switch (estimator) {
+    case Estimator::Auto:
+      return "auto";
     case Estimator::Ransac:
       return "ransac";
     case Estimator::Lgr:
@@ -105,13 +108,50 @@ std::string toString(Estimator estimator) {
   return "unknown";
 }
 
-bool geometricScoreFromString(const std::string& name) {
-  if (name == "geometry") return true;
-  if (name == "matches") return false;
-  throw InputError("ransac_score", "expected matches or geometry, got '" + name + "'");
+std::string toString(FrontEnd front_end) {
+  switch (front_end) {
+    case FrontEnd::Classical:
+      return "classical";
+    case FrontEnd::Network:
+      return "cmhanet";
+    case FrontEnd::ClassicalFallback:
+      return "classical (fallback)";
+    case FrontEnd::ClassicalCrossCheck:
+      return "classical (cross-check)";
+  }
+  return "unknown";
 }
 
-std::string ransacScoreName(bool geometric_score) { return geometric_score ? "geometry" : "matches"; }
+std::string toString(Rejection rejection) {
+  switch (rejection) {
+    case Rejection::None:
+      return "none";
+    case Rejection::NothingToRegister:
+      return "nothing to register";
+    case Rejection::NoConsensus:
+      return "no consensus";
+    case Rejection::FailedTest:
+      return "failed the success test";
+    case Rejection::Ambiguous:
+      return "ambiguous";
+  }
+  return "unknown";
+}
+
+std::vector<std::string> successTermNames(unsigned terms) {
+  static const std::pair<SuccessTerm, const char*> names[] = {{kInliers, "inliers"},
+                                                              {kInlierRatio, "inlier ratio"},
+                                                              {kOverlap, "overlap"},
+                                                              {kFitness, "ICP fitness"},
+                                                              {kResidual, "ICP residual"},
+                                                              {kFreeSpace, "free-space violation"},
+                                                              {kStructureOverlap, "structure overlap"},
+                                                              {kColourAgreement, "colour agreement"}};
+  std::vector<std::string> out;
+  for (const auto& [term, name] : names)
+    if (terms & term) out.push_back(name);
+  return out;
+}
 
 void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTiming>& from) {
   for (const auto& stage : from) {
@@ -121,13 +161,6 @@ void accumulateTimings(std::vector<StageTiming>& into, const std::vector<StageTi
     else
       it->seconds += stage.seconds;
   }
-}
-
-void setVoxelSizes(RegistrationOptions& options, float voxel, float icp_voxel) {
-  options.voxel = voxel;
-  options.icp_voxel = icp_voxel;
-  options.ransac.inlier_threshold = 1.5 * voxel;
-  options.icp_distances = {2.0 * icp_voxel, 0.8 * icp_voxel};
 }
 
 double totalSeconds(const std::vector<StageTiming>& timings) {
@@ -141,24 +174,20 @@ double RegistrationResult::totalSeconds() const { return cmhanet::totalSeconds(t
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
   if (options_.method != "classical" && options_.method != "cmhanet")
     throw InputError("method", "expected classical or cmhanet, got '" + options_.method + "'");
+  if (options_.estimator == Estimator::Auto)
+    options_.estimator = options_.method == "cmhanet" ? Estimator::Lgr : Estimator::Ransac;
+  if (options_.icp_distances.empty()) options_.icp_distances = {2.0 * options_.icp_voxel, 0.8 * options_.icp_voxel};
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
   // OpenMP takes the thread count as given: -5 asks libgomp for gigabytes.
   if (options_.threads < 1 || options_.threads > 256)
     throw InputError("threads", "must be in [1, 256], got " + std::to_string(options_.threads));
-  if (!(options_.icp_anchor_weight >= 0.0)) throw InputError("icp_anchor_weight", "needs a value >= 0");
-  if (!(options_.ransac.free_space_penalty >= 0.0))
-    throw InputError("ransac_free_space_penalty", "needs a value >= 0 (fitting points per point in free space)");
-  if (!(options_.icp.degeneracy_ratio >= 0.0 && options_.icp.degeneracy_ratio < 1.0))
-    throw InputError("icp_degeneracy", "needs a value in [0, 1)");
   // The agreement bits cost the square of max_matches: a negative count asks for gigabytes.
-  const ConsensusOptions& c = options_.lgr.consensus;
+  const ConsensusOptions& c = options_.consensus;
   if (c.max_matches < 3 || c.max_matches > 100000)
     throw InputError("lgr_consensus_matches", "needs a value in [3, 100000], got " + std::to_string(c.max_matches));
   if (c.seeds < 0 || c.set_size < 2 || !(c.length_threshold > 0.0))
     throw InputError("lgr_consensus_seeds", "needs seeds >= 0, set_size >= 2 and length_threshold > 0");
-  if (!(options_.rotated_looks_deg >= 0.0 && options_.rotated_looks_deg <= 180.0))
-    throw InputError("rotated_looks_deg", "needs a value in [0, 180] (degrees; 0 turns the looks off)");
   const UniquenessOptions& u = options_.uniqueness;
   if (!(u.probe_deg >= 0.0 && u.probe_deg <= 90.0))
     throw InputError("uniqueness_probe_deg", "needs a value in [0, 90] (degrees)");
@@ -178,7 +207,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
       fallback_ = std::make_shared<const Registrar>(classical);
     }
     model_ = model::loadModel(model::ModelOptions{options_.model_path, options_.device, options_.threads});
-    options_.lgr.acceptance_radius = model_->config().acceptance_radius;
+    acceptance_radius_ = model_->config().acceptance_radius;
   }
 }
 
@@ -235,10 +264,6 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
                       options_.depth.stride == 1;
     prepared.encoding = same ? model_->encode(frame, cloud.points) : model_->encode(frame);
     prepared.timings.push_back({"encode", secondsSince(start)});
-    if (options_.rotated_looks_deg > 0.0) {
-      prepared.colour_view = frame;
-      prepared.colour_view->depth = cv::Mat();  // the looks encode the ICP cloud
-    }
   }
   return prepared;
 }
@@ -260,46 +285,41 @@ Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFr
 }
 
 RansacOptions Registrar::ransacOptions() const {
-  RansacOptions ransac_options = options_.ransac;
+  RansacOptions ransac_options;
+  ransac_options.inlier_threshold = inlierThreshold();
   ransac_options.threads = options_.threads;
   // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
   // the classical front end registers fewer training pairs).
   // Why: doc/decisions/model-plane-vote.md
-  ransac_options.plane_vote = model_ ? options_.lgr.plane_vote : 1.0;
-  // The geometric score reads the feature grids FPFH's matches come from; the
-  // network's matches lie on its own pyramid, and its RANSAC counts them.
-  ransac_options.geometric_score = !model_ && options_.ransac.geometric_score;
+  ransac_options.plane_vote = model_ ? options_.plane_vote : 1.0;
   return ransac_options;
 }
 
 LgrOptions Registrar::lgrOptions() const {
-  LgrOptions lgr = options_.lgr;
+  LgrOptions lgr;
+  lgr.acceptance_radius = acceptance_radius_;
+  lgr.plane_vote = options_.plane_vote;
+  lgr.consensus = options_.consensus;
   lgr.threads = options_.threads;
   return lgr;
 }
 
+// The grids are floats: the thresholds are the double of the float a user set.
+double Registrar::inlierThreshold() const { return 1.5 * options_.voxel; }
+
 EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFrame& target,
                                    const Correspondences& correspondences) const {
   switch (options_.estimator) {
-    case Estimator::Ransac: {
-      const RansacOptions ransac_options = ransacOptions();
-      if (!ransac_options.geometric_score) return ransac(correspondences, ransac_options);
-      const PointKdTree target_tree(target.coarse.points);
-      // What the target camera saw, from its denser ICP cloud when there is one
-      // (as the success test judges free space).
-      std::optional<FreeSpaceGrid> seen;
-      if (ransac_options.free_space_penalty > 0.0)
-        seen.emplace(target.fine.empty() ? target.coarse.points : target.fine.points);
-      const RansacGeometry geometry{source.coarse.points, target_tree, seen ? &*seen : nullptr};
-      return ransac(correspondences, ransac_options, &geometry);
-    }
+    case Estimator::Auto:  // the constructor chose one
+    case Estimator::Ransac:
+      return ransac(correspondences, ransacOptions());
     case Estimator::Lgr:
       return localToGlobal(correspondences, lgrOptions());
     case Estimator::WeightedSvd: {
       EstimateResult result;
       if (const auto T = weightedSvd(correspondences)) {
         result.T_target_source = *T;
-        result.inliers = inlierIndices(correspondences, *T, options_.ransac.inlier_threshold);
+        result.inliers = inlierIndices(correspondences, *T, inlierThreshold());
         result.valid = true;
       }
       return result;
@@ -310,7 +330,7 @@ EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFr
 
 RegistrationResult Registrar::unregistered(const PreparedFrame& source, const PreparedFrame& target) const {
   RegistrationResult result;
-  result.front_end = model_ ? "cmhanet" : "classical";
+  result.front_end = model_ ? FrontEnd::Network : FrontEnd::Classical;
   if (source.coarse.empty() || target.coarse.empty())
     result.message = "empty frame: nothing to register";
   else if (model_ && !(source.encoding && target.encoding))
@@ -344,26 +364,18 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
 
   const bool from_guess = !estimate.valid && initial_guess;
   if (from_guess) {
-    EstimateResult guess;  // no runners-up: ICP starts from the caller's pose alone
+    EstimateResult guess;  // ICP starts from the caller's pose
     guess.T_target_source = *initial_guess;
     guess.inliers = estimate.inliers;
     judgeEstimate(source, target, guess, result, "ok (ICP from the initial guess)", waiver);
   } else if (estimate.valid) {
     judgeEstimate(source, target, estimate, result, "ok", waiver);
   } else {
+    result.rejection = Rejection::NoConsensus;
     result.message =
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
   }
-  // The network's answer is rejected or missing: RANSAC over its matches
-  // (ransac_second_opinion), LGR with refined candidates (refined_second_opinion),
-  // then the classical front end, may still register the frames.
-  if (!result.success && !from_guess && model_ && options_.estimator == Estimator::Lgr) {
-    if (options_.ransac_second_opinion) result = secondOpinion(source, target, std::move(result), waiver, false);
-    if (!result.success && options_.refined_second_opinion && !options_.lgr.refine_candidates)
-      result = secondOpinion(source, target, std::move(result), waiver, true);
-  }
-  if (!result.success && !from_guess && model_ && options_.rotated_looks_deg > 0.0)
-    result = rotatedLooks(source, target, std::move(result), waiver);
+  // The network's answer is rejected or missing: the classical front end may still register the frames.
   if (model_ && fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
@@ -375,12 +387,6 @@ void Registrar::judgeEstimate(const PreparedFrame& source, const PreparedFrame& 
   result.T_target_source = estimate.T_target_source;
   result.inlier_indices = estimate.inliers;
   judge(source, target, result, accepted);
-  // A rejected estimate need not be LGR's last word: its runners-up
-  // (LgrOptions::hypotheses, off by default) are judged alike before any
-  // fallback (an accepted estimate stands: judging them beside it changes no
-  // training-scene answer and doubles the ICP).
-  if (!result.success && !estimate.alternatives.empty())
-    result = chooseHypothesis(source, target, estimate.alternatives, std::move(result));
   checkUniqueness(source, target, result, waiver);
 }
 
@@ -396,85 +402,9 @@ void Registrar::markPlaneMatches(const PreparedFrame& source, const PreparedFram
   for (auto& c : correspondences) c.on_planes = on(*source.plane, c.source) && on(*target.plane, c.target);
 }
 
-RegistrationResult Registrar::secondOpinion(const PreparedFrame& source, const PreparedFrame& target,
-                                            RegistrationResult rejected, const UniquenessWaiver* waiver,
-                                            bool refined_lgr) const {
-  auto start = Clock::now();
-  EstimateResult estimate;
-  std::string name, stage;
-  if (refined_lgr) {
-    LgrOptions lgr = lgrOptions();
-    lgr.refine_candidates = true;
-    estimate = localToGlobal(rejected.correspondences, lgr);
-    name = "LGR with refined candidates";
-    stage = "refined lgr";
-  } else {
-    estimate = ransac(rejected.correspondences, ransacOptions());
-    name = "RANSAC";
-    stage = "ransac";
-  }
-  rejected.timings.push_back({"second opinion " + stage, secondsSince(start)});
-  if (!estimate.valid) return rejected;
-  RegistrationResult second;
-  second.front_end = rejected.front_end;
-  second.correspondences = std::move(rejected.correspondences);
-  second.T_target_source = estimate.T_target_source;
-  second.inlier_indices = estimate.inliers;
-  judge(source, target, second, "ok (" + name + " over the network's matches; LGR's pose: " + rejected.message + ")");
-  checkUniqueness(source, target, second, waiver);
-  for (auto& timing : second.timings) timing.stage = "second opinion " + timing.stage;
-  accumulateTimings(rejected.timings, second.timings);
-  if (second.success) {
-    second.timings = std::move(rejected.timings);
-    return second;
-  }
-  rejected.correspondences = std::move(second.correspondences);
-  rejected.message += "; " + name + " over the same matches: " + second.message;
-  return rejected;
-}
-
 double Registrar::evidence(const RegistrationResult& result) const {
   const double colour = std::isnan(result.colour_agreement) ? options_.min_colour_agreement : result.colour_agreement;
-  return colour - kHypothesisFreeSpaceWeight * result.free_space;
-}
-
-RegistrationResult Registrar::chooseHypothesis(const PreparedFrame& source, const PreparedFrame& target,
-                                               const std::vector<PoseHypothesis>& alternatives,
-                                               RegistrationResult best) const {
-  // Each runner-up that lays enough of the frames on each other before ICP is
-  // refined and judged like the estimate. Of those that pass, the one with the
-  // best evidence that geometry alone cannot fake is kept: colours that agree
-  // and no surface where the other camera saw through (the poses a flat scene
-  // lets slide pass the same geometric test). `best` stays when none passes.
-  int judged = 1, passed = best.success ? 1 : 0;
-  for (size_t k = 0; k < alternatives.size(); ++k) {
-    const PoseHypothesis& pose = alternatives[k];
-    if (overlapRatio(source.coarse.points, target.coarse.points, pose.T_target_source, 0.05) <
-        options_.hypothesis_min_overlap)
-      continue;
-    RegistrationResult alternative;
-    alternative.front_end = best.front_end;
-    alternative.hypothesis = static_cast<int>(k) + 2;
-    alternative.correspondences = std::move(best.correspondences);
-    alternative.T_target_source = pose.T_target_source;
-    alternative.inlier_indices = pose.inliers;
-    judge(source, target, alternative, "ok");
-    ++judged;
-    best.correspondences = std::move(alternative.correspondences);
-    accumulateTimings(best.timings, alternative.timings);
-    if (!alternative.success) continue;
-    ++passed;
-    if (best.success && evidence(alternative) <= evidence(best)) continue;
-    alternative.correspondences = std::move(best.correspondences);
-    alternative.timings = std::move(best.timings);
-    best = std::move(alternative);
-  }
-  if (best.success && best.hypothesis > 1)
-    best.message = "ok (hypothesis " + std::to_string(best.hypothesis) + " of " +
-                   std::to_string(alternatives.size() + 1) + ": of the " + std::to_string(passed) + " of " +
-                   std::to_string(judged) +
-                   " judged that passed, the one whose colours agree best and free space holds)";
-  return best;
+  return colour - kEvidenceFreeSpaceWeight * result.free_space;
 }
 
 RegistrationResult Registrar::refine(const PreparedFrame& source, const PreparedFrame& target,
@@ -485,28 +415,16 @@ RegistrationResult Registrar::refine(const PreparedFrame& source, const Prepared
   result.correspondences = matches(source, target);
   result.timings.push_back({"match", secondsSince(start)});
   result.T_target_source = T_target_source;
-  result.inlier_indices = inlierIndices(result.correspondences, T_target_source, options_.ransac.inlier_threshold);
+  result.inlier_indices = inlierIndices(result.correspondences, T_target_source, inlierThreshold());
   judge(source, target, result, "ok (refined from the given transform)");
   return result;
-}
-
-RegistrationResult Registrar::refine(const PreparedFrame& source, const PreparedFrame& target,
-                                     const std::vector<Eigen::Matrix4d>& candidates) const {
-  if (candidates.empty()) throw InputError("candidates", "refine needs at least one transform");
-  if (RegistrationResult why = unregistered(source, target); !why.message.empty()) return why;
-  RegistrationResult first = refine(source, target, candidates.front());
-  std::vector<PoseHypothesis> others;
-  for (size_t k = 1; k < candidates.size(); ++k)
-    others.push_back(
-        {candidates[k], inlierIndices(first.correspondences, candidates[k], options_.ransac.inlier_threshold)});
-  return chooseHypothesis(source, target, others, std::move(first));
 }
 
 void Registrar::judge(const PreparedFrame& source, const PreparedFrame& target, RegistrationResult& result,
                       const std::string& accepted) const {
   if (options_.refine_icp && !source.fine.empty() && !target.fine.empty()) {
     const PointKdTree target_tree(target.fine.points);  // one for every pass
-    refineWithIcp(source.fine.points, target, target_tree, result, options_.icp_distances, options_.icp.max_iterations);
+    refineWithIcp(source.fine.points, target, target_tree, result, options_.icp_distances, options_.icp_iterations);
     test(source, target, &target_tree, result, accepted);
   } else {
     test(source, target, nullptr, result, accepted);
@@ -517,12 +435,9 @@ void Registrar::refineWithIcp(const Points& source, const PreparedFrame& target,
                               RegistrationResult& result, const std::vector<double>& distances,
                               int max_iterations) const {
   const auto start = Clock::now();
-  IcpOptions pass = options_.icp;
+  IcpOptions pass;
   pass.max_iterations = max_iterations;
   pass.threads = options_.threads;
-  pass.anchors = &result.correspondences;
-  pass.anchor_weight = model_ ? options_.icp_anchor_weight : 0.0;
-  pass.anchor_radius = options_.ransac.inlier_threshold;
   for (double distance : distances) {
     pass.max_correspondence_distance = distance;
     const IcpResult icp = pointToPlaneIcp(source, target.fine, target_tree, result.T_target_source, pass);
@@ -545,8 +460,7 @@ void Registrar::test(const PreparedFrame& source, const PreparedFrame& target, c
       if (colour.judged) result.colour_agreement = colour.correlation;
       result.timings.push_back({"colour", secondsSince(colour_start)});
     }
-    result.inlier_indices =
-        inlierIndices(result.correspondences, result.T_target_source, options_.ransac.inlier_threshold);
+    result.inlier_indices = inlierIndices(result.correspondences, result.T_target_source, inlierThreshold());
   }
   // Same definition as the benchmark pairs files: 5 cm radius on the feature grid.
   result.overlap = overlapRatio(source.coarse.points, target.coarse.points, result.T_target_source, 0.05);
@@ -564,16 +478,22 @@ void Registrar::test(const PreparedFrame& source, const PreparedFrame& target, c
   result.inlier_ratio =
       result.correspondences.empty() ? 0.0 : static_cast<double>(result.inliers) / result.correspondences.size();
 
-  const bool enough_inliers = result.inliers >= options_.min_inliers;
-  const bool enough_overlap = result.overlap >= options_.min_overlap;
-  const bool enough_ratio = result.inlier_ratio >= options_.min_inlier_ratio;
-  const bool tight_enough =
-      !options_.refine_icp || (result.rmse <= options_.max_rmse && result.fitness >= options_.min_fitness);
-  const bool consistent =
-      result.free_space <= options_.max_free_space && result.structure_overlap >= options_.min_structure_overlap;
-  const bool colours_agree =
-      std::isnan(result.colour_agreement) || result.colour_agreement >= options_.min_colour_agreement;
-  result.success = enough_inliers && enough_overlap && enough_ratio && tight_enough && consistent && colours_agree;
+  const bool tight = !options_.refine_icp;  // without ICP there is no fitness or residual to judge
+  const std::pair<SuccessTerm, bool> terms[] = {
+      {kInliers, result.inliers >= options_.min_inliers},
+      {kInlierRatio, result.inlier_ratio >= options_.min_inlier_ratio},
+      {kOverlap, result.overlap >= options_.min_overlap},
+      {kFitness, tight || result.fitness >= options_.min_fitness},
+      {kResidual, tight || result.rmse <= options_.max_rmse},
+      {kFreeSpace, result.free_space <= options_.max_free_space},
+      {kStructureOverlap, result.structure_overlap >= options_.min_structure_overlap},
+      {kColourAgreement,
+       std::isnan(result.colour_agreement) || result.colour_agreement >= options_.min_colour_agreement}};
+  result.failed_terms = 0;
+  for (const auto& [term, passed] : terms)
+    if (!passed) result.failed_terms |= term;
+  result.success = result.failed_terms == 0;
+  result.rejection = result.success ? Rejection::None : Rejection::FailedTest;
   if (result.success) {
     result.message = accepted;
   } else {
@@ -630,7 +550,7 @@ void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame
       continue;
     rival.correspondences = std::move(lent);
     const auto give_back = [&] { lent = std::move(rival.correspondences); };
-    refineWithIcp(source.fine.points, target, target_tree, rival, options_.icp_distances, options_.icp.max_iterations);
+    refineWithIcp(source.fine.points, target, target_tree, rival, options_.icp_distances, options_.icp_iterations);
     // Only a distinct pose that fits about as well needs the whole test.
     if (!posesApart(rival.T_target_source, T, u.distinct_deg, u.distinct_m) ||
         rival.fitness < u.fitness_ratio * result.fitness) {
@@ -641,6 +561,7 @@ void Registrar::checkUniqueness(const PreparedFrame& source, const PreparedFrame
     give_back();
     if (!rival.success) continue;
     result.success = false;
+    result.rejection = Rejection::Ambiguous;
     result.rival_fitness_ratio = result.fitness > 0.0 ? rival.fitness / result.fitness : 0.0;
     std::ostringstream why;
     why << std::fixed << std::setprecision(2) << "rejected: ambiguous (ICP started " << u.probe_deg << " deg / "
@@ -678,9 +599,9 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   RegistrationResult classical = fallback_->align(*s, *t, initial_guess, false, waiver);
   append(classical.timings);
   // One of the two answers, labelled, with every stage both took.
-  const auto keep = [&](bool take_classical, const std::string& classical_label, std::string message) {
+  const auto keep = [&](bool take_classical, FrontEnd classical_label, std::string message) {
     RegistrationResult kept = take_classical ? std::move(classical) : std::move(network);
-    kept.front_end = take_classical ? classical_label : "cmhanet";
+    kept.front_end = take_classical ? classical_label : FrontEnd::Network;
     kept.message = std::move(message);
     kept.timings = timings;
     return kept;
@@ -688,7 +609,7 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
   const auto which = [](bool take_classical) { return std::string(take_classical ? "classical" : "network"); };
   if (network.success) {  // cross_check: both answered; the better evidence stands
     const bool classical_better = classical.success && evidence(classical) > evidence(network);
-    return keep(classical_better, "classical (cross-check)",
+    return keep(classical_better, FrontEnd::ClassicalCrossCheck,
                 classical.success ? "ok (both front ends passed; kept the " + which(classical_better) +
                                         " result (colours agree better, free space holds))"
                                   : "ok (the classical cross-check was " + classical.message + ")");
@@ -700,11 +621,11 @@ RegistrationResult Registrar::alignWithFallback(const PreparedFrame& source, con
     // ends reject, this keeps more right answers than the larger overlap, ICP
     // fitness or residual, or always the network's (bench/research/fit_success.py).
     const bool classical_better = classical.inlier_ratio > network.inlier_ratio;
-    return keep(classical_better, "classical (fallback)",
+    return keep(classical_better, FrontEnd::ClassicalFallback,
                 "rejected by both front ends; kept the " + which(classical_better) +
                     " result (the better supported): network " + network.message + "; classical " + classical.message);
   }
-  return keep(true, "classical (fallback)",
+  return keep(true, FrontEnd::ClassicalFallback,
               "ok (classical fallback; the network's result was " + network.message + ")");
 }
 

@@ -5,7 +5,8 @@
 #include <sstream>
 
 #include "cmhanet/errors.hpp"
-#include "cmhanet_ros/base_frame.hpp"
+#include "cmhanet/registration_parameters.hpp"
+#include "cmhanet_ros/odometry.hpp"
 #include "cmhanet_ros/parameter_reader.hpp"
 
 namespace cmhanet_ros {
@@ -47,61 +48,12 @@ void readRegistration(ParameterReader& in, const std::string& model, cmhanet::Re
   in.read("method", method, oneOf({"auto", "classical", "cmhanet"}));
   r.method = method == "auto" ? (model.empty() ? "classical" : "cmhanet") : method;
   r.model_path = model;
-  in.read("device", r.device, oneOf({"cpu", "cuda"}));
-  // estimator "" = the front end's own: LGR for the network's grouped matches, RANSAC for FPFH.
-  std::string estimator;
-  in.read("estimator", estimator, oneOf({"", "ransac", "lgr", "svd"}));
-  r.estimator = estimator.empty() ? (r.method == "cmhanet" ? cmhanet::Estimator::Lgr : cmhanet::Estimator::Ransac)
-                                  : cmhanet::estimatorFromString(estimator);
-  // Below 5 mm the grids hold every depth pixel and the front ends take minutes.
-  float voxel = r.voxel, icp_voxel = r.icp_voxel;
-  in.read("voxel", voxel, range(0.005, 1.0));
-  in.read("icp_voxel", icp_voxel, range(0.005, 1.0));
-  cmhanet::setVoxelSizes(r, voxel, icp_voxel);
-  cmhanet::DepthOptions depth = r.depth;
-  in.read("depth_min", depth.depth_min, range(0.0, 100.0));
-  in.read("depth_max", depth.depth_max, range(0.01, 100.0));
-  if (depth.depth_min < depth.depth_max)
-    r.depth = depth;
-  else
-    in.refuse("depth_min/depth_max", "need depth_min < depth_max, got " + std::to_string(depth.depth_min) + " and " +
-                                         std::to_string(depth.depth_max) + "; keeping both defaults");
-  in.read("refine_icp", r.refine_icp);
-  in.read("icp_anchor_weight", r.icp_anchor_weight, nonNegative());
-  in.read("icp_degeneracy", r.icp.degeneracy_ratio, inRange<double>(0.0, 0.999));
-  in.read("threads", r.threads, intRange(1, 256));
-  in.read("min_inliers", r.min_inliers, intRange(0, 1000000));
-  in.read("min_overlap", r.min_overlap, fraction());
-  in.read("min_inlier_ratio", r.min_inlier_ratio, fraction());
-  in.read("min_fitness", r.min_fitness, fraction());
-  in.read("max_rmse", r.max_rmse, above(0.0));
-  in.read("max_free_space", r.max_free_space, fraction());
-  in.read("min_structure_overlap", r.min_structure_overlap, fraction());
-  in.read("min_colour_agreement", r.min_colour_agreement, range(-1.0, 1.0));
-  in.read("plane_vote", r.lgr.plane_vote, nonNegative());
-  in.read("lgr_hypotheses", r.lgr.hypotheses, intRange(1, 100));
-  in.read("lgr_consensus_seeds", r.lgr.consensus.seeds, intRange(0, 100000));
-  in.read("lgr_consensus_matches", r.lgr.consensus.max_matches, intRange(3, 100000));
-  in.read("lgr_refine_candidates", r.lgr.refine_candidates);
-  in.read("hypothesis_min_overlap", r.hypothesis_min_overlap, fraction());
-  in.read("ransac_second_opinion", r.ransac_second_opinion);
-  in.read("refined_second_opinion", r.refined_second_opinion);
-  // Off in the node unless asked for: a look's answer is never claimed, and the
-  // node uses claimed results only (tf, keyframe checks, relocalisation), so the
-  // looks would cost a rejected check their four encodes for nothing; the
-  // register service's estimate of a rejected pair is what they improve.
-  r.rotated_looks_deg = 0.0;
-  in.read("rotated_looks_deg", r.rotated_looks_deg, range(0.0, 180.0));
-  std::string ransac_score = cmhanet::ransacScoreName(r.ransac.geometric_score);
-  if (in.read("ransac_score", ransac_score, oneOf({"matches", "geometry"})))
-    r.ransac.geometric_score = cmhanet::geometricScoreFromString(ransac_score);
-  in.read("ransac_free_space_penalty", r.ransac.free_space_penalty, nonNegative());
-  in.read("classical_fallback", r.classical_fallback);
-  in.read("cross_check", r.cross_check);
-  in.read("uniqueness_check", r.uniqueness.enabled);
-  in.read("uniqueness_probe_deg", r.uniqueness.probe_deg, range(0.0, 90.0));
-  in.read("uniqueness_probe_m", r.uniqueness.probe_m, range(0.0, 10.0));
-  in.read("uniqueness_fitness_ratio", r.uniqueness.fitness_ratio, range(0.0, 10.0));
+  const cmhanet::RegistrationOptions defaults = r;
+  for (const auto& p : cmhanet::registrationParameters()) readParameter(in, p, r);
+  if (const std::string why = cmhanet::registrationOptionsProblem(r); !why.empty()) {
+    in.refuse("depth_min/depth_max", why + "; keeping both defaults");
+    r.depth = defaults.depth;
+  }
 }
 
 void readOdometry(ParameterReader& in, FrameOdometryOptions& t) {

@@ -9,6 +9,8 @@
 #include <algorithm>
 #include <cmath>
 
+#include "cmhanet_ros/RegistrationStatus.h"
+
 namespace cmhanet_ros {
 
 geometry_msgs::Transform toTransformMsg(const Eigen::Matrix4d& T) {
@@ -157,6 +159,19 @@ sensor_msgs::PointCloud2 toCloudMsg(const cmhanet::PointCloud& cloud, const Eige
   msg.header.frame_id = frame_id;
   msg.header.stamp = stamp;
   return msg;
+}
+
+uint8_t toStatusState(cmhanet::odometry::TrackingState state) {
+  using cmhanet::odometry::TrackingState;
+  switch (state) {
+    case TrackingState::Initializing:
+      return RegistrationStatus::INITIALIZING;
+    case TrackingState::Tracking:
+      return RegistrationStatus::TRACKING;
+    case TrackingState::Lost:
+      return RegistrationStatus::LOST;
+  }
+  return RegistrationStatus::LOST;
 }
 
 }  // namespace cmhanet_ros

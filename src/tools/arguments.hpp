@@ -38,22 +38,29 @@ class Arguments {
   int integerFrom(const std::string& what, const std::string& word, int min, int max) const;
   double numberFrom(const std::string& what, const std::string& word, double min, double max) const;
 
- private:
+  /// Ends the tool (exit 2) with the message and the usage text.
   [[noreturn]] void fail(const std::string& message) const;
+
+ private:
   std::string usage_;
   std::set<std::string> declared_;  ///< the options and switches the constructor was given
   std::map<std::string, std::string> values_;
 };
 
-/// Options every registering tool accepts, with RegistrationOptions' defaults;
-/// appended to each tool's usage.
+/// Options every registering tool accepts (--method, --model and every entry of
+/// registrationParameters() as --name-with-dashes), with their defaults; appended
+/// to each tool's usage.
 std::string registrationUsage();
 extern const std::set<std::string> kRegistrationOptions;
 extern const std::set<std::string> kRegistrationSwitches;
 
-/// Builds RegistrationOptions from --method, --estimator, --voxel, --icp-voxel,
-/// --depth-min, --depth-max, --threads, --no-icp, --no-mutual.
+/// Builds RegistrationOptions from those options; a value out of its range or of
+/// the wrong type ends the tool (exit 2) naming the option.
 RegistrationOptions registrationOptions(const Arguments& args);
+
+/// The table as JSON (name, group, type, default, range or choices, doc): what
+/// `--parameters` prints, for scripts/parameters_doc.py and its test.
+std::string registrationParametersJson();
 
 /// Runs a tool's body; bad input or an unusable model ends it with the message
 /// and exit code 2 instead of an uncaught exception.

@@ -39,7 +39,7 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
     claimed_right += r.claimed_success && r.success;
     ir_sum += r.true_inlier_ratio;
     matched += r.true_inlier_ratio > 0.05;
-    band.fallbacks += r.front_end.rfind("classical (", 0) == 0;  // fallback or cross-check
+    band.fallbacks += r.classical_after_network;
     rre.push_back(r.rre_deg);
     rte.push_back(r.rte_m);
     time.push_back(r.time_s);
@@ -110,7 +110,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"colour_agreement", r.colour_agreement},
                           {"rival_fitness_ratio", r.rival_fitness_ratio},
                           {"front_end", r.front_end},
-                          {"hypothesis", r.hypothesis},
+                          {"rejection", r.rejection},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences},
                           {"T_target_source", rowMajor(r.T_target_source)}});

@@ -27,10 +27,11 @@ struct PairRecord {
   double free_space = 0.0;
   double structure_overlap = 0.0;
   double colour_agreement = 0.0;
-  double rival_fitness_ratio = 0.0;  ///< RegistrationResult::rival_fitness_ratio (NaN: not checked)
-  std::string front_end;             ///< RegistrationResult::front_end
-  int hypothesis = 1;                ///< RegistrationResult::hypothesis
-  double true_inlier_ratio = 0.0;    ///< IR: share of the correspondences within 10 cm under the true T
+  double rival_fitness_ratio = 0.0;      ///< RegistrationResult::rival_fitness_ratio (NaN: not checked)
+  std::string front_end;                 ///< RegistrationResult::front_end, as text
+  bool classical_after_network = false;  ///< the network's fallback or cross-check answered
+  std::string rejection = "none";        ///< RegistrationResult::rejection, as text
+  double true_inlier_ratio = 0.0;        ///< IR: share of the correspondences within 10 cm under the true T
   int correspondences = 0;
   Eigen::Matrix4d T_target_source = Eigen::Matrix4d::Identity();  ///< the answer (to compare front ends offline)
 };

@@ -75,7 +75,6 @@ RegistrationResult denseRegistration(const RgbdFrame* source, const RgbdFrame* t
   r.T_target_source = d.T_target_source;
   r.success = d.success;
   r.message = d.message;
-  r.front_end = "dense";
   r.fitness = d.inlier_fraction;
   r.rmse = d.rmse;
   r.conditioning = d.conditioning;
@@ -182,8 +181,9 @@ int main(int argc, char** argv) {
       record.colour_agreement = result.colour_agreement;
       record.rival_fitness_ratio = result.rival_fitness_ratio;
       record.T_target_source = result.T_target_source;
-      record.front_end = result.front_end;
-      record.hypothesis = result.hypothesis;
+      record.front_end = dense ? "dense" : toString(result.front_end);
+      record.classical_after_network = classicalAfterNetwork(result.front_end);
+      record.rejection = dense ? (result.success ? "none" : "lost") : toString(result.rejection);
       record.correspondences = static_cast<int>(result.correspondences.size());
       record.true_inlier_ratio = inlierRatio(result.correspondences, pair.T_j_i, 0.1);
       records.push_back(record);

@@ -30,8 +30,9 @@ nlohmann::json resultJson(const RegistrationResult& r) {
         {r.T_target_source(row, 0), r.T_target_source(row, 1), r.T_target_source(row, 2), r.T_target_source(row, 3)});
   j["success"] = r.success;
   j["message"] = r.message;
-  j["front_end"] = r.front_end;
-  j["hypothesis"] = r.hypothesis;
+  j["front_end"] = toString(r.front_end);
+  j["rejection"] = toString(r.rejection);
+  j["failed_terms"] = successTermNames(r.failed_terms);
   j["correspondences"] = r.correspondences.size();
   j["inliers"] = r.inliers;
   j["inlier_ratio"] = r.inlier_ratio;
@@ -97,9 +98,10 @@ int main(int argc, char** argv) {
       std::cout << "T_target_source (frame " << i << " into frame " << j << "):\n"
                 << std::fixed << std::setprecision(6) << result.T_target_source << "\n";
       std::cout << std::setprecision(3) << "success: " << (result.success ? "yes" : "no") << " (" << result.message
-                << ")\nfront end: " << result.front_end << "\ncorrespondences: " << result.correspondences.size()
-                << ", inliers: " << result.inliers << " (" << 100.0 * result.inlier_ratio
-                << " %)\noverlap: " << result.overlap << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";
+                << ")\nfront end: " << toString(result.front_end)
+                << "\ncorrespondences: " << result.correspondences.size() << ", inliers: " << result.inliers << " ("
+                << 100.0 * result.inlier_ratio << " %)\noverlap: " << result.overlap
+                << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";
       for (const auto& st : result.timings) std::cout << " " << st.stage << " " << 1000.0 * st.seconds;
       std::cout << " )\n";
       if (out.contains("ground_truth"))

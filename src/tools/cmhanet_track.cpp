@@ -15,9 +15,9 @@
 #include "cmhanet/datasets.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
+#include "cmhanet/odometry/frame_odometry.hpp"
+#include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/stopwatch.hpp"
-#include "cmhanet_ros/frame_odometry.hpp"
-#include "cmhanet_ros/keyframe_store.hpp"
 
 using namespace cmhanet;
 
@@ -42,7 +42,7 @@ int main(int argc, char** argv) {
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
-    cmhanet_ros::FrameOdometryOptions options;
+    odometry::FrameOdometryOptions options;
     options.dense.finest_stride = args.integer("finest-stride", options.dense.finest_stride, 1, 8);
     options.dense.photometric_weight = args.number("photometric", options.dense.photometric_weight, 0.0, 0.999);
     options.dense.photometric_levels = args.integer("photometric-levels", options.dense.photometric_levels, 0, 8);
@@ -57,8 +57,8 @@ int main(int argc, char** argv) {
     for (double* v : {&options.step_noise.trans_m, &options.step_noise.trans_per_m, &options.step_noise.trans_per_rad,
                       &options.step_noise.rot_rad, &options.step_noise.rot_per_rad})
       *v *= noise_scale;
-    cmhanet_ros::KeyframeStore store;
-    cmhanet_ros::FrameOdometry odometry(options, store);
+    odometry::KeyframeStore store;
+    odometry::FrameOdometry odometry(options, store);
     std::optional<Eigen::Matrix4d> truth0, origin;
     std::vector<double> errors, times, nees;
     int within_2_sigma = 0;
@@ -76,7 +76,7 @@ int main(int argc, char** argv) {
       auto frame = std::make_shared<const RgbdFrame>(dataset->load(index));
       if (!frame->pose) throw InputError("pose", "frame " + std::to_string(number) + " has no ground-truth pose");
       const auto start = Clock::now();
-      const cmhanet_ros::OdometryUpdate u = odometry.track(frame, frame->stamp, "camera");
+      const odometry::OdometryUpdate u = odometry.track(frame, frame->stamp, "camera");
       times.push_back(secondsSince(start));
       ++frames;
       keyframes += u.new_keyframe;
@@ -106,7 +106,7 @@ int main(int argc, char** argv) {
       // The published covariance against the error it should describe: position
       // error in odom axes (odom is the first frame), per axis and as NEES.
       const Eigen::Vector3d e = estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>();
-      const Eigen::Matrix3d C = cmhanet_ros::positionCovariance(estimate, u.covariance).topLeftCorner<3, 3>();
+      const Eigen::Matrix3d C = odometry::positionCovariance(estimate, u.covariance).topLeftCorner<3, 3>();
       if (C.determinant() > 0.0) {
         nees.push_back(e.dot(C.ldlt().solve(e)));
         for (int k = 0; k < 3; ++k) within_2_sigma += std::abs(e(k)) < 2.0 * std::sqrt(C(k, k));

@@ -102,38 +102,6 @@ TEST(Ransac, IsDeterministicAcrossThreadCounts) {
   EXPECT_TRUE(ransac(c, one).T_target_source.isApprox(ransac(c, two).T_target_source));
 }
 
-TEST(Ransac, TheGeometricScorePicksThePoseThatLaysTheFrameOnTheOther) {
-  // A real frame and itself seen under kTruth. 25 true matches; 45 that agree with
-  // a pose turned 40 deg away, which lays little of the frame onto the other (a
-  // repeated structure matched to its twin), and 30 outliers. Counting matches
-  // picks the turn; the share of the grid laid on the target picks the truth.
-  std::mt19937 rng(11);
-  const Points source = test::shippedPoints(100, 0.05f);
-  const Points target = transformPoints(source, kTruth);
-  const Eigen::Matrix4d turned = kTruth * test::makeTransform(40.0, {0.0, 1.0, 0.0}, {0.2, 0.0, 0.0});
-  Correspondences c = exactMatches(source.topRows(25), kTruth, 0.005f, rng);
-  const Correspondences twins = exactMatches(source.middleRows(200, 45), turned, 0.005f, rng);
-  c.insert(c.end(), twins.begin(), twins.end());
-  for (int k = 0; k < 30; ++k) c.push_back(randomOutlier(source, rng));
-  std::shuffle(c.begin(), c.end(), rng);
-
-  RansacOptions options;
-  options.inlier_threshold = 0.075;
-  const EstimateResult counted = ransac(c, options);
-  ASSERT_TRUE(counted.valid);
-  EXPECT_GT(rotationErrorDeg(counted.T_target_source, kTruth), 30.0);
-
-  options.geometric_score = true;
-  const PointKdTree target_tree(target);
-  const RansacGeometry geometry{source, target_tree};
-  const EstimateResult r = ransac(c, options, &geometry);
-  EXPECT_TRUE(atTruth(r));
-
-  RansacOptions one_thread = options;  // cutting hopeless models short keeps the answer thread-independent
-  one_thread.threads = 1;
-  EXPECT_TRUE(ransac(c, one_thread, &geometry).T_target_source.isApprox(r.T_target_source));
-}
-
 TEST(LocalToGlobal, PicksTheConsistentGroup) {
   std::mt19937 rng(5);
   const Points source = test::shippedPoints(100, 0.08f);
@@ -163,30 +131,6 @@ TEST(LocalToGlobal, PicksTheConsistentGroup) {
   const EstimateResult with_consensus = localToGlobal(c, LgrOptions{});
   EXPECT_TRUE(atTruth(with_consensus));
   EXPECT_GT(with_consensus.iterations, 14);  // and the consensus sets' poses
-}
-
-TEST(LocalToGlobal, AShrinkingRefinementRadiusDropsNearMisses) {
-  // 120 exact matches (5 mm noise) and 60 whose targets sit 4.5 cm off, all one way:
-  // within the acceptance radius (5 cm), so the refit at a fixed radius averages them
-  // in and slides; shrinking to 1.5 cm (LgrOptions::refinement_radius) leaves them out.
-  std::mt19937 rng(8);
-  const Points source = test::shippedPoints(100, 0.08f);
-  Correspondences c = exactMatches(source.topRows(120), kTruth, 0.005f, rng);
-  Correspondences near = exactMatches(source.middleRows(120, 60), kTruth, 0.0f, rng);
-  for (auto& m : near) m.target += Eigen::Vector3f(0.045f, 0.f, 0.f);
-  c.insert(c.end(), near.begin(), near.end());
-  for (size_t k = 0; k < c.size(); ++k) c[k].group = static_cast<int>(k / 30);  // 0-3 exact, 4-5 near
-  LgrOptions fixed;
-  LgrOptions shrinking = fixed;
-  shrinking.refinement_radius = 0.015;
-  const EstimateResult wide = localToGlobal(c, fixed), tight = localToGlobal(c, shrinking);
-  ASSERT_TRUE(wide.valid && tight.valid);
-  const Points exact = source.topRows(120);
-  EXPECT_GT(correspondenceRmse(exact, wide.T_target_source, kTruth), 0.01);  // ~1.5 cm: a third of 4.5 cm
-  EXPECT_LT(correspondenceRmse(exact, tight.T_target_source, kTruth), 0.003);
-  EXPECT_GE(wide.inliers.size(), 170u);
-  EXPECT_LE(tight.inliers.size(), 120u);
-  EXPECT_GE(tight.inliers.size(), 100u);
 }
 
 namespace {
@@ -243,42 +187,6 @@ TEST(Ransac, PlaneMatchesCountedForLessDoNotOutvoteTheStructure) {
   EXPECT_EQ(r.inliers.size(), 40u);
 }
 
-TEST(LocalToGlobal, RunnersUpAreDistinctPosesBestSupportedFirst) {
-  // Three poses in the matches: the truth (groups 1-3), one 30 deg off (groups 4-5)
-  // and one 0.5 m off (group 6), with a near copy of the truth (group 7, 10 cm off)
-  // that must not come back as a runner-up of its own.
-  std::mt19937 rng(9);
-  const Points source = test::shippedPoints(160, 0.05f);
-  const Eigen::Matrix4d turned = kTruth * test::makeTransform(30.0, {0.0, 1.0, 0.0}, {0.0, 0.0, 0.0});
-  const Eigen::Matrix4d slid = kTruth * test::makeTransform(0.0, {0.0, 1.0, 0.0}, {0.5, 0.0, 0.0});
-  const Eigen::Matrix4d near = kTruth * test::makeTransform(0.0, {1.0, 0.0, 0.0}, {0.0, 0.1, 0.0});
-  Correspondences c;
-  for (int g = 1; g <= 7; ++g) {
-    const Eigen::Matrix4d& pose = g <= 3 ? kTruth : g <= 5 ? turned : g == 6 ? slid : near;
-    for (int k = 0; k < 20; ++k) {
-      const int i = (k * 7 + g - 1) % static_cast<int>(source.rows());
-      Correspondence m = exactMatches(source.middleRows(i, 1), pose, 0.003f, rng)[0];
-      m.group = g;
-      c.push_back(m);
-    }
-  }
-  const EstimateResult one = localToGlobal(c, LgrOptions{});
-  ASSERT_TRUE(one.valid);
-  EXPECT_TRUE(one.alternatives.empty());  // by default the estimate alone
-
-  LgrOptions options;
-  options.hypotheses = 6;
-  const EstimateResult r = localToGlobal(c, options);
-  ASSERT_TRUE(r.valid);
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, kTruth), 1.0);
-  EXPECT_TRUE(r.T_target_source.isApprox(one.T_target_source));  // more hypotheses leave the estimate alone
-  ASSERT_EQ(r.alternatives.size(), 2u);                          // the near copy folds into the truth
-  EXPECT_LT(rotationErrorDeg(r.alternatives[0].T_target_source, turned), 1.0);
-  EXPECT_EQ(r.alternatives[0].inliers.size(), 40u);
-  EXPECT_LT(translationErrorM(r.alternatives[1].T_target_source, slid), 0.02);
-  EXPECT_EQ(r.alternatives[1].inliers.size(), 20u);
-}
-
 namespace {
 
 // 30 patches of 4 right matches whose own pose is 25 deg off (each patch's targets
@@ -316,24 +224,6 @@ Correspondences turnedPatchesAndAWrongGroup() {
 }
 
 }  // namespace
-
-TEST(LocalToGlobal, RefinedCandidatesFindThePoseNoPatchGivesAlone) {
-  // Each patch's pose refined over its inliers first gathers all 120 right matches.
-  const Correspondences c = turnedPatchesAndAWrongGroup();
-  LgrOptions raw;
-  raw.acceptance_radius = 0.1;  // the shipped model's
-  raw.consensus.seeds = 0;      // the groups' poses alone
-  LgrOptions refined = raw;
-  refined.refine_candidates = true;
-  EXPECT_FALSE(atTruth(localToGlobal(c, raw)));
-  const EstimateResult r = localToGlobal(c, refined);
-  EXPECT_TRUE(atTruth(r));
-  EXPECT_GE(r.inliers.size(), 110u);
-  refined.threads = 2;  // each candidate is refined on its own: the same answer on any thread count
-  const EstimateResult two = localToGlobal(c, refined);
-  EXPECT_EQ(two.T_target_source, r.T_target_source);
-  EXPECT_EQ(two.inliers, r.inliers);
-}
 
 TEST(LocalToGlobal, ConsensusCandidatesFindThePoseNoPatchGivesAlone) {
   // The same matches: no patch's own pose is right, but the 120 right matches agree

@@ -6,15 +6,15 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
-#include "cmhanet_ros/base_frame.hpp"
-#include "cmhanet_ros/frame_odometry.hpp"
-#include "cmhanet_ros/keyframe_registration.hpp"
-#include "cmhanet_ros/keyframe_store.hpp"
-#include "cmhanet_ros/motion_guess.hpp"
+#include "cmhanet/odometry/base_frame.hpp"
+#include "cmhanet/odometry/frame_odometry.hpp"
+#include "cmhanet/odometry/keyframe_registration.hpp"
+#include "cmhanet/odometry/keyframe_store.hpp"
+#include "cmhanet/odometry/motion_guess.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;
-using namespace cmhanet_ros;
+using namespace cmhanet::odometry;
 
 namespace {
 
@@ -111,16 +111,16 @@ TEST(PoseUncertainty, PositionCovarianceGrowsWithRotationUncertaintyAndDistance)
   // 2 m along x with only yaw uncertain: the position is uncertain along y, by 2 m per radian.
   Eigen::Matrix4d T = Eigen::Matrix4d::Identity();
   T(0, 3) = 2.0;
-  cmhanet_ros::Covariance6 left = cmhanet_ros::Covariance6::Zero();
+  odometry::Covariance6 left = odometry::Covariance6::Zero();
   left(5, 5) = 0.01;
-  const cmhanet_ros::Covariance6 C = cmhanet_ros::positionCovariance(T, left);
+  const odometry::Covariance6 C = odometry::positionCovariance(T, left);
   EXPECT_NEAR(C(0, 0), 0.0, 1e-12);
   EXPECT_NEAR(C(1, 1), 4 * 0.01, 1e-12);
   EXPECT_NEAR(C(2, 2), 0.0, 1e-12);
   EXPECT_NEAR(C(1, 5), 2 * 0.01, 1e-12);
   EXPECT_NEAR(C(5, 5), 0.01, 1e-12);
   // At the origin the two conventions agree.
-  EXPECT_TRUE(cmhanet_ros::positionCovariance(Eigen::Matrix4d::Identity(), left).isApprox(left));
+  EXPECT_TRUE(odometry::positionCovariance(Eigen::Matrix4d::Identity(), left).isApprox(left));
 }
 
 TEST(FrameOdometry, CovarianceIsOfTheSizeOfTheError) {

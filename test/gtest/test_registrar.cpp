@@ -43,7 +43,7 @@ TEST(Registrar, ClassicalRegistersRealFramesTightly) {
   const Registrar registrar;
   const RegistrationResult r = registrar.align(a, b);
   EXPECT_TRUE(r.success) << r.message;
-  EXPECT_EQ(r.front_end, "classical");
+  EXPECT_EQ(r.front_end, FrontEnd::Classical);
   EXPECT_LT(rotationErrorDeg(r.T_target_source, truth), 2.0);
   EXPECT_LT(translationErrorM(r.T_target_source, truth), 0.05);
   EXPECT_GT(r.inlier_ratio, 0.1);
@@ -86,7 +86,8 @@ TEST(Registrar, ARepeatedStructureIsAmbiguous) {
   };
   const RegistrationResult ambiguous = registerFloor(options);
   EXPECT_FALSE(ambiguous.success) << ambiguous.message;
-  EXPECT_NE(ambiguous.message.find("ambiguous"), std::string::npos) << ambiguous.message;
+  EXPECT_EQ(ambiguous.rejection, Rejection::Ambiguous) << ambiguous.message;
+  EXPECT_EQ(ambiguous.failed_terms, 0u) << "it passed every term; a rival passed too";
   EXPECT_GE(ambiguous.rival_fitness_ratio, options.uniqueness.fitness_ratio);
   options.uniqueness.enabled = false;
   const RegistrationResult unchecked = registerFloor(options);
@@ -140,61 +141,6 @@ TEST(Registrar, FramesThatShareNoSurfaceAreClaimedByNoFrontEnd) {
   EXPECT_GT(rotationErrorDeg(wrong.T_target_source, room.pose->inverse() * *desk.pose), 45.0);
 }
 
-TEST(Registrar, RotatedLooksEncodeTheSourceAgainWhenTheFirstLookIsRejected) {
-  // TUM fr1/rpy frames 3 and 67 (ground-truth overlap 0.26): the network's first
-  // pose is right within 3.1 deg but its free-space violation (0.049) fails the
-  // test. The look with the source turned 45 deg about its camera's y axis is
-  // encoded, matched and judged on its own, and passes, 2.2 deg from the truth:
-  // the matches' source ends were turned back, or no pose near it could pass.
-  // It becomes the estimate, unclaimed.
-  const RgbdFrame source = test::shippedTumFrame(3), target = test::shippedTumFrame(67);
-  const Eigen::Matrix4d truth = target.pose->inverse() * *source.pose;
-  RegistrationOptions first_look_only = networkLgrOptions();
-  first_look_only.classical_fallback = false;
-  first_look_only.rotated_looks_deg = 0.0;
-  const Registrar plain(first_look_only);
-  EXPECT_FALSE(plain.prepare(source).colour_view) << "a frame keeps its colour view only for the looks";
-  const RegistrationResult rejected = alignWith(first_look_only, source, target);
-  EXPECT_FALSE(rejected.success) << rejected.message;
-  EXPECT_EQ(stageCount(rejected, "rotated looks"), 0);
-
-  RegistrationOptions with_looks = first_look_only;
-  with_looks.rotated_looks_deg = 45.0;
-  const RegistrationResult looked = alignWith(with_looks, source, target);
-  // The look's pose is the estimate now, but a look's answer is never claimed.
-  EXPECT_FALSE(looked.success) << looked.message;
-  EXPECT_NE(looked.message.find("not claimed, a rotated look's answer"), std::string::npos) << looked.message;
-  EXPECT_NE(looked.message.find("turned 45 deg"), std::string::npos) << looked.message;
-  EXPECT_EQ(stageCount(looked, "rotated looks"), 1);
-  EXPECT_LT(rotationErrorDeg(looked.T_target_source, truth), 5.0);
-  EXPECT_LT(translationErrorM(looked.T_target_source, truth), 0.1);
-
-  // Unclaimed, the look's answer leaves the pair to the classical fallback, which
-  // runs after it as after any rejection.
-  RegistrationOptions looks_then_fallback = with_looks;
-  looks_then_fallback.classical_fallback = true;
-  const RegistrationResult after = alignWith(looks_then_fallback, source, target);
-  EXPECT_EQ(stageCount(after, "rotated looks"), 1);
-  EXPECT_GT(stageCount(after, "fallback ransac"), 0) << after.message;
-
-  // Looks at frames that share no surface find nothing to claim either.
-  const RegistrationResult nothing = alignWith(with_looks, test::shippedTumFrame(60), test::shippedTumFrame(165));
-  EXPECT_FALSE(nothing.success) << nothing.message;
-  EXPECT_EQ(stageCount(nothing, "rotated looks"), 1);
-
-  // A look that passes stands only when the two frames, encoded once more turned
-  // by half the look's rotation each way, lead back to the same pose. From the
-  // truth they do; from 20 deg off (a near miss) the network, facing only that
-  // residual turn, finds its way elsewhere, and the pose is not confirmed.
-  const Registrar looking(with_looks);
-  const PreparedFrame s = looking.prepare(source), t = looking.prepare(target);
-  ASSERT_TRUE(s.colour_view);
-  EXPECT_TRUE(looking.confirmsItself(s, t, looked.T_target_source));
-  EXPECT_FALSE(looking.confirmsItself(s, t, test::makeTransform(20, {0, 1, 0}, {0, 0, 0}) * truth));
-  EXPECT_FALSE(looking.confirmsItself(s, t, test::makeTransform(20, {1, 0, 0}, {0.1, 0, 0}) * truth));
-  EXPECT_FALSE(plain.confirmsItself(plain.prepare(source), plain.prepare(target), truth)) << "no colour view";
-}
-
 TEST(Registrar, BadInputRaisesInputError) {
   const Registrar registrar;
   EXPECT_THROW(registrar.prepare(RgbdFrame{}), InputError);
@@ -205,22 +151,14 @@ TEST(Registrar, BadInputRaisesInputError) {
   options.method = "cmhanet";
   EXPECT_THROW(Registrar{options}, InputError);  // no model can be loaded by this build yet
   EXPECT_THROW(estimatorFromString("icp"), InputError);
-  EXPECT_THROW(geometricScoreFromString("fitness"), InputError);
-  for (const bool geometric : {false, true}) EXPECT_EQ(geometricScoreFromString(ransacScoreName(geometric)), geometric);
   RegistrationOptions bad_probe;
   bad_probe.uniqueness.probe_deg = -1.0;
   EXPECT_THROW(Registrar{bad_probe}, InputError);
-  RegistrationOptions turned_too_far;
-  turned_too_far.rotated_looks_deg = -1.0;
-  EXPECT_THROW(Registrar{turned_too_far}, InputError);
-  RegistrationOptions rewarding_free_space;
-  rewarding_free_space.ransac.free_space_penalty = -1.0;
-  EXPECT_THROW(Registrar{rewarding_free_space}, InputError);
   RegistrationOptions huge_consensus;
-  huge_consensus.lgr.consensus.max_matches = -1;  // its bits cost the square: refused, not allocated
+  huge_consensus.consensus.max_matches = -1;  // its bits cost the square: refused, not allocated
   EXPECT_THROW(Registrar{huge_consensus}, InputError);
   RegistrationOptions negative_seeds;
-  negative_seeds.lgr.consensus.seeds = -3;
+  negative_seeds.consensus.seeds = -3;
   EXPECT_THROW(Registrar{negative_seeds}, InputError);
 }
 
@@ -235,11 +173,14 @@ TEST(Registrar, RefineJudgesAGivenTransformWithTheSameTest) {
   EXPECT_LT(rotationErrorDeg(near.T_target_source, truth), 2.0);
   EXPECT_GT(near.structure_overlap, 0.3);
   EXPECT_LT(near.free_space, 0.02);
-  // Half a metre away and turned, it does not; the message names every figure.
+  // Half a metre away and turned, it does not: the result says which terms failed.
   const RegistrationResult far = registrar.refine(s, t, test::makeTransform(40, {0, 1, 0}, {0.5, 0, 0}) * truth);
   EXPECT_FALSE(far.success);
-  EXPECT_NE(far.message.find("structure overlap"), std::string::npos) << far.message;
-  EXPECT_NE(far.message.find("free-space violation"), std::string::npos) << far.message;
+  EXPECT_EQ(far.rejection, Rejection::FailedTest);
+  EXPECT_TRUE(far.failed(kStructureOverlap)) << far.message;
+  EXPECT_TRUE(far.failed(kOverlap)) << far.message;
+  EXPECT_EQ(near.rejection, Rejection::None);
+  EXPECT_EQ(near.failed_terms, 0u);
 }
 
 TEST(Registrar, ColoursThatDisagreeRejectAFitThatGeometryAccepts) {
@@ -256,7 +197,7 @@ TEST(Registrar, ColoursThatDisagreeRejectAFitThatGeometryAccepts) {
   options.min_colour_agreement = std::min(1.0, right.colour_agreement + 0.01);
   const RegistrationResult strict = Registrar(options).refine(s, t, truth);
   EXPECT_FALSE(strict.success);
-  EXPECT_NE(strict.message.find("colour agreement"), std::string::npos) << strict.message;
+  EXPECT_EQ(strict.failed_terms, static_cast<unsigned>(kColourAgreement)) << strict.message;
   // A frame without colours cannot be judged on them: the term lets it pass.
   RgbdFrame grey_a = a, grey_b = b;
   grey_a.color = cv::Mat();
@@ -265,37 +206,6 @@ TEST(Registrar, ColoursThatDisagreeRejectAFitThatGeometryAccepts) {
       Registrar(options).refine(registrar.prepare(grey_a), registrar.prepare(grey_b), truth);
   EXPECT_TRUE(colourless.success) << colourless.message;
   EXPECT_TRUE(std::isnan(colourless.colour_agreement));
-}
-
-TEST(Registrar, OfCandidatesThatPassTheOneWhoseColoursAgreeIsKept) {
-  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
-  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
-  // A test lax enough for a slid pose to pass too, and ICP too short-sighted
-  // (one pass at 1 cm) to slide it back: then only the evidence tells them apart.
-  RegistrationOptions options;
-  options.icp_distances = {0.01};
-  options.max_rmse = 1.0;
-  options.min_fitness = 0.0;
-  options.max_free_space = 1.0;
-  options.min_structure_overlap = 0.0;
-  options.min_colour_agreement = -1.0;
-  const Registrar registrar(options);
-  const PreparedFrame s = registrar.prepare(a), t = registrar.prepare(b);
-  const Eigen::Matrix4d slid = test::makeTransform(0, {0, 1, 0}, {0.08, 0, 0}) * truth;
-  const Eigen::Matrix4d far = test::makeTransform(40, {0, 1, 0}, {0.5, 0, 0}) * truth;
-  const RegistrationResult slid_alone = registrar.refine(s, t, slid);
-  ASSERT_TRUE(slid_alone.success) << slid_alone.message;
-  ASSERT_GT(translationErrorM(slid_alone.T_target_source, truth), 0.04);
-
-  const RegistrationResult kept = registrar.refine(s, t, std::vector<Eigen::Matrix4d>{slid, truth, far});
-  ASSERT_TRUE(kept.success) << kept.message;
-  EXPECT_EQ(kept.hypothesis, 2);
-  EXPECT_TRUE(kept.T_target_source.isApprox(registrar.refine(s, t, truth).T_target_source, 1e-9));
-  EXPECT_GT(kept.colour_agreement, slid_alone.colour_agreement);
-  EXPECT_NE(kept.message.find("hypothesis 2 of 3"), std::string::npos) << kept.message;
-  // Listed first, the truth stays first; an empty list is an input error.
-  EXPECT_EQ(registrar.refine(s, t, std::vector<Eigen::Matrix4d>{truth, slid}).hypothesis, 1);
-  EXPECT_THROW(registrar.refine(s, t, std::vector<Eigen::Matrix4d>{}), InputError);
 }
 
 TEST(Registrar, FallbackPreparesEachFrameOnceAndKeepsIt) {
@@ -391,60 +301,4 @@ TEST(Registrar, AnAnswerThatAgreesWithTheCallersEstimateIsNotProbedByEitherFront
   EXPECT_EQ(stageCount(probed, "uniqueness"), 1);
   EXPECT_EQ(stageCount(probed, "fallback uniqueness"), 1);
   EXPECT_TRUE(probed.T_target_source.isApprox(confirmed.T_target_source, 1e-9));
-}
-
-TEST(Registrar, WhenLgrFindsNoPoseRansacOverTheSameMatchesThenTheFallbackMay) {
-  // LGR made to find nothing (no group is large enough, no agreeing sets): the network's matches
-  // still hold the pose, and RANSAC over them (ransac_second_opinion) registers the
-  // real frames; without it, the classical fallback does; with neither, the answer
-  // says why there is none.
-  RegistrationOptions options = networkLgrOptions();
-  options.classical_fallback = false;
-  options.lgr.min_group_size = 1000000;
-  options.lgr.consensus.seeds = 0;
-  options.ransac_second_opinion = true;
-  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
-  const Eigen::Matrix4d truth = b.pose->inverse() * *a.pose;
-  const RegistrationResult r = alignWith(options, a, b);
-  ASSERT_TRUE(r.success) << r.message;
-  EXPECT_EQ(r.front_end, "cmhanet");
-  EXPECT_NE(r.message.find("RANSAC over the network's matches"), std::string::npos) << r.message;
-  EXPECT_LT(rotationErrorDeg(r.T_target_source, truth), 5.0);
-  EXPECT_LT(translationErrorM(r.T_target_source, truth), 0.1);
-  EXPECT_EQ(stageCount(r, "second opinion ransac"), 1);
-
-  options.ransac_second_opinion = false;
-  const RegistrationResult nothing = alignWith(options, a, b);
-  EXPECT_FALSE(nothing.success);
-  EXPECT_NE(nothing.message.find("no consensus"), std::string::npos) << nothing.message;
-  EXPECT_EQ(stageCount(nothing, "second opinion ransac"), 0);
-
-  options.classical_fallback = true;
-  const RegistrationResult classical = alignWith(options, a, b);
-  ASSERT_TRUE(classical.success) << classical.message;
-  EXPECT_EQ(classical.front_end, "classical (fallback)");
-  EXPECT_LT(rotationErrorDeg(classical.T_target_source, truth), 5.0);
-}
-
-TEST(Registrar, ARejectedLgrPoseGetsARefinedLgrSecondOpinionThatIsJudgedAlike) {
-  // The success test made impossible to pass (min_inliers): LGR's pose on real
-  // frames is rejected, so LGR with refined candidates (refined_second_opinion)
-  // tries over the same matches, is judged by the same test, and its rejection is
-  // reported beside the first; off, it never runs.
-  RegistrationOptions options = networkLgrOptions();
-  options.classical_fallback = false;
-  options.min_inliers = 1000000;
-  options.refined_second_opinion = true;
-  const RgbdFrame a = test::shippedFrame(100), b = test::shippedFrame(120);
-  const RegistrationResult r = alignWith(options, a, b);
-  EXPECT_FALSE(r.success);
-  EXPECT_NE(r.message.find("LGR with refined candidates over the same matches: rejected"), std::string::npos)
-      << r.message;
-  EXPECT_EQ(stageCount(r, "second opinion refined lgr"), 1);
-
-  options.refined_second_opinion = false;
-  const RegistrationResult plain = alignWith(options, a, b);
-  EXPECT_FALSE(plain.success);
-  EXPECT_EQ(plain.message.find("refined candidates"), std::string::npos) << plain.message;
-  EXPECT_EQ(stageCount(plain, "second opinion refined lgr"), 0);
 }

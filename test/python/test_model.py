@@ -285,7 +285,7 @@ def python_and_cpp(model, cfg, path, data, tool, tmp_path):
     step-40000 model's poses differed by 0.9 mm). It takes the groups' poses only
     (--lgr-consensus-seeds 0): the agreeing-set candidates are C++ only (gtest)."""
     proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
-                           "--method", "cmhanet", "--model", str(path), "--no-icp", "--no-fallback", "--plane-vote", "1",
+                           "--method", "cmhanet", "--model", str(path), "--refine-icp", "false", "--classical-fallback", "false", "--plane-vote", "1",
                            "--lgr-consensus-seeds", "0",
                            "--json", "--dump", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert proc.returncode in (0, 1), proc.stderr
@@ -341,19 +341,18 @@ def test_cpp_and_python_agree_on_a_fresh_model(cfg, data, exported, tool, tmp_pa
 
 def test_rejected_network_result_falls_back_to_classical(data, exported, tool):
     """An untrained network's result fails its own success test; the classical front
-    end then registers the (easy) pair, and says so. With --no-fallback it stays rejected."""
+    end then registers the (easy) pair, and says so. With --classical-fallback false it stays rejected."""
     _, path = exported
     base = [tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
             "--method", "cmhanet", "--model", str(path), "--json"]
-    alone = subprocess.run(base + ["--no-fallback"], capture_output=True, text=True, timeout=300)
+    alone = subprocess.run(base + ["--classical-fallback", "false"], capture_output=True, text=True, timeout=300)
     assert alone.returncode == 1, alone.stderr
     out = json.loads(alone.stdout)
-    assert out["front_end"] == "cmhanet" and not out["success"] and "rejected" in out["message"]
+    assert out["front_end"] == "cmhanet" and not out["success"] and out["rejection"] != "none"
     rescued = subprocess.run(base, capture_output=True, text=True, timeout=300)
     assert rescued.returncode == 0, rescued.stderr
     out = json.loads(rescued.stdout)
-    assert out["front_end"] == "classical (fallback)" and out["success"]
-    assert "classical fallback" in out["message"]
+    assert out["front_end"] == "classical (fallback)" and out["success"] and out["rejection"] == "none"
     # Every term of the success test comes with the answer (the shipped frames have colour).
     assert out["fitness"] > 0.1 and out["free_space"] <= 0.02 and out["structure_overlap"] >= 0.05
     assert 0.45 <= out["colour_agreement"] <= 1.0
@@ -379,7 +378,7 @@ def test_when_both_front_ends_reject_the_better_supported_result_is_returned(dat
                           capture_output=True, text=True, timeout=300)
     assert proc.returncode == 1, proc.stderr
     out = json.loads(proc.stdout)
-    assert not out["success"] and out["message"].startswith("rejected by both front ends; kept the classical result")
+    assert not out["success"] and out["rejection"] == "failed the success test" and "inliers" in out["failed_terms"]
     assert out["front_end"] == "classical (fallback)"
     assert out["ground_truth"]["rre_deg"] < 5 and out["ground_truth"]["rte_m"] < 0.1
 

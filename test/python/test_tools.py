@@ -16,8 +16,8 @@ sys.path.insert(0, str(ROOT / "bench"))
 from bench_table import summarise  # noqa: E402
 
 RECORD_KEYS = {"i", "j", "overlap", "rre_deg", "rte_m", "time_s", "success", "front_end", "fitness", "rmse"}
-OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio", "hypothesis",
-                                  "rival_fitness_ratio"}
+OUR_RECORD_KEYS = RECORD_KEYS | {"true_inlier_ratio", "correspondences", "inliers", "inlier_ratio",
+                                  "rival_fitness_ratio", "rejection"}
 
 
 def run(args, expect=0):
@@ -38,7 +38,7 @@ def test_register_json_is_a_rigid_transform_close_to_truth(tool, data):
     assert {"points", "normals", "fpfh", "match", "ransac", "icp", "uniqueness"} <= set(out["timings_s"])
     assert out["rival_fitness_ratio"] == 0.0  # the uniqueness check ran and found no rival
     off = json.loads(run([tool("cmhanet_register"), "--frames", str(data), "--source", "110",
-                          "--target", "130", "--json", "--no-uniqueness"]).stdout)
+                          "--target", "130", "--json", "--uniqueness-check", "false"]).stdout)
     assert off["success"] is True and off["rival_fitness_ratio"] is None
     assert "uniqueness" not in off["timings_s"]
     np.testing.assert_allclose(np.array(off["T_target_source"]), T, atol=1e-12)
@@ -106,9 +106,8 @@ def test_open3d_peer_writes_the_same_format(data, tmp_path):
     ("--threads", "1.5", "--threads expects a whole number"),
     ("--voxel", "nan", "--voxel expects a number"),
     ("--voxel", "0", "--voxel must be in"),
-    ("--depth-max", "0.05", "--depth-max must be in"),
-    ("--lgr-hypotheses", "0", "--lgr-hypotheses must be in [1, 100]"),
-    ("--hypothesis-min-overlap", "2", "--hypothesis-min-overlap must be in"),
+    ("--depth-max", "0.05", "need depth_min < depth_max"),
+    ("--lgr-consensus-matches", "2", "--lgr-consensus-matches must be in [3, 100000]"),
     ("--uniqueness-probe-deg", "120", "--uniqueness-probe-deg must be in [0, 90]"),
     ("--uniqueness-fitness-ratio", "-1", "--uniqueness-fitness-ratio must be in"),
 ])
@@ -207,7 +206,7 @@ def test_cross_check_runs_both_front_ends_and_keeps_one(tool, data):
     plain = json.loads(run(pair).stdout)
     assert plain["success"] and plain["front_end"] == "cmhanet"
     assert not any(stage.startswith("fallback ") for stage in plain["timings_s"])
-    checked = json.loads(run(pair + ["--cross-check"]).stdout)
+    checked = json.loads(run(pair + ["--cross-check", "true"]).stdout)
     assert checked["success"], checked["message"]
     assert "both front ends passed" in checked["message"]
     assert checked["front_end"] in ("cmhanet", "classical (cross-check)")

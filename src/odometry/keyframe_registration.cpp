@@ -1,9 +1,9 @@
-#include "cmhanet_ros/keyframe_registration.hpp"
+#include "cmhanet/odometry/keyframe_registration.hpp"
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 KeyframeRegistration::KeyframeRegistration(const cmhanet::Registrar& registrar, KeyframeStore& store,
                                            KeyframeRegistrationOptions options)
@@ -162,4 +162,4 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
   return attempt;
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

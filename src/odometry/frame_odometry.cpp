@@ -1,4 +1,4 @@
-#include "cmhanet_ros/frame_odometry.hpp"
+#include "cmhanet/odometry/frame_odometry.hpp"
 
 #include <opencv2/core.hpp>
 
@@ -6,7 +6,7 @@
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/stopwatch.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 namespace {
 
@@ -324,4 +324,4 @@ OdometryUpdate FrameOdometry::trackFrame(std::shared_ptr<const cmhanet::RgbdFram
   return update;
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

@@ -12,7 +12,7 @@
 
 #include "cmhanet/registration.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 struct Keyframe {
   int id = -1;
@@ -55,4 +55,4 @@ class KeyframeStore {
   std::deque<Keyframe> keyframes_;
 };
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

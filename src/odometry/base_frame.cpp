@@ -1,10 +1,10 @@
-#include "cmhanet_ros/base_frame.hpp"
+#include "cmhanet/odometry/base_frame.hpp"
 
 #include <Eigen/Geometry>
 #include <cctype>
 #include <cmath>
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 BasePose BaseFrameOdometry::toBase(const OdometryUpdate& update, const Eigen::Matrix4d& T_base_camera) {
   if (update.origin) T_odom_first_camera_ = initial_ * T_base_camera;
@@ -56,4 +56,4 @@ Eigen::Matrix4d poseFromXyzRpy(double x, double y, double z, double roll, double
   return T;
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

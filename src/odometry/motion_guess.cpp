@@ -1,8 +1,8 @@
-#include "cmhanet_ros/motion_guess.hpp"
+#include "cmhanet/odometry/motion_guess.hpp"
 
 #include <Eigen/LU>
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 std::optional<Eigen::Matrix4d> MotionGuess::cameraMotion(const Eigen::Matrix4d& T_guess_base,
                                                          const Eigen::Matrix4d& T_base_camera) {
@@ -17,4 +17,4 @@ Eigen::Matrix4d MotionGuess::correction(const Eigen::Matrix4d& T_odom_base, cons
   return T_odom_base * T_guess_base.inverse();
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

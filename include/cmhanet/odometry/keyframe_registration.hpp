@@ -9,11 +9,11 @@
 #include <mutex>
 #include <string>
 
+#include "cmhanet/odometry/frame_odometry.hpp"
+#include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/registration.hpp"
-#include "cmhanet_ros/frame_odometry.hpp"
-#include "cmhanet_ros/keyframe_store.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 struct KeyframeRegistrationOptions {
   /// A global registration farther than this from the tracked step disagrees with it.
@@ -97,4 +97,4 @@ class KeyframeRegistration {
   std::map<EarlyKey, std::shared_ptr<const cmhanet::PreparedFrame>> prepared_early_;
 };
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

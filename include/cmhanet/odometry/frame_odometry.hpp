@@ -17,11 +17,11 @@
 #include <vector>
 
 #include "cmhanet/dense_tracker.hpp"
+#include "cmhanet/odometry/keyframe_store.hpp"
+#include "cmhanet/odometry/pose_uncertainty.hpp"
 #include "cmhanet/rgbd_frame.hpp"
-#include "cmhanet_ros/keyframe_store.hpp"
-#include "cmhanet_ros/pose_uncertainty.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 enum class TrackingState { Initializing, Tracking, Lost };
 std::string toString(TrackingState state);
@@ -203,4 +203,4 @@ class FrameOdometry {
   Inbox inbox_;
 };
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

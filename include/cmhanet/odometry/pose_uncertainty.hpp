@@ -5,7 +5,7 @@
 // (x, y, z, roll, pitch, yaw) of xi. ROS-free.
 #include <Eigen/Core>
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 using Covariance6 = Eigen::Matrix<double, 6, 6>;
 
@@ -44,4 +44,4 @@ Covariance6 stepNoise(const Eigen::Matrix4d& T_step, const StepNoiseModel& model
 Eigen::Matrix<double, 6, 1> twistBetween(const Eigen::Matrix4d& T_odom_before, const Eigen::Matrix4d& T_odom_now,
                                          double dt);
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

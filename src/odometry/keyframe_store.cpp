@@ -1,10 +1,10 @@
-#include "cmhanet_ros/keyframe_store.hpp"
+#include "cmhanet/odometry/keyframe_store.hpp"
 
 #include <algorithm>
 
 #include "cmhanet/metrics.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 int KeyframeStore::add(Keyframe keyframe) {
   std::lock_guard<std::mutex> lock(mutex_);
@@ -55,4 +55,4 @@ void KeyframeStore::clear() {
   next_id_ = 0;
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

@@ -1,8 +1,8 @@
-#include "cmhanet_ros/pose_uncertainty.hpp"
+#include "cmhanet/odometry/pose_uncertainty.hpp"
 
 #include <Eigen/Geometry>
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 namespace {
 
@@ -62,4 +62,4 @@ Eigen::Matrix<double, 6, 1> twistBetween(const Eigen::Matrix4d& T_odom_before, c
   return twist;
 }
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

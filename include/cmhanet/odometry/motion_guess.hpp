@@ -7,7 +7,7 @@
 #include <Eigen/Core>
 #include <optional>
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 class MotionGuess {
  public:
@@ -27,4 +27,4 @@ class MotionGuess {
   std::optional<Eigen::Matrix4d> last_T_guess_camera_;
 };
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

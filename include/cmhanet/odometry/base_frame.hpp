@@ -8,10 +8,10 @@
 #include <optional>
 #include <string>
 
-#include "cmhanet_ros/frame_odometry.hpp"
-#include "cmhanet_ros/pose_uncertainty.hpp"
+#include "cmhanet/odometry/frame_odometry.hpp"
+#include "cmhanet/odometry/pose_uncertainty.hpp"
 
-namespace cmhanet_ros {
+namespace cmhanet::odometry {
 
 struct BasePose {
   Eigen::Matrix4d T_odom_base = Eigen::Matrix4d::Identity();
@@ -49,4 +49,4 @@ std::string frameIdProblem(const std::string& frame_id);
 /// x, y, z (m), roll, pitch, yaw (rad, fixed axes) -> pose.
 Eigen::Matrix4d poseFromXyzRpy(double x, double y, double z, double roll, double pitch, double yaw);
 
-}  // namespace cmhanet_ros
+}  // namespace cmhanet::odometry

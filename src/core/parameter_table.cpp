@@ -1,0 +1,130 @@
+#include "cmhanet/parameter_table.hpp"
+
+#include <algorithm>
+#include <cerrno>
+#include <cmath>
+#include <cstdlib>
+#include <iomanip>
+#include <sstream>
+
+#include "cmhanet/errors.hpp"
+
+namespace cmhanet {
+
+namespace {
+
+std::string number(double v) {
+  std::ostringstream out;
+  out << std::setprecision(12) << v;
+  std::string text = out.str();
+  // A whole double still reads as a double in YAML and on the command line.
+  if (text.find_first_of(".eEn") == std::string::npos) text += ".0";
+  return text;
+}
+
+std::string range(const ParameterSpec& spec) {
+  std::ostringstream out;
+  out << std::setprecision(12);
+  if (std::isinf(spec.max)) {
+    out << "must be >= " << spec.min;
+  } else if (std::isinf(spec.min)) {
+    out << "must be <= " << spec.max;
+  } else {
+    out << "must be in [" << spec.min << ", " << spec.max << "]";
+  }
+  return out.str();
+}
+
+std::string inRange(const ParameterSpec& spec, double v) {
+  return std::isfinite(v) && v >= spec.min && v <= spec.max ? std::string() : range(spec);
+}
+
+const char* typeName(const ParameterValue& v) {
+  static const char* names[] = {"a flag (true or false)", "a whole number", "a number", "a string",
+                                "a list of numbers"};
+  return names[v.index()];
+}
+
+double parseNumber(const std::string& word, const std::string& what) {
+  char* end = nullptr;
+  errno = 0;
+  const double value = std::strtod(word.c_str(), &end);
+  if (word.empty() || end != word.c_str() + word.size() || errno == ERANGE || !std::isfinite(value))
+    throw InputError(what, "expects a number, got '" + word + "'");
+  return value;
+}
+
+}  // namespace
+
+std::string cliName(const std::string& name) {
+  std::string out = name;
+  std::replace(out.begin(), out.end(), '_', '-');
+  return out;
+}
+
+std::string parameterProblem(const ParameterSpec& spec, const ParameterValue& value) {
+  if (value.index() != spec.fallback.index()) return std::string("expected ") + typeName(spec.fallback);
+  if (const int* i = std::get_if<int>(&value)) return inRange(spec, *i);
+  if (const double* d = std::get_if<double>(&value)) return inRange(spec, *d);
+  if (const std::string* s = std::get_if<std::string>(&value)) {
+    if (spec.choices.empty() || std::count(spec.choices.begin(), spec.choices.end(), *s)) return "";
+    std::string all;
+    for (const auto& c : spec.choices) all += (all.empty() ? "" : " | ") + c;
+    return "must be one of " + all;
+  }
+  if (const auto* list = std::get_if<std::vector<double>>(&value)) {
+    if (list->size() < spec.min_count || list->size() > spec.max_count)
+      return "needs " + std::to_string(spec.min_count) + " to " + std::to_string(spec.max_count) + " values";
+    for (double v : *list)
+      if (const std::string why = inRange(spec, v); !why.empty()) return "each value " + why;
+  }
+  return "";
+}
+
+std::string toText(const ParameterValue& value) {
+  if (const bool* b = std::get_if<bool>(&value)) return *b ? "true" : "false";
+  if (const int* i = std::get_if<int>(&value)) return std::to_string(*i);
+  if (const double* d = std::get_if<double>(&value)) return number(*d);
+  if (const std::string* s = std::get_if<std::string>(&value)) return *s;
+  std::string out = "[";
+  for (double v : std::get<std::vector<double>>(value)) out += (out.size() > 1 ? ", " : "") + number(v);
+  return out + "]";
+}
+
+ParameterValue fromText(const ParameterSpec& spec, const std::string& text) {
+  const std::string what = "--" + cliName(spec.name);
+  ParameterValue value;
+  switch (spec.fallback.index()) {
+    case 0:
+      if (text == "true" || text == "1")
+        value = true;
+      else if (text == "false" || text == "0")
+        value = false;
+      else
+        throw InputError(what, "expects true or false, got '" + text + "'");
+      break;
+    case 1: {
+      const double v = parseNumber(text, what);
+      if (v != std::floor(v) || std::abs(v) > 2e9) throw InputError(what, "expects a whole number, got '" + text + "'");
+      value = static_cast<int>(v);
+      break;
+    }
+    case 2:
+      value = parseNumber(text, what);
+      break;
+    case 3:
+      value = text;
+      break;
+    default: {
+      std::vector<double> list;
+      std::stringstream words(text);
+      for (std::string word; std::getline(words, word, ',');) list.push_back(parseNumber(word, what));
+      value = list;
+    }
+  }
+  if (const std::string why = parameterProblem(spec, value); !why.empty())
+    throw InputError(what, why + ", got " + text);
+  return value;
+}
+
+}  // namespace cmhanet
