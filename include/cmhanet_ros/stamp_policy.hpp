@@ -5,8 +5,10 @@
 // the beginning of time, the same instant twice, or a past that is already
 // published); when the clock itself jumped back (a bag started again or looped),
 // or a stamp is more than that jump older than the last one while the clock is
-// behind the last one too (the replayed past after a late frame of the run
-// before), the stream has restarted, and the node starts over from that frame.
+// behind the last one too, the stream has restarted, and the node starts over
+// from that frame. A frame of the run before that arrives after the jump (its
+// stamp ahead of the new clock) is refused, and the restart waits for the next
+// frame: one restart per jump.
 #include <mutex>
 #include <string>
 
@@ -14,7 +16,7 @@ namespace cmhanet_ros {
 
 class StampPolicy {
  public:
-  enum class Verdict { Accept, Restart, Zero, Duplicate, Older };
+  enum class Verdict { Accept, Restart, Zero, Duplicate, Older, BeforeRestart };
 
   /// `clock_jump` (s): how far the clock must go back to count as a restart.
   explicit StampPolicy(double clock_jump = 1.0) : clock_jump_(clock_jump) {}
@@ -33,6 +35,7 @@ class StampPolicy {
   double clock_jump_;
   double last_stamp_ = -1.0;
   double last_now_ = -1.0;
+  bool restart_pending_ = false;  ///< the clock jumped back on a frame of the run before
 };
 
 }  // namespace cmhanet_ros

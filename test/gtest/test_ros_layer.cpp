@@ -308,12 +308,16 @@ TEST(StampPolicy, RefusesZeroRepeatedAndOlderStampsAndRestartsWhenTheClockJumpsB
   // A looped bag: the clock itself goes back (by more than 1 s), so does the stamp; a new start.
   EXPECT_EQ(policy.check(1000.0, 1000.05), V::Restart);
   EXPECT_EQ(policy.check(1000.033, 1000.08), V::Accept);
-  // A frame of the run before the jump handled after it restarts with its late
-  // stamp; the replayed frames behind it restart again instead of being refused.
+  // A frame of the run before the jump handled after it is refused, and the
+  // replayed frame behind it is the one restart of this jump.
   EXPECT_EQ(policy.check(1002.6, 1002.7), V::Accept);
-  EXPECT_EQ(policy.check(1002.633, 1000.05), V::Restart);
+  EXPECT_EQ(policy.check(1002.633, 1000.05), V::BeforeRestart);
   EXPECT_EQ(policy.check(1000.066, 1000.1), V::Restart);
   EXPECT_EQ(policy.check(1000.1, 1000.13), V::Accept);
+  // Without a clock (now 0 before /clock comes), a much older stamp is still out of order.
+  StampPolicy unclocked(1.0);
+  EXPECT_EQ(unclocked.check(1002.6, 0.0), V::Accept);
+  EXPECT_EQ(unclocked.check(1000.0, 0.0), V::Older);
   // Live, the clock is ahead of every stamp: an old frame stays out of order.
   EXPECT_EQ(policy.check(998.0, 1000.2), V::Older);
   EXPECT_NE(StampPolicy::explain(V::Older, 999.0, 1000.1).find("1.100 s older"), std::string::npos);
