@@ -105,17 +105,18 @@ for spec in sys.argv[4 + n:]:
                   "bag": bag, "frames": d["poses"], "rmse_m": d["ate_rmse_m"], "worst_m": d["max_translation_error_m"],
                   "worst_deg": d["max_rotation_error_deg"], "tracker_ms_median": 1000 * d["median_time_s"]})
 names = ["method", "bag", "frames", "synchronised", "tracked", "dropped", "lost", "relocalised", "latency_median_ms",
-         "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg"]
+         "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg", "position_within_2sigma"]
 def cell(v, digits):
     return "-" if v is None else (f"{v:.{digits}f}" if isinstance(v, float) else str(v))
 print(f"replay at 1x through the node, {os.cpu_count()} cores, --load {load}")
 print(f"{'method':<10}{'bag':<34}{'frames':>7}{'sync':>6}{'track':>6}{'drop':>6}{'lost':>6}{'reloc':>6}"
-      f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}")
+      f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}{'2sig %':>7}")
 for r in runs:
     print(f"{r['method']:<10}{r['bag']:<34}{r['frames']:>7}{r['synchronised']:>6}{r['tracked']:>6}{r['dropped']:>6}"
           f"{r['lost']:>6}{r['relocalised']:>6}{cell(r['latency_median_ms'], 0):>8}{cell(r['latency_p95_ms'], 0):>6}"
           f"{cell(r['tracker_ms_median'], 1):>7}{cell(r['rmse_m'], 3):>8}{cell(r['worst_m'], 3):>8}"
-          f"{cell(r['worst_deg'], 1):>6}{cell(r['recovery_s_max'], 2):>8}")
+          f"{cell(r['worst_deg'], 1):>6}{cell(r['recovery_s_max'], 2):>8}"
+          f"{cell(None if r.get('position_within_2sigma') is None else 100 * r['position_within_2sigma'], 1):>7}")
 for p in peers:
     print(f"{p['method']:<44} {p['bag']:<8}{p['frames']:>7} poses, RMSE {p['rmse_m']:.3f} m, worst {p['worst_m']:.3f} m"
           f" / {p['worst_deg']:.1f} deg, {p['tracker_ms_median']:.0f} ms per frame")

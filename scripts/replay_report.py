@@ -16,6 +16,7 @@ import time
 import numpy as np
 import rospy
 from cmhanet_ros.msg import RegistrationStatus
+from nav_msgs.msg import Odometry
 from tf2_msgs.msg import TFMessage
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
@@ -27,8 +28,10 @@ class Report:
         self.args = args
         self.lock = threading.Lock()
         self.estimated, self.truth, self.statuses = {}, {}, []
+        self.position_covariance = {}  # stamp -> 3x3 of the position in odom (the odom message's)
         self.last_message = None
         rospy.Subscriber("/tf", TFMessage, self.on_tf, queue_size=200)
+        rospy.Subscriber(args.odom_topic, Odometry, self.on_odom, queue_size=200)
         rospy.Subscriber(args.status, RegistrationStatus, self.on_status, queue_size=200)
 
     def on_tf(self, msg):
@@ -40,6 +43,28 @@ class Report:
                     self.estimated[stamp] = matrix(t.transform)
                 elif t.header.frame_id == "gt_world":
                     self.truth[stamp] = matrix(t.transform)
+
+    def on_odom(self, msg):
+        C = np.array(msg.pose.covariance).reshape(6, 6)[:3, :3]
+        if C[0, 0] >= 9999.0:  # a null odometry (rtabmap's "no pose")
+            return
+        with self.lock:
+            self.position_covariance[round(msg.header.stamp.to_sec(), 4)] = C
+
+    def covariance_coverage(self):
+        """The share of per-axis position errors in odom within 2 sigma of the published
+        covariance (a filter fusing odom trusts it), over the frames with both."""
+        stamps = sorted(set(self.estimated) & set(self.truth) & set(self.position_covariance))
+        if not stamps:
+            return None
+        first = stamps[0]
+        to_odom = self.estimated[first] @ np.linalg.inv(self.truth[first])  # truth laid onto odom at the first frame
+        within = []
+        for s in stamps:
+            error = self.estimated[s][:3, 3] - (to_odom @ self.truth[s])[:3, 3]
+            sigma = np.sqrt(np.maximum(np.diag(self.position_covariance[s]), 0.0))
+            within.extend(np.abs(error) <= 2.0 * sigma)
+        return float(np.mean(within))
 
     def on_status(self, msg):
         with self.lock:
@@ -91,6 +116,7 @@ class Report:
                                 for name in ("pyramid", "dense_track")
                                 if any(name in s.stage_names for s in tracked)},
             "rmse_m": rmse,
+            "position_within_2sigma": self.covariance_coverage(),
             "worst_m": max((e[2] for e in errors), default=None),
             "worst_deg": max((e[1] for e in errors), default=None),
             # More detail.
@@ -177,6 +203,7 @@ def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--status", default="/cmhanet/status")
     parser.add_argument("--odom-frame", default="odom")
+    parser.add_argument("--odom-topic", default="/odom")
     parser.add_argument("--png", default="")
     parser.add_argument("--json", default="")
     parser.add_argument("--idle", type=float, default=5.0)
@@ -213,6 +240,8 @@ def main():
     if result["ate_rmse_m"] is not None:
         print(f"trajectory error: RMSE {result['ate_rmse_m']:.3f} m, worst {result['max_translation_error_m']:.3f} m"
               f" / {result['max_rotation_error_deg']:.2f} deg over {len(result['trajectory'])} poses")
+    if result["position_within_2sigma"] is not None:
+        print(f"odom covariance: {100 * result['position_within_2sigma']:.1f} % of per-axis position errors within 2 sigma")
     if args.png:
         print(f"trajectory plot: {args.png}")
     if args.json:
