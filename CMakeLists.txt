@@ -81,7 +81,8 @@ target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIE
 # ---- registration: Registrar over core + model -----------------------------
 # The model runtime is not linked: loadModel() opens it when a model is given,
 # so that the classical path never loads libtorch (built first all the same).
-add_library(cmhanet_registration src/registration/registration.cpp src/registration/registration_parameters.cpp
+add_library(cmhanet_registration src/registration/registration.cpp src/registration/success_test.cpp
+            src/registration/registration_names.cpp src/registration/registration_parameters.cpp
             src/registration/model_loader.cpp)
 target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS})
 add_dependencies(cmhanet_registration cmhanet_model)
