@@ -35,6 +35,9 @@ std::string toText(const ParameterValue& value);
 /// `text` read as a value of the spec's type (true/false/1/0 for a flag, a
 /// comma-separated list); throws InputError naming --<cli name> when it is not one.
 ParameterValue fromText(const ParameterSpec& spec, const std::string& text);
+/// What the spec accepts, as its messages and the tools' help write it: "auto | lgr",
+/// "[0, 1]", ">= 0"; "" for a flag or a free string.
+std::string acceptedText(const ParameterSpec& spec);
 /// The tools' spelling: --min-overlap for min_overlap.
 std::string cliName(const std::string& name);
 

@@ -23,16 +23,8 @@ std::string number(double v) {
 }
 
 std::string range(const ParameterSpec& spec) {
-  std::ostringstream out;
-  out << std::setprecision(12);
-  if (std::isinf(spec.max)) {
-    out << "must be >= " << spec.min;
-  } else if (std::isinf(spec.min)) {
-    out << "must be <= " << spec.max;
-  } else {
-    out << "must be in [" << spec.min << ", " << spec.max << "]";
-  }
-  return out.str();
+  const bool bounded = !std::isinf(spec.min) && !std::isinf(spec.max);
+  return (bounded ? "must be in " : "must be ") + acceptedText(spec);
 }
 
 std::string inRange(const ParameterSpec& spec, double v) {
@@ -56,6 +48,23 @@ double parseNumber(const std::string& word, const std::string& what) {
 
 }  // namespace
 
+std::string acceptedText(const ParameterSpec& spec) {
+  std::ostringstream out;
+  out << std::setprecision(12);
+  if (!spec.choices.empty()) {
+    for (size_t k = 0; k < spec.choices.size(); ++k) out << (k ? " | " : "") << spec.choices[k];
+  } else if (std::holds_alternative<bool>(spec.fallback) || std::holds_alternative<std::string>(spec.fallback)) {
+    return "";
+  } else if (std::isinf(spec.max)) {
+    out << ">= " << spec.min;
+  } else if (std::isinf(spec.min)) {
+    out << "<= " << spec.max;
+  } else {
+    out << "[" << spec.min << ", " << spec.max << "]";
+  }
+  return out.str();
+}
+
 std::string cliName(const std::string& name) {
   std::string out = name;
   std::replace(out.begin(), out.end(), '_', '-');
@@ -68,9 +77,7 @@ std::string parameterProblem(const ParameterSpec& spec, const ParameterValue& va
   if (const double* d = std::get_if<double>(&value)) return inRange(spec, *d);
   if (const std::string* s = std::get_if<std::string>(&value)) {
     if (spec.choices.empty() || std::count(spec.choices.begin(), spec.choices.end(), *s)) return "";
-    std::string all;
-    for (const auto& c : spec.choices) all += (all.empty() ? "" : " | ") + c;
-    return "must be one of " + all;
+    return "must be one of " + acceptedText(spec);
   }
   if (const auto* list = std::get_if<std::vector<double>>(&value)) {
     if (list->size() < spec.min_count || list->size() > spec.max_count)

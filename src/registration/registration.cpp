@@ -2,18 +2,13 @@
 
 #include <algorithm>
 #include <cmath>
-#include <iomanip>
-#include <sstream>
 
-#include "cmhanet/colour_agreement.hpp"
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/planes.hpp"
-#include "cmhanet/pose_probes.hpp"
 #include "cmhanet/stopwatch.hpp"
-#include "cmhanet/visibility.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
 namespace cmhanet {

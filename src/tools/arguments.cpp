@@ -25,18 +25,6 @@ std::set<std::string> registrationOptionNames() {
   return names;
 }
 
-std::string rangeText(const ParameterSpec& p) {
-  if (!p.choices.empty()) {
-    std::string all;
-    for (const auto& c : p.choices) all += (all.empty() ? "" : " | ") + c;
-    return all;
-  }
-  if (std::holds_alternative<bool>(p.fallback) || std::holds_alternative<std::string>(p.fallback)) return "";
-  std::ostringstream out;
-  out << std::setprecision(12) << "[" << p.min << ", " << p.max << "]";
-  return out.str();
-}
-
 }  // namespace
 
 std::string registrationUsage() {
@@ -48,7 +36,7 @@ std::string registrationUsage() {
   std::string group;
   for (const auto& p : registrationParameters()) {
     if (p.group != group) out << " " << (group = p.group) << ":\n";
-    const std::string range = rangeText(p);
+    const std::string range = acceptedText(p);
     out << "  --" << cliName(p.name) << " " << toText(p.fallback) << (range.empty() ? "" : "  (" + range + ")")
         << "\n      " << p.doc << "\n";
   }
