@@ -73,6 +73,7 @@ target_link_libraries(cmhanet_core PUBLIC ${OpenCV_LIBS} ${PCL_LIBRARIES} OpenMP
 # ---- model: the CMHANet runtime (libtorch) ----------------------------------
 find_package(Torch REQUIRED)
 find_package(nlohmann_json REQUIRED)
+target_link_libraries(cmhanet_core PRIVATE nlohmann_json::nlohmann_json)
 add_library(cmhanet_model src/model/cmhanet_model.cpp src/model/match_output.cpp)
 target_include_directories(cmhanet_model PUBLIC include)
 target_compile_options(cmhanet_model PRIVATE ${TORCH_CXX_FLAGS})
@@ -81,7 +82,8 @@ target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIE
 # ---- registration: Registrar over core + model -----------------------------
 # The model runtime is not linked: loadModel() opens it when a model is given,
 # so that the classical path never loads libtorch (built first all the same).
-add_library(cmhanet_registration src/registration/registration.cpp src/registration/success_test.cpp
+add_library(cmhanet_registration src/registration/registration.cpp src/registration/front_ends.cpp
+            src/registration/success_test.cpp
             src/registration/registration_names.cpp src/registration/registration_parameters.cpp
             src/registration/model_loader.cpp)
 target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS})
@@ -107,6 +109,7 @@ add_library(cmhanet_ros_layer
   src/ros/display_publisher.cpp
   src/ros/input_monitor.cpp
   src/ros/node_options.cpp
+  src/ros/node_parameters.cpp
   src/ros/parameter_reader.cpp
   src/ros/stamp_policy.cpp
 )
@@ -129,7 +132,7 @@ target_link_libraries(cmhanet_nodelets cmhanet_ros_layer)
 
 add_executable(registration_node src/ros/registration_node.cpp)
 target_include_directories(registration_node PRIVATE ${catkin_INCLUDE_DIRS})
-target_link_libraries(registration_node ${catkin_LIBRARIES})
+target_link_libraries(registration_node cmhanet_ros_layer ${catkin_LIBRARIES})
 
 install(TARGETS cmhanet_ros_layer cmhanet_nodelets
   ARCHIVE DESTINATION ${CATKIN_PACKAGE_LIB_DESTINATION}
@@ -150,9 +153,11 @@ set(Python3_EXECUTABLE /usr/bin/python3)
 find_package(Python3 REQUIRED COMPONENTS Interpreter Development)
 find_package(pybind11 CONFIG REQUIRED)
 pybind11_add_module(cmhanet_py src/python/cmhanet_py.cpp)
-target_link_libraries(cmhanet_py PRIVATE cmhanet_core)
+target_link_libraries(cmhanet_py PRIVATE cmhanet_tools_common)
 set_target_properties(cmhanet_py PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION})
+# The replay report's pose errors (scripts/trajectory.py) use it in the install space too.
+install(TARGETS cmhanet_py LIBRARY DESTINATION ${CATKIN_GLOBAL_PYTHON_DESTINATION})
 
 # ---- tools ------------------------------------------------------------------
 add_library(cmhanet_tools_common src/tools/arguments.cpp src/tools/bench_table.cpp src/tools/frame_source.cpp

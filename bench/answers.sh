@@ -7,7 +7,8 @@
 set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
-bin="$root/build/ws/devel/lib/cmhanet_ros"
+# BIN (and LD_LIBRARY_PATH) run a copy of another build while this one is rebuilt.
+bin=${BIN:-"$root/build/ws/devel/lib/cmhanet_ros"}
 data=${1:?usage: bench/answers.sh DATA OUT}
 out=${2:?usage: bench/answers.sh DATA OUT}
 threads=${THREADS:-2}

@@ -10,6 +10,7 @@ import os
 import re
 import time
 
+import cmhanet_py
 import numpy as np
 import open3d as o3d
 
@@ -51,9 +52,7 @@ def main():
         if ok:
             pose = pose @ T_prev_cur
         gt = np.linalg.inv(truth0) @ truth
-        delta = np.linalg.inv(gt) @ pose
-        rot = float(np.degrees(np.arccos(np.clip((np.trace(delta[:3, :3]) - 1) / 2, -1, 1))))
-        errors.append((rot, float(np.linalg.norm(delta[:3, 3]))))
+        errors.append((cmhanet_py.rotation_error_deg(pose, gt), cmhanet_py.translation_error_m(pose, gt)))
         previous = current
     trans = np.array([e[1] for e in errors])
     result = {"method": "open3d rgbd odometry (hybrid)", "poses": len(errors),

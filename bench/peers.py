@@ -13,6 +13,7 @@ import os
 import sys
 import time
 
+import cmhanet_py
 import numpy as np
 import open3d as o3d
 
@@ -20,16 +21,6 @@ sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from bench_table import format_table, summarise  # noqa: E402
 
 reg = o3d.pipelines.registration
-
-
-def read_pairs(path):
-    pairs = []
-    for line in open(path):
-        if not line.strip() or line.startswith("#"):
-            continue
-        v = line.split()
-        pairs.append((int(v[0]), int(v[1]), float(v[2]), np.array(v[3:19], float).reshape(4, 4)))
-    return pairs
 
 
 def load_depth(folder, number):
@@ -74,11 +65,6 @@ def register(source_depth, target_depth, K, args):
     return fine.transformation, fine.fitness, fine.inlier_rmse
 
 
-def errors(T, truth):
-    cos = np.clip((np.trace(T[:3, :3].T @ truth[:3, :3]) - 1) / 2, -1, 1)
-    return float(np.degrees(np.arccos(cos))), float(np.linalg.norm(T[:3, 3] - truth[:3, 3]))
-
-
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--frames", required=True)
@@ -95,16 +81,17 @@ def main():
     os.environ.setdefault("OMP_NUM_THREADS", str(args.threads))
 
     K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
-    pairs = read_pairs(args.pairs)[: args.limit]
+    pairs = cmhanet_py.read_pairs(args.pairs)[: args.limit]
     records = []
     for k, (i, j, overlap, truth) in enumerate(pairs):
         source_depth, target_depth = load_depth(args.frames, i), load_depth(args.frames, j)
         start = time.perf_counter()
         T, fitness, rmse = register(source_depth, target_depth, K, args)
         elapsed = time.perf_counter() - start
-        rre, rte = errors(T, truth)
-        records.append({"i": i, "j": j, "overlap": overlap, "rre_deg": rre, "rte_m": rte, "time_s": elapsed,
-                        "success": rre < 15 and rte < 0.3, "tight": rre < 2 and rte < 0.05,
+        records.append({"i": i, "j": j, "overlap": overlap, "rre_deg": cmhanet_py.rotation_error_deg(T, truth),
+                        "rte_m": cmhanet_py.translation_error_m(T, truth), "time_s": elapsed,
+                        "success": cmhanet_py.is_registered(T, truth),
+                        "tight": cmhanet_py.is_tightly_registered(T, truth),
                         "claimed_success": fitness >= 0.1, "front_end": "open3d", "fitness": fitness,
                         "rmse": rmse})
         done = 30 * (k + 1) // len(pairs)

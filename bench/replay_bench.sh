@@ -86,9 +86,9 @@ import json; d = json.load(open('$out/replay-$b-$first_method.json')); first = $
 live = [first + round((t['stamp'] - 1000.0) * 30) for t in d['trajectory']]
 print(','.join(map(str, live)) or '-', ','.join(str(first + k) for k in range(d['frames'])))")
   [ "$numbers" != - ] || continue
-  OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
+  OMP_NUM_THREADS=2 "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
     --numbers "$numbers" --json "$out/open3d-$b-live.json" >/dev/null
-  OMP_NUM_THREADS=2 /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
+  OMP_NUM_THREADS=2 "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/odometry_peer.py" --frames "$(frames_of "$b")" \
     --numbers "$every" --json "$out/open3d-$b-every.json" >/dev/null
   peers+=("$b:live:$out/open3d-$b-live.json" "$b:every:$out/open3d-$b-every.json")
 done

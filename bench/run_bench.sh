@@ -33,7 +33,7 @@ bench_set() {  # name, frames folder, pairs file
   echo "== $name"
   echo "pairs: $pairs ($(grep -vc "^#" "$pairs") pairs), frames: $frames, threads: $threads"
   "$bin/cmhanet_bench" --frames "$frames" --pairs "$pairs" --threads "$threads" --json "$out/classical.json" >/dev/null
-  OMP_NUM_THREADS=$threads /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
+  OMP_NUM_THREADS=$threads "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/peers.py" --frames "$frames" --pairs "$pairs" \
     --threads "$threads" --json "$out/open3d.json" >/dev/null
   runs=("$out/classical.json" "$out/open3d.json")
   model="$root/models/cmhanet.pt"
@@ -69,7 +69,7 @@ bench_set() {  # name, frames folder, pairs file
       done
     fi
   fi
-  /usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
+  "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
 }
 count=0
 for set in "${sets[@]}"; do

@@ -1,12 +1,11 @@
 #!/usr/bin/python3
 """Writes doc/parameters.md from the code: every node parameter from
 config/cmhanet.yaml (its value there, the default the launch files load, and its
-comment) with the type and the range the node enforces (the registration
-parameter table, `cmhanet_register --parameters`, for the registrar's; the
-checks in src/ros/node_options.cpp for the node's own), and every command-line
-tool's --help.
+comment) with the range the node enforces (the node's and the registrar's
+parameter tables, `registration_node --parameters`), and every command-line
+tool's --help; and the README's table of the main parameters from the same tables.
 
-    scripts/parameters_doc.py [--check]   # --check: exit 1 when doc/parameters.md is stale"""
+    scripts/parameters_doc.py [--check]   # --check: exit 1 when either is stale"""
 import argparse
 import difflib
 import json
@@ -17,8 +16,13 @@ import sys
 
 ROOT = os.path.dirname(os.path.dirname(os.path.abspath(__file__)))
 CONFIG = os.path.join(ROOT, "config", "cmhanet.yaml")
-READER = os.path.join(ROOT, "src", "ros", "node_options.cpp")
 OUT = os.path.join(ROOT, "doc", "parameters.md")
+README = os.path.join(ROOT, "README.md")
+README_BEGIN, README_END = "<!-- main parameters: scripts/parameters_doc.py -->", "<!-- end of main parameters -->"
+# The README's short list: what a user sets first.
+MAIN = ["frame_id", "odom_frame_id", "model", "rgb/image_transport", "depth/image_transport", "publish_tf",
+        "initial_pose", "guess_frame_id", "approx_sync_max_interval", "max_keyframes", "threads",
+        "classical_fallback"]
 BIN = os.path.join(ROOT, "build", "ws", "devel", "lib", "cmhanet_ros")
 TOOLS = ["cmhanet_register", "cmhanet_bench", "cmhanet_track", "cmhanet_make_pairs", "cmhanet_tracker_quality"]
 
@@ -49,28 +53,14 @@ def yaml_entries():
 
 
 def ranges():
-    """name -> what node_options.cpp accepts: the third argument of each in.read(...)."""
-    text = open(READER).read()
-    out = {}
-    for m in re.finditer(r'in\.read\("([^"]+)"', text):
-        depth, args, current, at = 1, [], "", text.index("(", m.start()) + 1
-        while depth:
-            c = text[at]
-            depth += {"(": 1, "{": 1, "[": 1, ")": -1, "}": -1, "]": -1}.get(c, 0)
-            if depth == 1 and c == ",":
-                args.append(current)
-                current = ""
-            elif depth:
-                current += c
-            at += 1
-        args.append(current)
-        out[m.group(1)] = describe(args[2] if len(args) > 2 else "")
-    return out
+    """name -> what the node accepts, from both tables."""
+    return {entry["name"]: table_range(entry) for entry in table()}
 
 
 def table():
-    """The registration parameter table (src/registration/registration_parameters.cpp) as the tools print it."""
-    exe = os.path.join(BIN, "cmhanet_register")
+    """The node's and the registrar's parameter tables (src/ros/node_parameters.cpp,
+    src/registration/registration_parameters.cpp) as `registration_node --parameters` prints them."""
+    exe = os.path.join(BIN, "registration_node")
     if not os.path.exists(exe):
         sys.exit(f"parameters_doc.py: {exe} is missing: run `make build` first")
     out = subprocess.run([exe, "--parameters"], capture_output=True, text=True, timeout=60, check=True)
@@ -79,6 +69,8 @@ def table():
 
 def table_range(entry):
     """What the table accepts, as the document writes it."""
+    if "accepted" in entry:
+        return entry["accepted"].replace("|", "\\|")
     if "choices" in entry:
         return " \\| ".join(entry["choices"])
     if "min" not in entry:
@@ -88,35 +80,6 @@ def table_range(entry):
     if hi is None or hi == float("inf"):
         return f"≥ {fmt(lo)}"
     return f"[{fmt(lo)}, {fmt(hi)}]"
-
-
-def describe(check):
-    check = " ".join(check.split())
-    rules = [
-        (r"^(?:range|intRange|inRange<\w+>)\(([^,]+), ([^)]+)\)", lambda m: f"[{num(m[1])}, {num(m[2])}]"),
-        (r"^above\(([^)]+)\)", lambda m: f"> {num(m[1])}"),
-        (r"^atLeast<\w+>\(([^)]+)\)", lambda m: f"≥ {num(m[1])}"),
-        (r"^nonNegative\(\)", lambda m: "≥ 0"),
-        (r"^fraction\(\)", lambda m: "[0, 1]"),
-        (r"^oneOf\(\{(.*)\}\)", lambda m: " \\| ".join(w.strip().strip('"') or '""' for w in m[1].split(","))),
-        (r"^frameName\(true\)", lambda m: 'a tf frame name, or "" / none'),
-        (r"^frameName\(false\)", lambda m: "a tf frame name"),
-        (r"^ParameterCheck<std::vector<double>>", lambda m: "see meaning"),
-    ]
-    for pattern, text in rules:
-        m = re.match(pattern, check)
-        if m:
-            return text(m)
-    return "—" if not check else "see meaning"
-
-
-def num(text):
-    text = text.strip()
-    m = re.fullmatch(r"(\d+) \* (\d+)", text)
-    if m:
-        return str(int(m[1]) * int(m[2]))
-    m = re.fullmatch(r"1 << (\d+)", text)
-    return str(1 << int(m[1])) if m else text
 
 
 def type_of(value):
@@ -142,11 +105,10 @@ def tool_help(name):
 def render():
     entries, notes = yaml_entries()
     accepted = ranges()
-    accepted.update({entry["name"]: table_range(entry) for entry in table()})
     lines = ["# Parameters", "",
              "Generated by `scripts/parameters_doc.py` from `config/cmhanet.yaml` (the values the launch",
-             "files load), the registration parameter table (`src/registration/registration_parameters.cpp`,",
-             "the same for the node and the tools), `src/ros/node_options.cpp` (the node's own ranges) and",
+             "files load), the node's parameter table (`src/ros/node_parameters.cpp`), the registrar's",
+             "(`src/registration/registration_parameters.cpp`, the same for the node and the tools) and",
              "each tool's `--help`; `make test` fails when this file is stale.", "",
              "A node parameter of the wrong type or outside its range is refused with an error naming it",
              "and keeps its default; the others are still taken. Names the node does not know are",
@@ -173,23 +135,41 @@ def render():
     return "\n".join(lines).rstrip() + "\n"
 
 
+def readme_block():
+    """The README's table of the MAIN parameters: default and meaning from the tables."""
+    entries = {entry["name"]: entry for entry in table()}
+    lines = [README_BEGIN, "| parameter | default | accepted | meaning |", "|---|---|---|---|"]
+    for name in MAIN:
+        e = entries[name]
+        default = f"`{e['default']}`" if e["default"] != "" else '`""`'
+        lines.append(f"| `{name}` | {default} | {table_range(e)} | {e['doc'].replace('|', chr(92) + '|')} |")
+    return "\n".join(lines + [README_END])
+
+
+def render_readme():
+    text = open(README).read()
+    start, end = text.index(README_BEGIN), text.index(README_END) + len(README_END)
+    return text[:start] + readme_block() + text[end:]
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__, formatter_class=argparse.RawDescriptionHelpFormatter)
     parser.add_argument("--check", action="store_true")
     args = parser.parse_args()
-    text = render()
-    if args.check:
-        current = open(OUT).read() if os.path.exists(OUT) else ""
-        if current != text:
-            sys.stdout.writelines(difflib.unified_diff(current.splitlines(True), text.splitlines(True),
-                                                       "doc/parameters.md", "generated"))
-            print("doc/parameters.md is stale: run scripts/parameters_doc.py", file=sys.stderr)
-            return 1
-        return 0
-    os.makedirs(os.path.dirname(OUT), exist_ok=True)
-    with open(OUT, "w") as out:
-        out.write(text)
-    return 0
+    stale = 0
+    for path, text in ((OUT, render()), (README, render_readme())):
+        name = os.path.relpath(path, ROOT)
+        current = open(path).read() if os.path.exists(path) else ""
+        if not args.check:
+            os.makedirs(os.path.dirname(path), exist_ok=True)
+            with open(path, "w") as out:
+                out.write(text)
+        elif current != text:
+            sys.stdout.writelines(difflib.unified_diff(current.splitlines(True), text.splitlines(True), name,
+                                                       "generated"))
+            print(f"{name} is stale: run scripts/parameters_doc.py", file=sys.stderr)
+            stale = 1
+    return stale
 
 
 if __name__ == "__main__":

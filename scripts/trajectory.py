@@ -1,4 +1,5 @@
 """Pose helpers shared by the replay test and the replay report."""
+import cmhanet_py
 import numpy as np
 
 
@@ -16,7 +17,8 @@ def matrix(transform):
 
 
 def rotation_deg(T):
-    return float(np.degrees(np.arccos(np.clip((np.trace(T[:3, :3]) - 1) / 2, -1, 1))))
+    """The angle of T's rotation, degrees."""
+    return cmhanet_py.rotation_error_deg(np.asarray(T, float), np.eye(4))
 
 
 def errors_against_truth(estimated, truth):

@@ -19,15 +19,11 @@ from .sensors import look_around, render_view, resample_camera, sensor_noise
 
 def read_pairs(path: str, min_overlap: float, max_frame: int) -> List[Tuple[int, int, float, np.ndarray]]:
     pairs = []
-    for line in open(path):
-        if not line.strip() or line.startswith("#"):
-            continue
-        v = line.split()
-        i, j, overlap = int(v[0]), int(v[1]), float(v[2])
+    for i, j, overlap, T in cmhanet_py.read_pairs(path):
         if max(i, j) > max_frame:
             raise ValueError(f"{path}: pair {i} {j} uses a frame above {max_frame} (validation frames)")
         if overlap >= min_overlap:
-            pairs.append((i, j, overlap, np.array(v[3:19], float).reshape(4, 4)))
+            pairs.append((i, j, overlap, T))
     return pairs
 
 

@@ -22,7 +22,7 @@ import torch
 from .data import PairDataset, split_held_in, training_pairs
 from .losses import encode_frame
 from .model import CMHANet
-from .registration import errors, local_to_global
+from .registration import errors, local_to_global, registered
 from .train import HERE, load_config, spread, validate
 
 
@@ -53,8 +53,7 @@ def shifted_rr(model, dataset, cfg, limit, pixels, positions):
             if model.attention.image_branch and (pixels or positions):
                 b = with_moved_positions(model, b, pixels, positions)
             T = local_to_global(model.match(a, b), cfg["matching"]["acceptance_radius"])
-            rre, rte = errors(T, sample["T"])
-            hits += rre < 15 and rte < 0.3
+            hits += registered(T, sample["T"])
             to_identity = errors(T, torch.eye(4))
             truth_angle = errors(sample["T"], torch.eye(4))[0]
             near += to_identity[0] < 5 and to_identity[1] < 0.1 and truth_angle > 15

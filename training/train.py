@@ -19,7 +19,7 @@ from tqdm import tqdm
 from .data import PairDataset, split_held_in, training_pairs
 from .losses import total_loss
 from .model import CMHANet
-from .registration import errors, local_to_global
+from .registration import local_to_global, registered
 from .warm_start import warm_start
 
 HERE = os.path.dirname(os.path.abspath(__file__))
@@ -62,8 +62,7 @@ def validate(model, dataset, cfg, limit, device):
         losses.append(float(loss))
         corr = model.match(a, b)
         T = local_to_global(corr, cfg["matching"]["acceptance_radius"])
-        rre, rte = errors(T, sample["T"])
-        hits += rre < 15 and rte < 0.3
+        hits += registered(T, sample["T"])
     model.train()
     return float(np.mean(losses)), hits / max(n, 1)
 

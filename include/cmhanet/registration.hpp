@@ -1,7 +1,8 @@
 #pragma once
-// Registrar: two frames in, one RegistrationResult out. It owns the choice of
-// front end (CMHANet when a model is loaded, else classical FPFH), estimator
-// and refinement, and reports honestly whether it succeeded.
+// Registrar: two frames in, one RegistrationResult out. It runs the chain: its
+// front end (FeatureFrontEnd: CMHANet or classical FPFH) prepares and matches,
+// the estimator proposes a pose, ICP refines it, the success test judges it, and
+// a rejected network answer goes on to the classical fallback.
 #include <Eigen/Core>
 #include <limits>
 #include <memory>
@@ -25,6 +26,8 @@ namespace model {
 class CmhanetModel;
 struct FrameEncoding;
 }  // namespace model
+
+class FeatureFrontEnd;
 
 /// Auto: the front end's own, LGR for the network's grouped matches, RANSAC for FPFH's.
 enum class Estimator { Auto, Ransac, Lgr, WeightedSvd };
@@ -246,7 +249,7 @@ class Registrar {
 
   const RegistrationOptions& options() const { return options_; }
   /// The loaded network, or null for the classical front end.
-  const model::CmhanetModel* network() const { return model_.get(); }
+  const model::CmhanetModel* network() const;
 
   /// Back-projects, subsamples and describes a frame. Throws InputError.
   PreparedFrame prepare(const RgbdFrame& frame) const;
@@ -327,8 +330,8 @@ class Registrar {
 
   RegistrationOptions options_;
   double acceptance_radius_ = LgrOptions{}.acceptance_radius;  ///< LGR's: the model file's, when there is one
-  std::shared_ptr<const model::CmhanetModel> model_;
-  std::shared_ptr<const Registrar> fallback_;  ///< classical, for classical_fallback
+  std::shared_ptr<const FeatureFrontEnd> front_end_;           ///< prepares and matches (method)
+  std::shared_ptr<const Registrar> fallback_;                  ///< classical, for classical_fallback
 };
 
 }  // namespace cmhanet

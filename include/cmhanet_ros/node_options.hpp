@@ -1,5 +1,6 @@
 #pragma once
-// Every parameter of the registration nodelet (documented in config/cmhanet.yaml).
+// Every parameter of the registration nodelet: the node's own (node_parameters.hpp)
+// and the registrar's (cmhanet/registration_parameters.hpp), as config/cmhanet.yaml loads them.
 #include <ros/node_handle.h>
 
 #include <Eigen/Core>
@@ -33,7 +34,8 @@ struct NodeOptions {
   double approx_sync_max_interval = 0.02;  ///< seconds; 0 = no limit
   int topic_queue_size = 5;
   int sync_queue_size = 10;
-  std::string model;  ///< CMHANet model file; "" = classical front end
+  std::string method = "auto";  ///< auto (cmhanet when `model` is set, else classical) | classical | cmhanet
+  std::string model;            ///< CMHANet model file; "" = classical front end
   size_t max_keyframes = 100;
   /// Nice value added to the thread that checks keyframes (Linux; 0 = as the node):
   /// on a busy computer the checks, which only confirm poses already out, then give

@@ -5,6 +5,7 @@
 #include <cmath>
 #include <cstdlib>
 #include <iomanip>
+#include <nlohmann/json.hpp>
 #include <sstream>
 
 #include "cmhanet/errors.hpp"
@@ -48,10 +49,14 @@ double parseNumber(const std::string& word, const std::string& what) {
 
 }  // namespace
 
+double widened(float v) { return std::stod(std::to_string(v)); }
+
 std::string acceptedText(const ParameterSpec& spec) {
   std::ostringstream out;
   out << std::setprecision(12);
-  if (!spec.choices.empty()) {
+  if (!spec.rule_text.empty()) {
+    out << spec.rule_text;
+  } else if (!spec.choices.empty()) {
     for (size_t k = 0; k < spec.choices.size(); ++k) out << (k ? " | " : "") << spec.choices[k];
   } else if (std::holds_alternative<bool>(spec.fallback) || std::holds_alternative<std::string>(spec.fallback)) {
     return "";
@@ -73,6 +78,7 @@ std::string cliName(const std::string& name) {
 
 std::string parameterProblem(const ParameterSpec& spec, const ParameterValue& value) {
   if (value.index() != spec.fallback.index()) return std::string("expected ") + typeName(spec.fallback);
+  if (spec.rule) return spec.rule(value);
   if (const int* i = std::get_if<int>(&value)) return inRange(spec, *i);
   if (const double* d = std::get_if<double>(&value)) return inRange(spec, *d);
   if (const std::string* s = std::get_if<std::string>(&value)) {
@@ -132,6 +138,28 @@ ParameterValue fromText(const ParameterSpec& spec, const std::string& text) {
   if (const std::string why = parameterProblem(spec, value); !why.empty())
     throw InputError(what, why + ", got " + text);
   return value;
+}
+
+std::string parametersJson(const std::vector<const ParameterSpec*>& specs, bool with_cli) {
+  static const char* types[] = {"bool", "int", "double", "string", "list"};
+  nlohmann::json table = nlohmann::json::array();
+  for (const ParameterSpec* p : specs) {
+    nlohmann::json entry{{"name", p->name},
+                         {"group", p->group},
+                         {"type", types[p->fallback.index()]},
+                         {"default", toText(p->fallback)},
+                         {"doc", p->doc}};
+    if (with_cli) entry["cli"] = "--" + cliName(p->name);
+    if (!p->rule_text.empty()) entry["accepted"] = p->rule_text;
+    if (!p->choices.empty()) entry["choices"] = p->choices;
+    if (std::holds_alternative<int>(p->fallback) || std::holds_alternative<double>(p->fallback) ||
+        std::holds_alternative<std::vector<double>>(p->fallback)) {
+      entry["min"] = p->min;
+      entry["max"] = p->max;
+    }
+    table.push_back(entry);
+  }
+  return table.dump(1);
 }
 
 }  // namespace cmhanet

@@ -1,12 +1,19 @@
-// cmhanet_py: the core's point and pyramid code for the training package, so
-// that training and run time build the network's inputs with one implementation.
+// cmhanet_py: the core's code for the Python side (training, the peers' bench,
+// the tests), so that each rule has one implementation: the network's inputs
+// (points, grid, pyramid), the estimator that ships (LGR), the metrics, the
+// pairs files and the bench's summary per overlap band.
 #include <pybind11/eigen.h>
 #include <pybind11/numpy.h>
 #include <pybind11/pybind11.h>
 #include <pybind11/stl.h>
 
+#include <sstream>
+
+#include "bench_table.hpp"
+#include "cmhanet/datasets.hpp"
 #include "cmhanet/depth_projection.hpp"
 #include "cmhanet/errors.hpp"
+#include "cmhanet/estimators.hpp"
 #include "cmhanet/kpconv_pyramid.hpp"
 #include "cmhanet/metrics.hpp"
 #include "cmhanet/voxel_grid.hpp"
@@ -53,10 +60,53 @@ py::dict buildPyramidPy(const Points& points, int num_stages, float voxel, float
   return out;
 }
 
+// LGR with the options that ship (consensus candidates included) over the
+// network's grouped matches; identity when it finds no pose.
+Eigen::Matrix4d localToGlobalPy(const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>& source,
+                                const Eigen::Matrix<float, Eigen::Dynamic, 3, Eigen::RowMajor>& target,
+                                const Eigen::VectorXf& weight, const Eigen::VectorXi& group, double acceptance_radius) {
+  const Eigen::Index n = source.rows();
+  if (target.rows() != n || weight.size() != n || group.size() != n)
+    throw InputError("source/target/weight/group", "need one row per match each");
+  Correspondences matches(n);
+  for (Eigen::Index k = 0; k < n; ++k) {
+    matches[k].source = source.row(k).transpose();
+    matches[k].target = target.row(k).transpose();
+    matches[k].weight = weight[k];
+    matches[k].group = group[k];
+  }
+  LgrOptions options;
+  options.acceptance_radius = acceptance_radius;
+  return localToGlobal(matches, options).T_target_source;
+}
+
+py::list readPairsPy(const std::string& path) {
+  py::list pairs;
+  for (const FramePair& p : readPairsFile(path)) pairs.append(py::make_tuple(p.i, p.j, p.overlap, p.T_j_i));
+  return pairs;
+}
+
+// The bench's records (JSON text, as cmhanet_bench writes them) summarised per band, as JSON text.
+std::string summariseBenchPy(const std::string& records_json) {
+  std::vector<tools::PairRecord> records;
+  for (const auto& r : nlohmann::json::parse(records_json)) records.push_back(tools::recordFromJson(r));
+  return tools::toJson("", {}, tools::summarise(records))["bands"].dump();
+}
+
+std::string formatBenchTablePy(const std::string& method, const std::string& bands_json) {
+  std::vector<tools::BandSummary> bands;
+  const nlohmann::json parsed = nlohmann::json::parse(bands_json);
+  for (const tools::BandSummary& order : tools::summarise({}))  // the bands in the bench's order
+    if (parsed.contains(order.name)) bands.push_back(tools::bandFromJson(order.name, parsed[order.name]));
+  std::ostringstream out;
+  tools::printTable(out, method, bands);
+  return out.str();
+}
+
 }  // namespace
 
 PYBIND11_MODULE(cmhanet_py, m) {
-  m.doc() = "cmhanet core (C++) for training: depth to points, grid subsampling, KPConv pyramid";
+  m.doc() = "cmhanet core (C++) for Python: inputs, LGR, metrics, pairs files, bench summary";
   py::register_exception<InputError>(m, "InputError", PyExc_ValueError);
   m.def("depth_to_points", &depthToPointsPy, py::arg("depth"), py::arg("K"), py::arg("depth_min") = 0.1f,
         py::arg("depth_max") = 4.0f, "Back-projects valid depth pixels (row-major order) to N x 3 float32 points.");
@@ -70,4 +120,20 @@ PYBIND11_MODULE(cmhanet_py, m) {
         py::arg("radius_factor"), py::arg("neighbor_limits"),
         "KPConv inputs: per-stage points and neighbour/subsampling/upsampling index lists (padded with the "
         "support size).");
+  m.def("local_to_global", &localToGlobalPy, py::arg("source"), py::arg("target"), py::arg("weight"), py::arg("group"),
+        py::arg("acceptance_radius"),
+        "The shipped LGR over grouped matches (N x 3 source and target, N weights and groups): T_target_source.");
+  m.def("rotation_error_deg", &rotationErrorDeg, py::arg("estimate"), py::arg("truth"),
+        "Geodesic angle between the rotations, degrees.");
+  m.def("translation_error_m", &translationErrorM, py::arg("estimate"), py::arg("truth"),
+        "Distance between the translations, metres.");
+  m.def("is_registered", &isRegistered, py::arg("estimate"), py::arg("truth"), py::arg("max_rot_deg") = 15.0,
+        py::arg("max_trans_m") = 0.3, "The registration-recall criterion (< 15 deg, < 0.3 m).");
+  m.def("is_tightly_registered", &isTightlyRegistered, py::arg("estimate"), py::arg("truth"), "< 2 deg, < 5 cm.");
+  m.def("read_pairs", &readPairsPy, py::arg("path"),
+        "A pairs file as (i, j, overlap, T_j_i) tuples (overlap < 0 when the file gives none).");
+  m.def("summarise_bench", &summariseBenchPy, py::arg("records_json"),
+        "The bench's per-band summary (JSON text) of its records (JSON text).");
+  m.def("format_bench_table", &formatBenchTablePy, py::arg("method"), py::arg("bands_json"),
+        "The bench's table of a per-band summary (JSON text).");
 }

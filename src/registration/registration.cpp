@@ -5,9 +5,9 @@
 
 #include "cmhanet/errors.hpp"
 #include "cmhanet/metrics.hpp"
-#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/normals.hpp"
 #include "cmhanet/planes.hpp"
+#include "cmhanet/registration/front_end.hpp"
 #include "cmhanet/stopwatch.hpp"
 #include "cmhanet/voxel_grid.hpp"
 
@@ -66,8 +66,6 @@ void describeFeatureGrid(PreparedFrame& prepared, PointCloud coarse, bool descri
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
   if (options_.method != "classical" && options_.method != "cmhanet")
     throw InputError("method", "expected classical or cmhanet, got '" + options_.method + "'");
-  if (options_.estimator == Estimator::Auto)
-    options_.estimator = options_.method == "cmhanet" ? Estimator::Lgr : Estimator::Ransac;
   if (options_.icp_distances.empty()) options_.icp_distances = {2.0 * options_.icp_voxel, 0.8 * options_.icp_voxel};
   if (!(options_.voxel > 0.f)) throw InputError("voxel", "must be > 0");
   if (!(options_.icp_voxel > 0.f)) throw InputError("icp_voxel", "must be > 0");
@@ -89,24 +87,29 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("uniqueness distinct_deg/distinct_m", "need values >= 0");
   if (!(options_.depth.depth_min >= 0.f) || !(options_.depth.depth_max > options_.depth.depth_min))
     throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
-  if (options_.method == "cmhanet") {
-    if (options_.model_path.empty()) throw InputError("model", "method cmhanet needs a model file");
-    if (options_.classical_fallback) {
-      RegistrationOptions classical = options_;
-      classical.method = "classical";
-      classical.model_path.clear();
-      classical.estimator = Estimator::Ransac;
-      fallback_ = std::make_shared<const Registrar>(classical);
-    }
-    model_ = model::loadModel(model::ModelOptions{options_.model_path, options_.device, options_.threads});
-    acceptance_radius_ = model_->config().acceptance_radius;
+  if (options_.method == "cmhanet" && options_.model_path.empty())
+    throw InputError("model", "method cmhanet needs a model file");
+  // The recovery chain: a network answer that is rejected (or, with cross_check,
+  // every one) goes on to the classical front end.
+  if (options_.method != "classical" && options_.classical_fallback) {
+    RegistrationOptions classical = options_;
+    classical.method = "classical";
+    classical.model_path.clear();
+    classical.estimator = Estimator::Ransac;
+    fallback_ = std::make_shared<const Registrar>(classical);
   }
+  front_end_ = makeFrontEnd(options_);
+  if (options_.estimator == Estimator::Auto) options_.estimator = front_end_->defaultEstimator();
+  acceptance_radius_ = front_end_->acceptanceRadius(acceptance_radius_);
 }
+
+const model::CmhanetModel* Registrar::network() const { return front_end_->network(); }
 
 Registrar::~Registrar() = default;
 
 PreparedFrame Registrar::prepare(const PointCloud& cloud) const {
-  if (model_) throw InputError("method", "cmhanet registers RGB-D frames (it needs the colour image), not clouds");
+  if (!front_end_->registersClouds())
+    throw InputError("method", options_.method + " registers RGB-D frames (it needs the colour image), not clouds");
   return prepareGeometry(cloud, true);
 }
 
@@ -145,45 +148,27 @@ PreparedFrame Registrar::prepare(const RgbdFrame& frame) const {
   auto start = Clock::now();
   PointCloud cloud = depthToPoints(frame, options_.depth);
   const double points_seconds = secondsSince(start);
-  // The network replaces FPFH; the geometry (ICP cloud, overlap) stays classical.
-  PreparedFrame prepared = prepareGeometry(cloud, !model_);
+  PreparedFrame prepared = prepareGeometry(cloud, front_end_->describesGeometry());
   prepared.timings.insert(prepared.timings.begin(), {"points", points_seconds});
-  if (model_) {
-    start = Clock::now();
-    // Reuse this frame's points when they were back-projected as the model was trained.
-    const DepthOptions trained = model_->depthOptions();
-    const bool same = trained.depth_min == options_.depth.depth_min && trained.depth_max == options_.depth.depth_max &&
-                      options_.depth.stride == 1;
-    prepared.encoding = same ? model_->encode(frame, cloud.points) : model_->encode(frame);
-    prepared.timings.push_back({"encode", secondsSince(start)});
-  }
+  front_end_->describe(frame, cloud.points, options_.depth, prepared);
   return prepared;
 }
 
 double PreparedFrame::prepareSeconds() const { return totalSeconds(timings); }
 
 std::shared_ptr<const PreparedFrame> Registrar::forStorage(const std::shared_ptr<const PreparedFrame>& frame) const {
-  if (!model_ || !frame || !frame->encoding) return frame;
-  auto encoding = model_->compact(frame->encoding);
-  if (encoding == frame->encoding) return frame;
-  auto kept = std::make_shared<PreparedFrame>(*frame);  // the fallback cache stays shared
-  kept->encoding = std::move(encoding);
-  return kept;
+  return front_end_->forStorage(frame);
 }
 
 Correspondences Registrar::matches(const PreparedFrame& source, const PreparedFrame& target) const {
-  if (model_) return model_->match(*source.encoding, *target.encoding);
-  return matchDescriptors(source.coarse, source.descriptors, target.coarse, target.descriptors, options_.mutual_filter);
+  return front_end_->match(source, target);
 }
 
 RansacOptions Registrar::ransacOptions() const {
   RansacOptions ransac_options;
   ransac_options.inlier_threshold = inlierThreshold();
   ransac_options.threads = options_.threads;
-  // The network's plane matches count as in LGR; FPFH's count 1 (at plane_vote
-  // the classical front end registers fewer training pairs).
-  // Why: doc/decisions/model-plane-vote.md
-  ransac_options.plane_vote = model_ ? options_.plane_vote : 1.0;
+  ransac_options.plane_vote = front_end_->ransacPlaneVote(options_.plane_vote);
   return ransac_options;
 }
 
@@ -222,11 +207,11 @@ EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFr
 
 RegistrationResult Registrar::unregistered(const PreparedFrame& source, const PreparedFrame& target) const {
   RegistrationResult result;
-  result.front_end = model_ ? FrontEnd::Network : FrontEnd::Classical;
+  result.front_end = front_end_->kind();
   if (source.coarse.empty() || target.coarse.empty())
     result.message = "empty frame: nothing to register";
-  else if (model_ && !(source.encoding && target.encoding))
-    result.message = "frames were prepared without the network (prepare them with this registrar)";
+  else
+    result.message = front_end_->unmatchable(source, target);
   return result;
 }
 
@@ -264,7 +249,7 @@ RegistrationResult Registrar::align(const PreparedFrame& source, const PreparedF
         "estimator found no consensus among " + std::to_string(result.correspondences.size()) + " correspondences";
   }
   // The network's answer is rejected or missing: the classical front end may still register the frames.
-  if (model_ && fallback_ && (!result.success || cross_check))
+  if (fallback_ && (!result.success || cross_check))
     return alignWithFallback(source, target, initial_guess, std::move(result), waiver);
   return result;
 }

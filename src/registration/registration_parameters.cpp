@@ -10,31 +10,11 @@ namespace {
 using Options = RegistrationOptions;
 using Entry = Parameter<Options>;
 
-// A parameter bound to a field of type T (float fields read and write as double).
-constexpr double kUnbounded = std::numeric_limits<double>::infinity();
-
-// A float field as the double its decimal text means (0.05f reads 0.05, not 0.0500000007).
-template <typename T>
-T widened(T v) {
-  return v;
-}
-double widened(float v) { return std::stod(std::to_string(v)); }
-
 template <typename T, typename Field>
-Entry boundTo(std::string name, std::string group, std::string doc, Field field, double min = -kUnbounded,
-              double max = kUnbounded) {
-  Entry e;
-  e.name = std::move(name);
-  e.group = std::move(group);
-  e.doc = std::move(doc);
-  e.min = min;
-  e.max = max;
-  e.get = [field](const Options& o) { return ParameterValue(T(widened(field(const_cast<Options&>(o))))); };
-  e.set = [field](Options& o, const ParameterValue& v) {
-    field(o) = static_cast<std::remove_reference_t<decltype(field(o))>>(std::get<T>(v));
-  };
-  e.fallback = e.get(Options{});
-  return e;
+Entry boundTo(std::string name, std::string group, std::string doc, Field field,
+              double min = -std::numeric_limits<double>::infinity(),
+              double max = std::numeric_limits<double>::infinity()) {
+  return boundParameter<T, Options>(std::move(name), std::move(group), std::move(doc), field, min, max);
 }
 
 std::vector<Entry> makeTable() {

@@ -3,7 +3,16 @@
 #include <nodelet/loader.h>
 #include <ros/ros.h>
 
+#include <cstring>
+#include <iostream>
+
+#include "cmhanet_ros/node_parameters.hpp"
+
 int main(int argc, char** argv) {
+  if (argc == 2 && std::strcmp(argv[1], "--parameters") == 0) {  // the node's and the registrar's tables
+    std::cout << cmhanet_ros::parametersJson() << "\n";
+    return 0;
+  }
   ros::init(argc, argv, "cmhanet_registration");
   nodelet::Loader loader;
   nodelet::M_string remappings(ros::names::getRemappings());

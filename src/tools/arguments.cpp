@@ -48,24 +48,9 @@ const std::set<std::string> kRegistrationOptions = registrationOptionNames();
 const std::set<std::string> kRegistrationSwitches{"parameters"};
 
 std::string registrationParametersJson() {
-  static const char* types[] = {"bool", "int", "double", "string", "list"};
-  nlohmann::json table = nlohmann::json::array();
-  for (const auto& p : registrationParameters()) {
-    nlohmann::json entry{{"name", p.name},
-                         {"cli", "--" + cliName(p.name)},
-                         {"group", p.group},
-                         {"type", types[p.fallback.index()]},
-                         {"default", toText(p.fallback)},
-                         {"doc", p.doc}};
-    if (!p.choices.empty()) entry["choices"] = p.choices;
-    if (std::holds_alternative<int>(p.fallback) || std::holds_alternative<double>(p.fallback) ||
-        std::holds_alternative<std::vector<double>>(p.fallback)) {
-      entry["min"] = p.min;
-      entry["max"] = p.max;
-    }
-    table.push_back(entry);
-  }
-  return table.dump(1);
+  std::vector<const ParameterSpec*> specs;
+  for (const auto& p : registrationParameters()) specs.push_back(&p);
+  return parametersJson(specs, true);
 }
 
 int runGuarded(const std::function<int()>& body) {

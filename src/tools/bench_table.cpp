@@ -1,8 +1,10 @@
 #include "bench_table.hpp"
 
 #include <algorithm>
+#include <cmath>
 #include <functional>
 #include <iomanip>
+#include <limits>
 
 namespace cmhanet::tools {
 
@@ -13,6 +15,12 @@ std::vector<double> rowMajor(const Eigen::Matrix4d& T) {
   for (int r = 0; r < 4; ++r)
     for (int c = 0; c < 4; ++c) values.push_back(T(r, c));
   return values;
+}
+
+// `into` keeps its default when the record has no such key (or null).
+template <typename T>
+void readKey(const nlohmann::json& j, const char* key, T& into) {
+  if (j.contains(key) && !j[key].is_null()) into = j[key].get<T>();
 }
 
 double median(std::vector<double> values) {
@@ -50,7 +58,8 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
   band.claim_agreement = static_cast<double>(agree) / band.n;
   band.claim_precision = band.claimed ? static_cast<double>(claimed_right) / band.claimed : 1.0;
   band.inlier_ratio = ir_sum / band.n;
-  band.fmr = static_cast<double>(matched) / band.n;
+  // A peer without correspondences (its records' IR NaN) has neither IR nor FMR.
+  band.fmr = std::isnan(band.inlier_ratio) ? band.inlier_ratio : static_cast<double>(matched) / band.n;
   band.median_rre_deg = median(rre);
   band.median_rte_m = median(rte);
   band.median_time_s = median(time);
@@ -78,9 +87,14 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
         << std::setprecision(1) << std::setw(7) << 100.0 * b.rr << "%" << std::setw(9) << 100.0 * b.tight_rr << "%"
         << std::setprecision(2) << std::setw(14) << b.median_rre_deg << std::setprecision(3) << std::setw(12)
         << b.median_rte_m << std::setprecision(0) << std::setw(12) << 1000.0 * b.median_time_s << std::setprecision(1)
-        << std::setw(11) << 100.0 * b.claim_agreement << "%" << std::setw(11) << 100.0 * b.claim_precision << "%"
-        << std::setw(6) << 100.0 * b.inlier_ratio << "%" << std::setw(7) << 100.0 * b.fmr << "%" << std::setw(10)
-        << b.fallbacks << "\n";
+        << std::setw(11) << 100.0 * b.claim_agreement << "%" << std::setw(11) << 100.0 * b.claim_precision << "%";
+    if (std::isnan(b.inlier_ratio))
+      out << std::setw(6) << "-"
+          << " " << std::setw(7) << "-"
+          << " ";
+    else
+      out << std::setw(6) << 100.0 * b.inlier_ratio << "%" << std::setw(7) << 100.0 * b.fmr << "%";
+    out << std::setw(10) << b.fallbacks << "\n";
   }
 }
 
@@ -110,6 +124,7 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"colour_agreement", r.colour_agreement},
                           {"rival_fitness_ratio", r.rival_fitness_ratio},
                           {"front_end", r.front_end},
+                          {"classical_after_network", r.classical_after_network},
                           {"rejection", r.rejection},
                           {"true_inlier_ratio", r.true_inlier_ratio},
                           {"correspondences", r.correspondences},
@@ -129,6 +144,59 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"fmr", b.fmr},
                           {"fallbacks", b.fallbacks}};
   return j;
+}
+
+PairRecord recordFromJson(const nlohmann::json& j) {
+  PairRecord r;
+  readKey(j, "i", r.i);
+  readKey(j, "j", r.j);
+  readKey(j, "overlap", r.overlap);
+  readKey(j, "rre_deg", r.rre_deg);
+  readKey(j, "rte_m", r.rte_m);
+  readKey(j, "time_s", r.time_s);
+  readKey(j, "success", r.success);
+  readKey(j, "tight", r.tight);
+  r.claimed_success = r.success;  // a peer that claims nothing is judged by its answers
+  readKey(j, "claimed_success", r.claimed_success);
+  readKey(j, "inliers", r.inliers);
+  readKey(j, "inlier_ratio", r.inlier_ratio);
+  readKey(j, "estimated_overlap", r.estimated_overlap);
+  readKey(j, "fitness", r.fitness);
+  readKey(j, "rmse", r.rmse);
+  readKey(j, "conditioning", r.conditioning);
+  readKey(j, "free_space", r.free_space);
+  readKey(j, "structure_overlap", r.structure_overlap);
+  readKey(j, "colour_agreement", r.colour_agreement);
+  readKey(j, "rival_fitness_ratio", r.rival_fitness_ratio);
+  readKey(j, "front_end", r.front_end);
+  readKey(j, "classical_after_network", r.classical_after_network);
+  readKey(j, "rejection", r.rejection);
+  r.true_inlier_ratio = std::numeric_limits<double>::quiet_NaN();  // unknown unless given
+  readKey(j, "true_inlier_ratio", r.true_inlier_ratio);
+  readKey(j, "correspondences", r.correspondences);
+  if (j.contains("T_target_source") && j["T_target_source"].size() == 16)
+    for (int k = 0; k < 16; ++k) r.T_target_source(k / 4, k % 4) = j["T_target_source"][k].get<double>();
+  return r;
+}
+
+BandSummary bandFromJson(const std::string& name, const nlohmann::json& j) {
+  BandSummary b;
+  b.name = name;
+  readKey(j, "n", b.n);
+  readKey(j, "rr", b.rr);
+  readKey(j, "tight_rr", b.tight_rr);
+  readKey(j, "median_rre_deg", b.median_rre_deg);
+  readKey(j, "median_rte_m", b.median_rte_m);
+  readKey(j, "median_time_s", b.median_time_s);
+  readKey(j, "claim_agreement", b.claim_agreement);
+  readKey(j, "claimed", b.claimed);
+  readKey(j, "claim_precision", b.claim_precision);
+  readKey(j, "inlier_ratio", b.inlier_ratio);
+  readKey(j, "fmr", b.fmr);
+  readKey(j, "fallbacks", b.fallbacks);
+  if (j.contains("inlier_ratio") && j["inlier_ratio"].is_null())
+    b.inlier_ratio = b.fmr = std::numeric_limits<double>::quiet_NaN();
+  return b;
 }
 
 }  // namespace cmhanet::tools

@@ -44,8 +44,8 @@ struct BandSummary {
   double claim_agreement = 0.0;  ///< fraction of pairs where claimed_success == success
   int claimed = 0;               ///< pairs the registrar called a success ...
   double claim_precision = 1.0;  ///< ... and the share of those that were (1 when none was claimed)
-  double inlier_ratio = 0.0;     ///< IR: mean over pairs of the true inlier ratio
-  double fmr = 0.0;              ///< FMR: share of pairs with IR > 0.05
+  double inlier_ratio = 0.0;     ///< IR: mean over pairs of the true inlier ratio (NaN: not known)
+  double fmr = 0.0;              ///< FMR: share of pairs with IR > 0.05 (NaN: not known)
   int fallbacks = 0;             ///< answers that came from the classical fallback
 };
 
@@ -56,5 +56,11 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
 
 nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& records,
                       const std::vector<BandSummary>& bands);
+
+/// A pair's record as toJson writes it; keys a peer does not report (Open3D has no
+/// correspondences) keep their defaults.
+PairRecord recordFromJson(const nlohmann::json& record);
+/// A band as toJson writes it (`bands[name]`).
+BandSummary bandFromJson(const std::string& name, const nlohmann::json& band);
 
 }  // namespace cmhanet::tools

@@ -279,14 +279,14 @@ def shipped():
 
 def python_and_cpp(model, cfg, path, data, tool, tmp_path):
     """Runs the pair 100 -> 110 through the C++ tool (dumping its encoding and
-    matches) and through the Python model; returns both sides. The C++ LGR counts
-    plane-to-plane matches as any other (--plane-vote 1), as training/registration.py's
-    does: with the default 0.01 the two rank nearly tied groups differently (the
-    step-40000 model's poses differed by 0.9 mm). It takes the groups' poses only
-    (--lgr-consensus-seeds 0): the agreeing-set candidates are C++ only (gtest)."""
+    matches) and through the Python model; returns both sides. Both register the
+    matches with the shipped LGR (training/registration.py calls it through
+    cmhanet_py); the tool counts plane-to-plane matches as any other (--plane-vote 1)
+    because the plane marks come from the registrar's feature grid, which the
+    training side does not build."""
     proc = subprocess.run([tool("cmhanet_register"), "--frames", str(data), "--source", "100", "--target", "110",
-                           "--method", "cmhanet", "--model", str(path), "--refine-icp", "false", "--classical-fallback", "false", "--plane-vote", "1",
-                           "--lgr-consensus-seeds", "0",
+                           "--method", "cmhanet", "--model", str(path), "--refine-icp", "false",
+                           "--classical-fallback", "false", "--plane-vote", "1",
                            "--json", "--dump", str(tmp_path)], capture_output=True, text=True, timeout=300)
     assert proc.returncode in (0, 1), proc.stderr
     cpp = json.loads(proc.stdout)

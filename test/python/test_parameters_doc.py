@@ -10,16 +10,19 @@ import parameters_doc  # noqa: E402
 
 
 def test_the_config_lists_exactly_what_the_node_reads(tool):
-    tool("cmhanet_register")  # it prints the registration parameter table
+    tool("registration_node")  # it prints the parameter tables
     in_config = {name for _, name, _, _ in parameters_doc.yaml_entries()[0]}
-    read = set(parameters_doc.ranges()) | {entry["name"] for entry in parameters_doc.table()}
-    assert read - in_config == set(), "read by node_options.cpp but missing from config/cmhanet.yaml"
+    read = {entry["name"] for entry in parameters_doc.table()}
+    assert read - in_config == set(), "in the parameter tables but missing from config/cmhanet.yaml"
     assert in_config - read == set(), "in config/cmhanet.yaml but never read by the node"
 
 
-def test_every_range_the_node_enforces_is_described():
-    assert all(text != "see meaning" or name in ("tracker_step_noise", "marker_target_offset")
-               for name, text in parameters_doc.ranges().items())
+def test_every_number_and_choice_has_its_range_in_the_table(tool):
+    """A number without bounds, or a string without choices or a rule, would take any value."""
+    tool("registration_node")
+    unbounded = [e["name"] for e in parameters_doc.table()
+                 if e["type"] in ("int", "double", "list") and (e["min"] is None or e["max"] is None)]
+    assert unbounded == []
 
 
 def test_doc_parameters_is_current(tool):
@@ -30,14 +33,14 @@ def test_doc_parameters_is_current(tool):
 
 
 def test_the_config_holds_the_tables_defaults(tool):
-    """config/cmhanet.yaml says "defaults shown": each registration parameter's value
-    there is the table's default, which the node and the tools both start from."""
+    """Each parameter's value in config/cmhanet.yaml is its table's default, which
+    the node and the tools both start from."""
     import yaml
-    tool("cmhanet_register")
+    tool("registration_node")
     config = yaml.safe_load((ROOT / "config" / "cmhanet.yaml").read_text())
     differ = {}
     for entry in parameters_doc.table():
-        expected = yaml.safe_load(entry["default"])
+        expected = yaml.safe_load(entry["default"]) if entry["default"] != "" else ""
         if config.get(entry["name"]) != expected:
             differ[entry["name"]] = (config.get(entry["name"]), expected)
     assert differ == {}, "config/cmhanet.yaml value vs the table's default"

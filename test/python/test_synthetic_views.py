@@ -6,14 +6,14 @@ import sys
 
 import numpy as np
 
+import cmhanet_py
 from conftest import ROOT
 
 SCRIPT = str(ROOT / "bench" / "make_synthetic_views.py")
 
 
 def read_pairs(path):
-    rows = [line.split() for line in open(path) if line.strip() and not line.startswith("#")]
-    return {(int(r[0]), int(r[1])): (float(r[2]), np.array(r[3:19], float).reshape(4, 4)) for r in rows}
+    return {(i, j): (overlap, T) for i, j, overlap, T in cmhanet_py.read_pairs(str(path))}
 
 
 def test_synthetic_views_are_posed_as_the_benchmark_reads_them(tool, data, tmp_path):
