@@ -63,6 +63,7 @@ add_library(cmhanet_core
   src/core/image_codec.cpp
   src/core/fragments.cpp
   src/core/parameter_table.cpp
+  src/core/file_hash.cpp
 )
 # PUBLIC: what links the core compiles against its PCL types and definitions too.
 #catkin_lint: ignore_once external_interface_path
@@ -83,10 +84,11 @@ target_link_libraries(cmhanet_model PUBLIC cmhanet_core PRIVATE ${TORCH_LIBRARIE
 # The model runtime is not linked: loadModel() opens it when a model is given,
 # so that the classical path never loads libtorch (built first all the same).
 add_library(cmhanet_registration src/registration/registration.cpp src/registration/front_ends.cpp
+            src/registration/confidence.cpp
             src/registration/success_test.cpp
             src/registration/registration_names.cpp src/registration/registration_parameters.cpp
             src/registration/model_loader.cpp)
-target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS})
+target_link_libraries(cmhanet_registration PUBLIC cmhanet_core PRIVATE ${CMAKE_DL_LIBS} nlohmann_json::nlohmann_json)
 add_dependencies(cmhanet_registration cmhanet_model)
 
 # ---- odometry: ROS-free tracking, keyframes and their checks ------------------
@@ -141,7 +143,7 @@ install(TARGETS registration_node RUNTIME DESTINATION ${CATKIN_PACKAGE_BIN_DESTI
 install(FILES nodelet_plugins.xml DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 install(DIRECTORY launch config rviz DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION})
 # The shipped network (the tools' default, and what the launch files' model:= points at).
-install(FILES models/cmhanet.pt models/MODEL_CARD.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
+install(FILES models/cmhanet.pt models/cmhanet.confidence.json models/MODEL_CARD.md DESTINATION ${CATKIN_PACKAGE_SHARE_DESTINATION}/models)
 catkin_install_python(PROGRAMS scripts/replay_report.py scripts/play_when_subscribed.py scripts/static_transform.py
                       DESTINATION ${CATKIN_PACKAGE_BIN_DESTINATION})
 # The module replay_report.py imports from beside itself.
@@ -157,6 +159,8 @@ target_link_libraries(cmhanet_py PRIVATE cmhanet_tools_common)
 set_target_properties(cmhanet_py PROPERTIES
   LIBRARY_OUTPUT_DIRECTORY ${CATKIN_DEVEL_PREFIX}/${CATKIN_GLOBAL_PYTHON_DESTINATION})
 # The replay report's pose errors (scripts/trajectory.py) use it in the install space too.
+# (catkin_lint does not know the targets pybind11_add_module defines.)
+#catkin_lint: ignore_once undefined_target
 install(TARGETS cmhanet_py LIBRARY DESTINATION ${CATKIN_GLOBAL_PYTHON_DESTINATION})
 
 # ---- tools ------------------------------------------------------------------
@@ -196,6 +200,7 @@ if(CATKIN_ENABLE_TESTING)
     test/gtest/test_datasets.cpp
     test/gtest/test_image_codec.cpp
     test/gtest/test_registrar.cpp
+    test/gtest/test_confidence.cpp
   )
   target_compile_definitions(test_core PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}"
     CMHANET_SOURCE_MODEL="${CMAKE_CURRENT_SOURCE_DIR}/models/cmhanet.pt")

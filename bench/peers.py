@@ -93,6 +93,7 @@ def main():
                         "success": cmhanet_py.is_registered(T, truth),
                         "tight": cmhanet_py.is_tightly_registered(T, truth),
                         "claimed_success": fitness >= 0.1, "front_end": "open3d", "fitness": fitness,
+                        "confidence": fitness,  # Open3D says no more of its answer
                         "rmse": rmse})
         done = 30 * (k + 1) // len(pairs)
         print(f"\r[{'#' * done}{'.' * (30 - done)}] {k + 1}/{len(pairs)}  {i}->{j}", end="", file=sys.stderr)

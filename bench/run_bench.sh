@@ -70,6 +70,7 @@ bench_set() {  # name, frames folder, pairs file
     fi
   fi
   "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/compare.py" "${runs[@]}"
+  "$root/scripts/with_ros.sh" /usr/bin/python3 "$root/bench/reliability.py" --png "$out/reliability.png" "${runs[@]}"
 }
 count=0
 for set in "${sets[@]}"; do

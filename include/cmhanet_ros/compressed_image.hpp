@@ -9,7 +9,7 @@
 
 #include <string>
 
-#include "cmhanet/image_codec.hpp"
+#include "cmhanet/io/image_codec.hpp"
 
 namespace cmhanet_ros {
 

@@ -13,7 +13,7 @@
 #include <mutex>
 #include <string>
 
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet_ros {
 

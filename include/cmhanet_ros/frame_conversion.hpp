@@ -5,7 +5,7 @@
 #include <sensor_msgs/Image.h>
 #include <sensor_msgs/PointCloud2.h>
 
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet_ros {
 

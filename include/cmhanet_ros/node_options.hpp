@@ -1,13 +1,13 @@
 #pragma once
 // Every parameter of the registration nodelet: the node's own (node_parameters.hpp)
-// and the registrar's (cmhanet/registration_parameters.hpp), as config/cmhanet.yaml loads them.
+// and the registrar's (cmhanet/registration/registration_parameters.hpp), as config/cmhanet.yaml loads them.
 #include <ros/node_handle.h>
 
 #include <Eigen/Core>
 #include <string>
 #include <vector>
 
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/registration.hpp"
 #include "cmhanet_ros/odometry.hpp"
 
 namespace cmhanet_ros {

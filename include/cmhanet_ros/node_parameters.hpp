@@ -6,7 +6,7 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/parameter_table.hpp"
+#include "cmhanet/core/parameter_table.hpp"
 #include "cmhanet_ros/node_options.hpp"
 
 namespace cmhanet_ros {

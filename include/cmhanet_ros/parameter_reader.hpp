@@ -14,7 +14,7 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/parameter_table.hpp"
+#include "cmhanet/core/parameter_table.hpp"
 
 namespace cmhanet_ros {
 

@@ -35,8 +35,8 @@
 #include <optional>
 #include <thread>
 
-#include "cmhanet/image_codec.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/io/image_codec.hpp"
+#include "cmhanet/registration/registration.hpp"
 #include "cmhanet_ros/display_publisher.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/input_gate.hpp"
@@ -154,6 +154,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   double last_tracker_seconds_ = 0.0;
   int last_keyframe_id_ = 0;  // what the worker last reported (tracker_ is the worker's)
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
+  /// RegistrationResult::confidence of the last keyframe check or relocalisation.
+  double last_global_confidence_ = std::numeric_limits<double>::quiet_NaN();
   std::map<std::string, double> input_rates_;
   std::string last_problem_;
   std::string model_problem_;                       // why the configured model is not in use

@@ -8,7 +8,7 @@
 #include <Eigen/Core>
 
 #include "cmhanet/odometry/frame_odometry.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/registration.hpp"
 #include "cmhanet_ros/CorrespondenceArray.h"
 
 namespace cmhanet_ros {

@@ -1,4 +1,4 @@
-#include "cmhanet/colour_agreement.hpp"
+#include "cmhanet/features/colour_agreement.hpp"
 
 #include <cmath>
 

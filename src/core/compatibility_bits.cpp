@@ -1,4 +1,4 @@
-#include "cmhanet/compatibility_bits.hpp"
+#include "cmhanet/estimation/compatibility_bits.hpp"
 
 #include <immintrin.h>
 

@@ -6,8 +6,8 @@
 #include <algorithm>
 #include <numeric>
 
-#include "cmhanet/compatibility_bits.hpp"
-#include "cmhanet/estimators.hpp"
+#include "cmhanet/estimation/compatibility_bits.hpp"
+#include "cmhanet/estimation/estimators.hpp"
 
 namespace cmhanet {
 namespace {

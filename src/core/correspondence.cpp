@@ -1,4 +1,4 @@
-#include "cmhanet/correspondence.hpp"
+#include "cmhanet/features/correspondence.hpp"
 
 #include <algorithm>
 

@@ -1,4 +1,4 @@
-#include "cmhanet/datasets.hpp"
+#include "cmhanet/io/datasets.hpp"
 
 #include <algorithm>
 #include <filesystem>
@@ -9,8 +9,8 @@
 #include <regex>
 #include <sstream>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/image_codec.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/image_codec.hpp"
 
 namespace fs = std::filesystem;
 

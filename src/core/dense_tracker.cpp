@@ -1,4 +1,4 @@
-#include "cmhanet/dense_tracker.hpp"
+#include "cmhanet/tracking/dense_tracker.hpp"
 
 #include <Eigen/Geometry>
 #include <algorithm>
@@ -6,8 +6,8 @@
 #include <limits>
 #include <opencv2/imgproc.hpp>
 
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
 #include "point_to_plane.hpp"
 
 namespace cmhanet {

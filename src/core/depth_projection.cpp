@@ -1,10 +1,10 @@
-#include "cmhanet/depth_projection.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
 
 #include <cmath>
 #include <limits>
 #include <opencv2/core.hpp>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 
 namespace cmhanet {
 

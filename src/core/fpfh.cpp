@@ -1,10 +1,10 @@
-#include "cmhanet/fpfh.hpp"
+#include "cmhanet/features/fpfh.hpp"
 
 #include <pcl/features/fpfh_omp.h>
 #include <pcl/search/kdtree.h>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/kdtree.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
 #include "pcl_bridge.hpp"
 
 namespace cmhanet {

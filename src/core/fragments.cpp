@@ -5,8 +5,8 @@
 #include <filesystem>
 #include <fstream>
 
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/datasets.hpp"
 
 namespace fs = std::filesystem;
 

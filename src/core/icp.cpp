@@ -1,7 +1,7 @@
-#include "cmhanet/icp.hpp"
+#include "cmhanet/refinement/icp.hpp"
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/kdtree.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
 #include "point_to_plane.hpp"
 
 namespace cmhanet {

@@ -1,10 +1,10 @@
-#include "cmhanet/image_codec.hpp"
+#include "cmhanet/io/image_codec.hpp"
 
 #include <cstring>
 #include <limits>
 #include <opencv2/imgcodecs.hpp>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 
 namespace cmhanet {
 

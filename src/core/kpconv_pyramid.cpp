@@ -1,10 +1,10 @@
-#include "cmhanet/kpconv_pyramid.hpp"
+#include "cmhanet/features/kpconv_pyramid.hpp"
 
 #include <memory>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/kdtree.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 
 namespace cmhanet {
 

@@ -3,8 +3,8 @@
 #include <cmath>
 #include <map>
 
-#include "cmhanet/estimators.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/estimation/estimators.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 namespace cmhanet {
 EstimateResult localToGlobal(const Correspondences& correspondences, const LgrOptions& options) {

@@ -1,9 +1,9 @@
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 #include <algorithm>
 #include <cmath>
 
-#include "cmhanet/kdtree.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
 
 namespace cmhanet {
 

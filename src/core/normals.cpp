@@ -1,9 +1,9 @@
-#include "cmhanet/normals.hpp"
+#include "cmhanet/geometry/normals.hpp"
 
 #include <pcl/features/normal_3d_omp.h>
 #include <pcl/search/kdtree.h>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "pcl_bridge.hpp"
 
 namespace cmhanet {

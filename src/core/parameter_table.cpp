@@ -1,4 +1,4 @@
-#include "cmhanet/parameter_table.hpp"
+#include "cmhanet/core/parameter_table.hpp"
 
 #include <algorithm>
 #include <cerrno>
@@ -8,7 +8,7 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 
 namespace cmhanet {
 

@@ -4,7 +4,7 @@
 #include <pcl/point_cloud.h>
 #include <pcl/point_types.h>
 
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet::detail {
 

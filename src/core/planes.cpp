@@ -1,4 +1,4 @@
-#include "cmhanet/planes.hpp"
+#include "cmhanet/geometry/planes.hpp"
 
 #include <pcl/ModelCoefficients.h>
 #include <pcl/PointIndices.h>

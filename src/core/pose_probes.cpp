@@ -1,4 +1,4 @@
-#include "cmhanet/pose_probes.hpp"
+#include "cmhanet/refinement/pose_probes.hpp"
 
 #include <Eigen/Geometry>
 #include <cmath>

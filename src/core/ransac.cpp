@@ -1,7 +1,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cmhanet/estimators.hpp"
+#include "cmhanet/estimation/estimators.hpp"
 
 namespace cmhanet {
 

@@ -1,4 +1,4 @@
-#include "cmhanet/visibility.hpp"
+#include "cmhanet/geometry/visibility.hpp"
 
 #include <cmath>
 #include <cstdint>

@@ -1,9 +1,9 @@
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 
 #include <cmath>
 #include <unordered_map>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 
 namespace cmhanet {
 

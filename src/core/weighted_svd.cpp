@@ -2,7 +2,7 @@
 #include <Eigen/SVD>
 #include <numeric>
 
-#include "cmhanet/estimators.hpp"
+#include "cmhanet/estimation/estimators.hpp"
 
 namespace cmhanet {
 

@@ -2,6 +2,8 @@
 
 #include <ATen/Parallel.h>
 #include <dlfcn.h>
+
+#include "cmhanet/io/file_hash.hpp"
 #ifdef __GLIBC__
 #include <malloc.h>
 #endif
@@ -17,9 +19,9 @@
 #include <nlohmann/json.hpp>
 #include <sstream>
 
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 #include "match_output.hpp"
 
 namespace cmhanet::model {
@@ -56,18 +58,6 @@ void keepFreedMemoryInHeap() {
 }
 
 constexpr const char* kFormat = "cmhanet-torchscript-1";
-
-std::string fnv1a(const std::string& path) {
-  std::ifstream in(path, std::ios::binary);
-  uint64_t h = 1469598103934665603ULL;
-  char buffer[65536];
-  while (in.read(buffer, sizeof(buffer)) || in.gcount() > 0) {
-    for (std::streamsize k = 0; k < in.gcount(); ++k) h = (h ^ static_cast<uint8_t>(buffer[k])) * 1099511628211ULL;
-  }
-  std::ostringstream out;
-  out << std::hex << std::setw(16) << std::setfill('0') << h;
-  return out.str();
-}
 
 ModelConfig parseConfig(const std::string& json, const std::string& path) {
   ModelConfig c;
@@ -227,7 +217,7 @@ TorchModel::TorchModel(const ModelOptions& options) : impl_(std::make_unique<Imp
     if (!impl_->module.find_method(method)) throw ModelError(path + ": the model has no '" + method + "' method");
   impl_->has_memory = impl_->module.find_method("memory").has_value();
   impl_->module.eval();
-  impl_->hash = fnv1a(path);
+  impl_->hash = fileHash(path);
   warmUp();
 }
 

@@ -5,7 +5,7 @@
 // values must not be read as 3e6 rows of three).
 #include <ATen/ATen.h>
 
-#include "cmhanet/correspondence.hpp"
+#include "cmhanet/features/correspondence.hpp"
 
 namespace cmhanet::model {
 

@@ -2,9 +2,9 @@
 
 #include <opencv2/core.hpp>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/stopwatch.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/core/stopwatch.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 namespace cmhanet::odometry {
 

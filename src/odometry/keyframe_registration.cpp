@@ -1,7 +1,7 @@
 #include "cmhanet/odometry/keyframe_registration.hpp"
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 namespace cmhanet::odometry {
 

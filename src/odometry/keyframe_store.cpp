@@ -2,7 +2,7 @@
 
 #include <algorithm>
 
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 namespace cmhanet::odometry {
 

@@ -10,13 +10,16 @@
 #include <sstream>
 
 #include "bench_table.hpp"
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/estimators.hpp"
-#include "cmhanet/kpconv_pyramid.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/estimation/estimators.hpp"
+#include "cmhanet/features/kpconv_pyramid.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
+#include "cmhanet/io/datasets.hpp"
+#include "cmhanet/io/file_hash.hpp"
+#include "cmhanet/registration/confidence.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace py = pybind11;
 using namespace cmhanet;
@@ -80,6 +83,31 @@ Eigen::Matrix4d localToGlobalPy(const Eigen::Matrix<float, Eigen::Dynamic, 3, Ei
   return localToGlobal(matches, options).T_target_source;
 }
 
+// The confidence's features of bench records (JSON text), one row a record: the
+// fit reads what the registrar computes.
+Eigen::MatrixXd confidenceFeaturesPy(const std::string& records_json) {
+  const nlohmann::json records = nlohmann::json::parse(records_json);
+  Eigen::MatrixXd x(records.size(), confidenceFeatureNames().size());
+  for (size_t k = 0; k < records.size(); ++k) {
+    const tools::PairRecord r = tools::recordFromJson(records[k]);
+    RegistrationResult result;
+    result.overlap = r.estimated_overlap;
+    result.fitness = r.fitness;
+    result.rmse = r.rmse;
+    result.inlier_ratio = r.inlier_ratio;
+    result.inliers = r.inliers;
+    result.free_space = r.free_space;
+    result.structure_overlap = r.structure_overlap;
+    result.colour_agreement =
+        records[k].value("colour_agreement", nlohmann::json()).is_null() ? std::nan("") : r.colour_agreement;
+    result.conditioning = r.conditioning;
+    result.correspondences.resize(std::max(0, r.correspondences));
+    const std::vector<double> f = confidenceFeatures(result);
+    for (size_t c = 0; c < f.size(); ++c) x(k, c) = f[c];
+  }
+  return x;
+}
+
 py::list readPairsPy(const std::string& path) {
   py::list pairs;
   for (const FramePair& p : readPairsFile(path)) pairs.append(py::make_tuple(p.i, p.j, p.overlap, p.T_j_i));
@@ -136,4 +164,8 @@ PYBIND11_MODULE(cmhanet_py, m) {
         "The bench's per-band summary (JSON text) of its records (JSON text).");
   m.def("format_bench_table", &formatBenchTablePy, py::arg("method"), py::arg("bands_json"),
         "The bench's table of a per-band summary (JSON text).");
+  m.def("confidence_features", &confidenceFeaturesPy, py::arg("records_json"),
+        "The registrar's confidence features of bench records (JSON text): one row a record.");
+  m.def("file_hash", &fileHash, py::arg("path"), "FNV-1a 64 of a file (a model's hash), 16 hex digits.");
+  m.def("confidence_feature_names", &confidenceFeatureNames, "The names of those features, in their order.");
 }

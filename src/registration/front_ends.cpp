@@ -1,9 +1,9 @@
 // The two front ends: FPFH on the feature grid, and the CMHANet network.
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/core/stopwatch.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
-#include "cmhanet/registration.hpp"
 #include "cmhanet/registration/front_end.hpp"
-#include "cmhanet/stopwatch.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet {
 

@@ -1,15 +1,18 @@
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 #include <algorithm>
 #include <cmath>
+#include <fstream>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/normals.hpp"
-#include "cmhanet/planes.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/core/stopwatch.hpp"
+#include "cmhanet/geometry/normals.hpp"
+#include "cmhanet/geometry/planes.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
+#include "cmhanet/io/file_hash.hpp"
+#include "cmhanet/registration/confidence.hpp"
 #include "cmhanet/registration/front_end.hpp"
-#include "cmhanet/stopwatch.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 namespace cmhanet {
 
@@ -61,6 +64,19 @@ void describeFeatureGrid(PreparedFrame& prepared, PointCloud coarse, bool descri
   }
 }
 
+// The confidence beside the model file; none when there is no file. One fitted
+// for another model file is refused: its weights describe another network.
+std::shared_ptr<const ConfidenceModel> loadConfidence(const std::string& model_path) {
+  if (model_path.empty()) return nullptr;
+  const std::string path = ConfidenceModel::pathFor(model_path);
+  if (!std::ifstream(path)) return nullptr;
+  auto model = std::make_shared<const ConfidenceModel>(ConfidenceModel::load(path));
+  if (const std::string hash = fileHash(model_path); model->modelHash() != hash)
+    throw InputError("confidence", path + " was fitted for model " + model->modelHash() + ", not for " + model_path +
+                                       " (" + hash + "): fit it again (bench/research/fit_confidence.py)");
+  return model;
+}
+
 }  // namespace
 
 Registrar::Registrar(RegistrationOptions options) : options_(std::move(options)) {
@@ -89,6 +105,7 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
   if (options_.method == "cmhanet" && options_.model_path.empty())
     throw InputError("model", "method cmhanet needs a model file");
+  confidence_ = loadConfidence(options_.model_path);
   // The recovery chain: a network answer that is rejected (or, with cross_check,
   // every one) goes on to the classical front end.
   if (options_.method != "classical" && options_.classical_fallback) {
@@ -96,7 +113,9 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     classical.method = "classical";
     classical.model_path.clear();
     classical.estimator = Estimator::Ransac;
-    fallback_ = std::make_shared<const Registrar>(classical);
+    auto child = std::make_shared<Registrar>(classical);
+    child->confidence_ = confidence_;
+    fallback_ = std::move(child);
   }
   front_end_ = makeFrontEnd(options_);
   if (options_.estimator == Estimator::Auto) options_.estimator = front_end_->defaultEstimator();
@@ -208,6 +227,7 @@ EstimateResult Registrar::estimate(const PreparedFrame& source, const PreparedFr
 RegistrationResult Registrar::unregistered(const PreparedFrame& source, const PreparedFrame& target) const {
   RegistrationResult result;
   result.front_end = front_end_->kind();
+  if (confidence_) result.confidence = 0.0;  // until a pose is judged
   if (source.coarse.empty() || target.coarse.empty())
     result.message = "empty frame: nothing to register";
   else

@@ -1,9 +1,9 @@
 #include <algorithm>
 #include <utility>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 // The registration types' names (for display and JSON) and small helpers.
 

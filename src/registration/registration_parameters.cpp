@@ -1,4 +1,4 @@
-#include "cmhanet/registration_parameters.hpp"
+#include "cmhanet/registration/registration_parameters.hpp"
 
 #include <limits>
 #include <string>

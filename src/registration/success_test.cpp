@@ -3,12 +3,14 @@
 #include <iomanip>
 #include <sstream>
 
-#include "cmhanet/colour_agreement.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/pose_probes.hpp"
-#include "cmhanet/registration.hpp"
-#include "cmhanet/stopwatch.hpp"
-#include "cmhanet/visibility.hpp"
+#include "cmhanet/core/stopwatch.hpp"
+#include "cmhanet/features/colour_agreement.hpp"
+#include "cmhanet/geometry/visibility.hpp"
+#include "cmhanet/refinement/pose_probes.hpp"
+#include "cmhanet/registration/confidence.hpp"
+#include "cmhanet/registration/front_end.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 // The success test: ICP from the estimate, the evidence, the test's terms and
 // the uniqueness check; one for every front end.
@@ -116,6 +118,7 @@ void Registrar::test(const PreparedFrame& source, const PreparedFrame& target, c
     if (!passed) result.failed_terms |= term;
   result.success = result.failed_terms == 0;
   result.rejection = result.success ? Rejection::None : Rejection::FailedTest;
+  if (confidence_) result.confidence = confidence_->of(result, front_end_->kind());
   if (result.success) {
     result.message = accepted;
   } else {

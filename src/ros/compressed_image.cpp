@@ -6,8 +6,8 @@
 #include <cstring>
 #include <opencv2/imgcodecs.hpp>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/image_codec.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/image_codec.hpp"
 
 namespace cmhanet_ros {
 

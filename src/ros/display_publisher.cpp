@@ -5,7 +5,7 @@
 
 #include <Eigen/Geometry>
 
-#include "cmhanet/depth_projection.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
 #include "cmhanet_ros/ros_output.hpp"
 
 namespace cmhanet_ros {

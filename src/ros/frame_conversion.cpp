@@ -6,7 +6,7 @@
 #include <cmath>
 #include <cstring>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 
 namespace cmhanet_ros {
 

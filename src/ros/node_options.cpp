@@ -1,7 +1,7 @@
 #include "cmhanet_ros/node_options.hpp"
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/registration_parameters.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/registration/registration_parameters.hpp"
 #include "cmhanet_ros/node_parameters.hpp"
 #include "cmhanet_ros/parameter_reader.hpp"
 

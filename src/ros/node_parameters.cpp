@@ -2,7 +2,7 @@
 
 #include <sstream>
 
-#include "cmhanet/registration_parameters.hpp"
+#include "cmhanet/registration/registration_parameters.hpp"
 #include "cmhanet_ros/odometry.hpp"
 
 namespace cmhanet_ros {

@@ -5,7 +5,7 @@
 #include <cerrno>
 #include <cstring>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/registration_nodelet.hpp"
 #include "cmhanet_ros/ros_output.hpp"
 
@@ -155,6 +155,7 @@ void RegistrationNodelet::publishCheck(const GlobalRequest& request, const Keyfr
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++checks_;
+    last_global_confidence_ = check.result.confidence;
     if (!check.registered) ++unverified_;
     if (check.disagrees) ++disagreements_;
     if (check.tracked_supported) ++disagreements_kept_;
@@ -190,6 +191,7 @@ void RegistrationNodelet::publishRelocalisation(const GlobalRequest& request, co
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
     ++relocalisation_attempts_;
+    last_global_confidence_ = attempt.result.confidence;
     if (attempt.success) ++relocalisations_;
   }
   std::string stages;

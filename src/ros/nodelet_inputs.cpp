@@ -2,7 +2,7 @@
 #include <boost/bind/bind.hpp>
 #include <cmath>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/compressed_image.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/registration_nodelet.hpp"

@@ -1,4 +1,4 @@
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/registration_nodelet.hpp"
 #include "cmhanet_ros/ros_output.hpp"
 
@@ -78,6 +78,7 @@ bool RegistrationNodelet::registerKeyframes(Register::Request& req, Register::Re
   res.inliers = r.inliers;
   res.inlier_ratio = static_cast<float>(r.inlier_ratio);
   res.overlap = static_cast<float>(r.overlap);
+  res.confidence = r.confidence;
   fillTimings(r.timings, res.stage_names, res.stage_seconds);
   std_msgs::Header header;
   header.stamp = ros::Time(target->stamp);

@@ -126,6 +126,7 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("of them disagreeing with the tracker", disagreements_);
   status.add("of those kept: the frames support the tracked step too", disagreements_kept_);
   status.add("of them not verified (global registration failed)", unverified_);
+  status.add("confidence of the last global registration (p right)", last_global_confidence_);
   status.add("relocalisations (succeeded / tried)",
              std::to_string(relocalisations_) + " / " + std::to_string(relocalisation_attempts_));
   status.add("frames rejected (bad input)", rejected_);

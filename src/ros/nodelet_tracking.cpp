@@ -5,7 +5,7 @@
 #include <algorithm>
 #include <cmath>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/RegistrationStatus.h"
 #include "cmhanet_ros/registration_nodelet.hpp"
 #include "cmhanet_ros/ros_output.hpp"

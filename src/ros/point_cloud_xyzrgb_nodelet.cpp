@@ -17,7 +17,7 @@
 #include <limits>
 #include <pluginlib/class_list_macros.hpp>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/input_gate.hpp"
 

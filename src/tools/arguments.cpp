@@ -10,9 +10,9 @@
 #include <sstream>
 #include <stdexcept>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
-#include "cmhanet/registration_parameters.hpp"
+#include "cmhanet/registration/registration_parameters.hpp"
 #include "shipped_model.hpp"
 
 namespace cmhanet::tools {

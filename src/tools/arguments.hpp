@@ -7,7 +7,7 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet::tools {
 

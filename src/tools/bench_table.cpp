@@ -37,9 +37,15 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
   std::vector<double> rre, rte, time;
   int hits = 0, tight = 0, agree = 0, claimed_right = 0, matched = 0;
   double ir_sum = 0.0;
+  std::vector<double> confidence;
+  std::vector<bool> right;
   for (const auto& r : records) {
     if (!in_band(r.overlap)) continue;
     ++band.n;
+    confidence.push_back(r.confidence);
+    right.push_back(r.success);
+    band.confident += r.confident;
+    band.confident_right += r.confident && r.success;
     hits += r.success;
     tight += r.tight;
     agree += r.claimed_success == r.success;
@@ -63,10 +69,30 @@ BandSummary summariseBand(const std::string& name, const std::vector<PairRecord>
   band.median_rre_deg = median(rre);
   band.median_rte_m = median(rte);
   band.median_time_s = median(time);
+  band.ece = expectedCalibrationError(confidence, right);
   return band;
 }
 
 }  // namespace
+
+double expectedCalibrationError(const std::vector<double>& confidence, const std::vector<bool>& right) {
+  constexpr int kBins = 10;
+  double count[kBins] = {}, said[kBins] = {}, were[kBins] = {};
+  int n = 0;
+  for (size_t k = 0; k < confidence.size(); ++k) {
+    if (std::isnan(confidence[k])) continue;
+    const int bin = std::clamp(static_cast<int>(confidence[k] * kBins), 0, kBins - 1);
+    ++count[bin];
+    said[bin] += confidence[k];
+    were[bin] += right[k];
+    ++n;
+  }
+  if (n == 0) return std::numeric_limits<double>::quiet_NaN();
+  double ece = 0.0;
+  for (int b = 0; b < kBins; ++b)
+    if (count[b] > 0) ece += std::abs(said[b] - were[b]) / n;
+  return ece;
+}
 
 std::vector<BandSummary> summarise(const std::vector<PairRecord>& records) {
   return {summariseBand("all", records, [](double) { return true; }),
@@ -80,7 +106,8 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
   out << std::left << std::setw(9) << "overlap" << std::right << std::setw(5) << "n" << std::setw(8) << "RR"
       << std::setw(10) << "tight RR" << std::setw(14) << "med RRE(deg)" << std::setw(12) << "med RTE(m)"
       << std::setw(12) << "med t(ms)" << std::setw(12) << "claim ok" << std::setw(12) << "claim prec" << std::setw(7)
-      << "IR" << std::setw(8) << "FMR" << std::setw(10) << "fallback"
+      << "IR" << std::setw(8) << "FMR" << std::setw(10) << "fallback" << std::setw(7) << "ECE" << std::setw(12)
+      << "confident"
       << "\n";
   for (const auto& b : bands) {
     out << std::left << std::setw(9) << b.name << std::right << std::setw(5) << b.n << std::fixed
@@ -94,7 +121,13 @@ void printTable(std::ostream& out, const std::string& method, const std::vector<
           << " ";
     else
       out << std::setw(6) << 100.0 * b.inlier_ratio << "%" << std::setw(7) << 100.0 * b.fmr << "%";
-    out << std::setw(10) << b.fallbacks << "\n";
+    out << std::setw(10) << b.fallbacks;
+    if (std::isnan(b.ece))
+      out << std::setw(7) << "-";
+    else
+      out << std::setprecision(3) << std::setw(7) << b.ece;
+    // Right of those whose confidence reaches min_confidence.
+    out << std::setw(12) << (std::to_string(b.confident_right) + "/" + std::to_string(b.confident)) << "\n";
   }
 }
 
@@ -123,6 +156,8 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"structure_overlap", r.structure_overlap},
                           {"colour_agreement", r.colour_agreement},
                           {"rival_fitness_ratio", r.rival_fitness_ratio},
+                          {"confidence", r.confidence},
+                          {"confident", r.confident},
                           {"front_end", r.front_end},
                           {"classical_after_network", r.classical_after_network},
                           {"rejection", r.rejection},
@@ -142,7 +177,10 @@ nlohmann::json toJson(const std::string& method, const std::vector<PairRecord>& 
                           {"claim_precision", b.claim_precision},
                           {"inlier_ratio", b.inlier_ratio},
                           {"fmr", b.fmr},
-                          {"fallbacks", b.fallbacks}};
+                          {"fallbacks", b.fallbacks},
+                          {"ece", b.ece},
+                          {"confident", b.confident},
+                          {"confident_right", b.confident_right}};
   return j;
 }
 
@@ -168,6 +206,9 @@ PairRecord recordFromJson(const nlohmann::json& j) {
   readKey(j, "structure_overlap", r.structure_overlap);
   readKey(j, "colour_agreement", r.colour_agreement);
   readKey(j, "rival_fitness_ratio", r.rival_fitness_ratio);
+  r.confidence = std::numeric_limits<double>::quiet_NaN();  // unknown unless given
+  readKey(j, "confidence", r.confidence);
+  readKey(j, "confident", r.confident);
   readKey(j, "front_end", r.front_end);
   readKey(j, "classical_after_network", r.classical_after_network);
   readKey(j, "rejection", r.rejection);
@@ -194,6 +235,10 @@ BandSummary bandFromJson(const std::string& name, const nlohmann::json& j) {
   readKey(j, "inlier_ratio", b.inlier_ratio);
   readKey(j, "fmr", b.fmr);
   readKey(j, "fallbacks", b.fallbacks);
+  b.ece = std::numeric_limits<double>::quiet_NaN();
+  readKey(j, "ece", b.ece);
+  readKey(j, "confident", b.confident);
+  readKey(j, "confident_right", b.confident_right);
   if (j.contains("inlier_ratio") && j["inlier_ratio"].is_null())
     b.inlier_ratio = b.fmr = std::numeric_limits<double>::quiet_NaN();
   return b;

@@ -28,6 +28,8 @@ struct PairRecord {
   double structure_overlap = 0.0;
   double colour_agreement = 0.0;
   double rival_fitness_ratio = 0.0;      ///< RegistrationResult::rival_fitness_ratio (NaN: not checked)
+  double confidence = 0.0;               ///< RegistrationResult::confidence (NaN: no confidence file)
+  bool confident = false;                ///< confidence >= the model's min_confidence
   std::string front_end;                 ///< RegistrationResult::front_end, as text
   bool classical_after_network = false;  ///< the network's fallback or cross-check answered
   std::string rejection = "none";        ///< RegistrationResult::rejection, as text
@@ -47,7 +49,15 @@ struct BandSummary {
   double inlier_ratio = 0.0;     ///< IR: mean over pairs of the true inlier ratio (NaN: not known)
   double fmr = 0.0;              ///< FMR: share of pairs with IR > 0.05 (NaN: not known)
   int fallbacks = 0;             ///< answers that came from the classical fallback
+  /// Expected calibration error of the confidence (10 equal bins; NaN: no record has one).
+  double ece = 0.0;
+  int confident = 0;        ///< pairs whose confidence reaches min_confidence ...
+  int confident_right = 0;  ///< ... and of them right
 };
+
+/// Expected calibration error of `confidence` against `right` over 10 equal-width
+/// bins (pairs with a NaN confidence left out; NaN when none is left).
+double expectedCalibrationError(const std::vector<double>& confidence, const std::vector<bool>& right);
 
 /// "all", ">=0.6", "0.3-0.6", "<0.3".
 std::vector<BandSummary> summarise(const std::vector<PairRecord>& records);

@@ -9,13 +9,14 @@
 
 #include "arguments.hpp"
 #include "bench_table.hpp"
-#include "cmhanet/dense_tracker.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/core/stopwatch.hpp"
+#include "cmhanet/geometry/planes.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
-#include "cmhanet/planes.hpp"
-#include "cmhanet/stopwatch.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/registration/confidence.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/tracking/dense_tracker.hpp"
 #include "frame_source.hpp"
 #include "stage_medians.hpp"
 
@@ -180,6 +181,8 @@ int main(int argc, char** argv) {
       record.structure_overlap = result.structure_overlap;
       record.colour_agreement = result.colour_agreement;
       record.rival_fitness_ratio = result.rival_fitness_ratio;
+      record.confidence = result.confidence;
+      record.confident = registrar.confidence() && result.confidence >= registrar.confidence()->minConfidence();
       record.T_target_source = result.T_target_source;
       record.front_end = dense ? "dense" : toString(result.front_end);
       record.classical_after_network = classicalAfterNetwork(result.front_end);

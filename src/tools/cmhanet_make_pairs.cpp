@@ -5,9 +5,9 @@
 #include <iostream>
 
 #include "arguments.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "frame_source.hpp"
 
 using namespace cmhanet;

@@ -5,9 +5,9 @@
 
 #include "arguments.hpp"
 #include "bench_table.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "frame_source.hpp"
 
 using namespace cmhanet;
@@ -44,6 +44,7 @@ nlohmann::json resultJson(const RegistrationResult& r) {
   j["structure_overlap"] = r.structure_overlap;
   j["colour_agreement"] = r.colour_agreement;        // NaN (not judged) is written as null
   j["rival_fitness_ratio"] = r.rival_fitness_ratio;  // null: the uniqueness check did not run
+  j["confidence"] = r.confidence;                    // null: no confidence beside the model file
   j["time_s"] = r.totalSeconds();
   for (const auto& t : r.timings) j["timings_s"][t.stage] = t.seconds;
   return j;
@@ -98,7 +99,7 @@ int main(int argc, char** argv) {
       std::cout << "T_target_source (frame " << i << " into frame " << j << "):\n"
                 << std::fixed << std::setprecision(6) << result.T_target_source << "\n";
       std::cout << std::setprecision(3) << "success: " << (result.success ? "yes" : "no") << " (" << result.message
-                << ")\nfront end: " << toString(result.front_end)
+                << ")\nfront end: " << toString(result.front_end) << "\nconfidence (p right): " << result.confidence
                 << "\ncorrespondences: " << result.correspondences.size() << ", inliers: " << result.inliers << " ("
                 << 100.0 * result.inlier_ratio << " %)\noverlap: " << result.overlap
                 << "\ntime: " << 1000.0 * result.totalSeconds() << " ms (";

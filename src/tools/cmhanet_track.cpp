@@ -12,12 +12,12 @@
 #include <nlohmann/json.hpp>
 
 #include "arguments.hpp"
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/core/stopwatch.hpp"
+#include "cmhanet/io/datasets.hpp"
 #include "cmhanet/odometry/frame_odometry.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
-#include "cmhanet/stopwatch.hpp"
+#include "cmhanet/registration/metrics.hpp"
 
 using namespace cmhanet;
 

@@ -14,10 +14,10 @@
 #include <sstream>
 
 #include "arguments.hpp"
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/dense_tracker.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/datasets.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/tracking/dense_tracker.hpp"
 
 using namespace cmhanet;
 

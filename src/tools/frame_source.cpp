@@ -4,8 +4,8 @@
 #include <filesystem>
 #include <map>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 
 namespace fs = std::filesystem;
 

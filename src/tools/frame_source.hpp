@@ -5,8 +5,8 @@
 #include <optional>
 #include <string>
 
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/io/datasets.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet::tools {
 

@@ -5,7 +5,7 @@
 // a crash, a sanitizer report, a huge allocation) is a finding.
 #include <cstring>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/compressed_image.hpp"
 
 extern "C" int LLVMFuzzerTestOneInput(const uint8_t* data, size_t size) {

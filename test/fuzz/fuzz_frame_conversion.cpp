@@ -4,7 +4,7 @@
 // else (a crash, a sanitizer report, another exception) is a finding.
 #include <fuzzer/FuzzedDataProvider.h>
 
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 
 namespace {

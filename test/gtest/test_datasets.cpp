@@ -6,8 +6,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/datasets.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

@@ -4,9 +4,9 @@
 #include <iostream>
 #include <opencv2/imgproc.hpp>
 
-#include "cmhanet/dense_tracker.hpp"
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/tracking/dense_tracker.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

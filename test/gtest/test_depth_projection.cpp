@@ -2,8 +2,8 @@
 
 #include <cmath>
 
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

@@ -3,9 +3,9 @@
 #include <algorithm>
 #include <random>
 
-#include "cmhanet/compatibility_bits.hpp"
-#include "cmhanet/estimators.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/estimation/compatibility_bits.hpp"
+#include "cmhanet/estimation/estimators.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

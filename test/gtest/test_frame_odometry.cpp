@@ -4,13 +4,13 @@
 #include <cmath>
 #include <opencv2/core.hpp>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
 #include "cmhanet/odometry/base_frame.hpp"
 #include "cmhanet/odometry/frame_odometry.hpp"
 #include "cmhanet/odometry/keyframe_registration.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/odometry/motion_guess.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

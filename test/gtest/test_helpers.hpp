@@ -4,9 +4,9 @@
 #include <random>
 #include <string>
 
-#include "cmhanet/datasets.hpp"
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
+#include "cmhanet/io/datasets.hpp"
 
 namespace cmhanet::test {
 

@@ -2,10 +2,10 @@
 
 #include <Eigen/Eigenvalues>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/icp.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/normals.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/normals.hpp"
+#include "cmhanet/refinement/icp.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

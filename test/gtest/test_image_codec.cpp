@@ -3,8 +3,8 @@
 
 #include <opencv2/imgcodecs.hpp>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/image_codec.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/image_codec.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

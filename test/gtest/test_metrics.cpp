@@ -1,11 +1,11 @@
 #include <gtest/gtest.h>
 
-#include "cmhanet/colour_agreement.hpp"
-#include "cmhanet/kdtree.hpp"
-#include "cmhanet/metrics.hpp"
-#include "cmhanet/planes.hpp"
-#include "cmhanet/pose_probes.hpp"
-#include "cmhanet/visibility.hpp"
+#include "cmhanet/features/colour_agreement.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
+#include "cmhanet/geometry/planes.hpp"
+#include "cmhanet/geometry/visibility.hpp"
+#include "cmhanet/refinement/pose_probes.hpp"
+#include "cmhanet/registration/metrics.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

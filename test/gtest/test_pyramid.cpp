@@ -1,8 +1,8 @@
 #include <gtest/gtest.h>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/kpconv_pyramid.hpp"
-#include "cmhanet/voxel_grid.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/features/kpconv_pyramid.hpp"
+#include "cmhanet/geometry/voxel_grid.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

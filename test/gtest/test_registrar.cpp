@@ -4,11 +4,11 @@
 #include <cmath>
 #include <random>
 
-#include "cmhanet/errors.hpp"
-#include "cmhanet/metrics.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/planes.hpp"
 #include "cmhanet/model/cmhanet_model.hpp"
-#include "cmhanet/planes.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/metrics.hpp"
+#include "cmhanet/registration/registration.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;

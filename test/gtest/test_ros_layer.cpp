@@ -8,8 +8,8 @@
 #include <opencv2/imgcodecs.hpp>
 #include <opencv2/imgproc.hpp>
 
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/errors.hpp"
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
 #include "cmhanet_ros/compressed_image.hpp"
 #include "cmhanet_ros/frame_conversion.hpp"
 #include "cmhanet_ros/input_monitor.hpp"

@@ -8,10 +8,10 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/kpconv_pyramid.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/features/kpconv_pyramid.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet::model {
 

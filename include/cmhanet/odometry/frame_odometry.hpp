@@ -16,10 +16,10 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/dense_tracker.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/odometry/pose_uncertainty.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/tracking/dense_tracker.hpp"
 
 namespace cmhanet::odometry {
 

@@ -11,7 +11,7 @@
 
 #include "cmhanet/odometry/frame_odometry.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet::odometry {
 

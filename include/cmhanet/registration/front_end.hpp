@@ -5,9 +5,9 @@
 #include <memory>
 #include <string>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet {
 

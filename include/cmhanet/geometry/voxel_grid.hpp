@@ -2,7 +2,7 @@
 // Voxel-grid subsampling: one centroid per occupied voxel. This is also the
 // grid subsampling step of the KPConv pyramid, so it must stay deterministic
 // (voxels are emitted in the order their first point appears).
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

@@ -11,14 +11,14 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/estimators.hpp"
-#include "cmhanet/fpfh.hpp"
-#include "cmhanet/icp.hpp"
-#include "cmhanet/planes.hpp"
-#include "cmhanet/point_cloud.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/estimation/estimators.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/features/fpfh.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/planes.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
+#include "cmhanet/refinement/icp.hpp"
 
 namespace cmhanet {
 
@@ -28,6 +28,7 @@ struct FrameEncoding;
 }  // namespace model
 
 class FeatureFrontEnd;
+class ConfidenceModel;
 
 /// Auto: the front end's own, LGR for the network's grouped matches, RANSAC for FPFH's.
 enum class Estimator { Auto, Ransac, Lgr, WeightedSvd };
@@ -233,6 +234,10 @@ struct RegistrationResult {
   /// pose's. NaN when the check did not run (a rejected pose, or the check off),
   /// 0 when it ran and found none.
   double rival_fitness_ratio = std::numeric_limits<double>::quiet_NaN();
+  /// p(right | evidence) of this answer (ConfidenceModel, fitted on training pairs;
+  /// right: within 15 deg and 0.3 m); 0 when nothing was estimated; NaN when the
+  /// model file has no confidence beside it.
+  double confidence = std::numeric_limits<double>::quiet_NaN();
   Correspondences correspondences;
   std::vector<int> inlier_indices;  ///< into correspondences
   Eigen::Matrix<double, 6, 6> covariance = Eigen::Matrix<double, 6, 6>::Identity();
@@ -250,6 +255,8 @@ class Registrar {
   const RegistrationOptions& options() const { return options_; }
   /// The loaded network, or null for the classical front end.
   const model::CmhanetModel* network() const;
+  /// The confidence beside the model file, or null (results' confidence then NaN).
+  const ConfidenceModel* confidence() const { return confidence_.get(); }
 
   /// Back-projects, subsamples and describes a frame. Throws InputError.
   PreparedFrame prepare(const RgbdFrame& frame) const;
@@ -332,6 +339,7 @@ class Registrar {
   double acceptance_radius_ = LgrOptions{}.acceptance_radius;  ///< LGR's: the model file's, when there is one
   std::shared_ptr<const FeatureFrontEnd> front_end_;           ///< prepares and matches (method)
   std::shared_ptr<const Registrar> fallback_;                  ///< classical, for classical_fallback
+  std::shared_ptr<const ConfidenceModel> confidence_;          ///< beside the model file, when there is one
 };
 
 }  // namespace cmhanet

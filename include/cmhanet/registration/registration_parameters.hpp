@@ -5,8 +5,8 @@
 // none) is chosen by each surface: the node's ~model, the tools' --method.
 #include <vector>
 
-#include "cmhanet/parameter_table.hpp"
-#include "cmhanet/registration.hpp"
+#include "cmhanet/core/parameter_table.hpp"
+#include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet {
 

@@ -13,9 +13,9 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/depth_projection.hpp"
-#include "cmhanet/point_cloud.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/geometry/depth_projection.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet {
 

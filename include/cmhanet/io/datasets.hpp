@@ -6,8 +6,8 @@
 #include <string>
 #include <vector>
 
-#include "cmhanet/point_cloud.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet {
 

@@ -7,7 +7,7 @@
 #include <utility>
 #include <vector>
 
-#include "cmhanet/correspondence.hpp"
+#include "cmhanet/features/correspondence.hpp"
 
 namespace cmhanet {
 

@@ -1,7 +1,7 @@
 #pragma once
 // Depth image -> points in the depth camera frame, with colour per point.
-#include "cmhanet/point_cloud.hpp"
-#include "cmhanet/rgbd_frame.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
+#include "cmhanet/geometry/rgbd_frame.hpp"
 
 namespace cmhanet {
 

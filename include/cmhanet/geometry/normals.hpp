@@ -1,5 +1,5 @@
 #pragma once
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

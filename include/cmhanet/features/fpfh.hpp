@@ -2,8 +2,8 @@
 // FPFH descriptors (PCL) and descriptor matching: the classical front end.
 #include <Eigen/Core>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

@@ -7,7 +7,7 @@
 #include <optional>
 #include <vector>
 
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

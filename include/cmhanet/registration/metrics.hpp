@@ -2,8 +2,8 @@
 // Registration metrics as reported by GeoTransformer / 3DMatch benchmarks.
 #include <Eigen/Core>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

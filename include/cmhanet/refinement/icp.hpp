@@ -3,8 +3,8 @@
 // of the registration covariance.
 #include <Eigen/Core>
 
-#include "cmhanet/kdtree.hpp"
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

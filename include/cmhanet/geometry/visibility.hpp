@@ -6,7 +6,7 @@
 #include <cstdint>
 #include <unordered_map>
 
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

@@ -4,8 +4,8 @@
 // scene can fit the geometry as well and still put one surface's colour on another.
 #include <Eigen/Core>
 
-#include "cmhanet/kdtree.hpp"
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 

@@ -5,10 +5,10 @@
 #include <optional>
 #include <vector>
 
-#include "cmhanet/correspondence.hpp"
-#include "cmhanet/kdtree.hpp"
-#include "cmhanet/point_cloud.hpp"
-#include "cmhanet/visibility.hpp"
+#include "cmhanet/features/correspondence.hpp"
+#include "cmhanet/geometry/kdtree.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
+#include "cmhanet/geometry/visibility.hpp"
 
 namespace cmhanet {
 

@@ -4,7 +4,7 @@
 // run time. Mirrors GeoTransformer's precompute_data_stack_mode.
 #include <vector>
 
-#include "cmhanet/point_cloud.hpp"
+#include "cmhanet/geometry/point_cloud.hpp"
 
 namespace cmhanet {
 
