@@ -1,7 +1,7 @@
 #!/usr/bin/python3
 """Fits the registrar's confidence, p(right | evidence), on training scenes only:
 one logistic regression per front end over the evidence of every answer in the
-runs of bench/research/confidence_runs.sh (the network alone in *-cmhanet.json,
+runs of bench/research/training_runs.sh (the network alone in *-cmhanet.json,
 the classical front end in *-classical.json), with the features the C++ reads
 (cmhanet_py.confidence_features: one definition). Then min_confidence: the lowest
 threshold at which the claims of each front end, pooled over the runs, are right
@@ -102,7 +102,7 @@ def main():
     out = {"format": 1, "features": list(cmhanet_py.confidence_feature_names()), "front_ends": fronts,
            "min_confidence": min_confidence, "model_hash": digest,
            "fitted_on": sorted(os.path.basename(p) for p in glob.glob(os.path.join(args.runs, "*.json"))),
-           "command": "bench/research/confidence_runs.sh && bench/research/fit_confidence.py RUNS"}
+           "command": "bench/research/training_runs.sh && bench/research/fit_confidence.py RUNS"}
     with open(args.out, "w") as f:
         json.dump(out, f, indent=1)
     print(f"wrote {args.out}")
