@@ -7,7 +7,6 @@
 // otherwise silently ignored).
 #include <ros/node_handle.h>
 
-#include <cmath>
 #include <functional>
 #include <set>
 #include <sstream>
@@ -42,14 +41,6 @@ class ParameterReader {
       return false;
     }
     value = got;
-    return true;
-  }
-
-  /// A float field read as a double (ROS parameters have no float).
-  bool read(const std::string& name, float& value, const ParameterCheck<double>& check = nullptr) {
-    double v = value;
-    if (!read(name, v, check)) return false;
-    value = static_cast<float>(v);
     return true;
   }
 
@@ -97,28 +88,6 @@ class ParameterReader {
   std::set<std::string> known_;
   std::vector<std::string> problems_;
 };
-
-// Range checks for ParameterReader::read.
-template <typename T>
-ParameterCheck<T> inRange(T lo, T hi) {
-  return [lo, hi](const T& v) {
-    std::ostringstream why;
-    if (!(v >= lo && v <= hi)) why << "is outside [" << lo << ", " << hi << "]";
-    return why.str();
-  };
-}
-template <typename T>
-ParameterCheck<T> atLeast(T lo) {
-  return [lo](const T& v) {
-    std::ostringstream why;
-    if (!(v >= lo) || (std::is_floating_point_v<T> && !std::isfinite(static_cast<double>(v))))
-      why << "must be a finite value >= " << lo;
-    return why.str();
-  };
-}
-/// > lo and finite.
-ParameterCheck<double> above(double lo);
-ParameterCheck<std::string> oneOf(const std::vector<std::string>& words);
 
 /// Reads the table's entry `p` into `options` under the entry's own type and
 /// range (ParameterReader::read's rules); returns whether it took a value.

@@ -98,8 +98,7 @@ Eigen::MatrixXd confidenceFeaturesPy(const std::string& records_json) {
     result.inliers = r.inliers;
     result.free_space = r.free_space;
     result.structure_overlap = r.structure_overlap;
-    result.colour_agreement =
-        records[k].value("colour_agreement", nlohmann::json()).is_null() ? std::nan("") : r.colour_agreement;
+    result.colour_agreement = r.colour_agreement;
     result.conditioning = r.conditioning;
     result.correspondences.resize(std::max(0, r.correspondences));
     const std::vector<double> f = confidenceFeatures(result);

@@ -10,6 +10,7 @@
 #include "cmhanet/geometry/planes.hpp"
 #include "cmhanet/geometry/voxel_grid.hpp"
 #include "cmhanet/io/file_hash.hpp"
+#include "cmhanet/model/cmhanet_model.hpp"
 #include "cmhanet/registration/confidence.hpp"
 #include "cmhanet/registration/front_end.hpp"
 #include "cmhanet/registration/metrics.hpp"
@@ -66,12 +67,14 @@ void describeFeatureGrid(PreparedFrame& prepared, PointCloud coarse, bool descri
 
 // The confidence beside the model file; none when there is no file. One fitted
 // for another model file is refused: its weights describe another network.
-std::shared_ptr<const ConfidenceModel> loadConfidence(const std::string& model_path) {
+// `network`: the model as loaded (it has hashed its file already), or null.
+std::shared_ptr<const ConfidenceModel> loadConfidence(const std::string& model_path,
+                                                      const model::CmhanetModel* network) {
   if (model_path.empty()) return nullptr;
   const std::string path = ConfidenceModel::pathFor(model_path);
   if (!std::ifstream(path)) return nullptr;
   auto model = std::make_shared<const ConfidenceModel>(ConfidenceModel::load(path));
-  if (const std::string hash = fileHash(model_path); model->modelHash() != hash)
+  if (const std::string hash = network ? network->hash() : fileHash(model_path); model->modelHash() != hash)
     throw InputError("confidence", path + " was fitted for model " + model->modelHash() + ", not for " + model_path +
                                        " (" + hash + "): fit it again (bench/research/fit_confidence.py)");
   return model;
@@ -103,12 +106,13 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     throw InputError("uniqueness distinct_deg/distinct_m", "need values >= 0");
   if (!(options_.depth.depth_min >= 0.f) || !(options_.depth.depth_max > options_.depth.depth_min))
     throw InputError("depth_min/depth_max", "need 0 <= depth_min < depth_max");
-  if (options_.method == "cmhanet" && options_.model_path.empty())
-    throw InputError("model", "method cmhanet needs a model file");
-  confidence_ = loadConfidence(options_.model_path);
+  front_end_ = makeFrontEnd(options_);  // throws when the method or its model file is wrong
+  if (options_.estimator == Estimator::Auto) options_.estimator = front_end_->defaultEstimator();
+  acceptance_radius_ = front_end_->acceptanceRadius(acceptance_radius_);
+  confidence_ = loadConfidence(options_.model_path, front_end_->network());
   // The recovery chain: a network answer that is rejected (or, with cross_check,
   // every one) goes on to the classical front end.
-  if (options_.method != "classical" && options_.classical_fallback) {
+  if (front_end_->kind() == FrontEnd::Network && options_.classical_fallback) {
     RegistrationOptions classical = options_;
     classical.method = "classical";
     classical.model_path.clear();
@@ -117,9 +121,6 @@ Registrar::Registrar(RegistrationOptions options) : options_(std::move(options))
     child->confidence_ = confidence_;
     fallback_ = std::move(child);
   }
-  front_end_ = makeFrontEnd(options_);
-  if (options_.estimator == Estimator::Auto) options_.estimator = front_end_->defaultEstimator();
-  acceptance_radius_ = front_end_->acceptanceRadius(acceptance_radius_);
 }
 
 const model::CmhanetModel* Registrar::network() const { return front_end_->network(); }

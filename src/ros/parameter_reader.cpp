@@ -31,22 +31,4 @@ std::string ParameterReader::setValue(const std::string& name) const {
   }
 }
 
-ParameterCheck<double> above(double lo) {
-  return [lo](const double& v) {
-    std::ostringstream why;
-    if (!(v > lo) || !std::isfinite(v)) why << "must be a finite value > " << lo;
-    return why.str();
-  };
-}
-
-ParameterCheck<std::string> oneOf(const std::vector<std::string>& words) {
-  return [words](const std::string& v) {
-    for (const auto& w : words)
-      if (v == w) return std::string();
-    std::string why = "is none of";
-    for (size_t k = 0; k < words.size(); ++k) why += (k ? ", '" : " '") + words[k] + "'";
-    return why;
-  };
-}
-
 }  // namespace cmhanet_ros

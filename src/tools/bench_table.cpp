@@ -204,6 +204,8 @@ PairRecord recordFromJson(const nlohmann::json& j) {
   readKey(j, "conditioning", r.conditioning);
   readKey(j, "free_space", r.free_space);
   readKey(j, "structure_overlap", r.structure_overlap);
+  // NaN (written as null) means not judged / not checked: it stays NaN.
+  r.colour_agreement = r.rival_fitness_ratio = std::numeric_limits<double>::quiet_NaN();
   readKey(j, "colour_agreement", r.colour_agreement);
   readKey(j, "rival_fitness_ratio", r.rival_fitness_ratio);
   r.confidence = std::numeric_limits<double>::quiet_NaN();  // unknown unless given

@@ -26,7 +26,7 @@ struct PairRecord {
   double conditioning = 0.0;
   double free_space = 0.0;
   double structure_overlap = 0.0;
-  double colour_agreement = 0.0;
+  double colour_agreement = 0.0;         ///< RegistrationResult::colour_agreement (NaN: not judged)
   double rival_fitness_ratio = 0.0;      ///< RegistrationResult::rival_fitness_ratio (NaN: not checked)
   double confidence = 0.0;               ///< RegistrationResult::confidence (NaN: no confidence file)
   bool confident = false;                ///< confidence >= the model's min_confidence
