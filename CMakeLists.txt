@@ -26,6 +26,7 @@ find_package(Eigen3 REQUIRED)
 find_package(OpenCV REQUIRED COMPONENTS core imgproc imgcodecs)
 find_package(PCL REQUIRED COMPONENTS common features io search kdtree sample_consensus segmentation)
 find_package(OpenMP REQUIRED)
+find_package(Ceres REQUIRED)  # the keyframe pose graph
 
 add_message_files(FILES Correspondence.msg CorrespondenceArray.msg RegistrationStatus.msg)
 add_service_files(FILES AddKeyframe.srv Register.srv ResetPose.srv)
@@ -100,8 +101,10 @@ add_library(cmhanet_odometry
   src/odometry/pose_uncertainty.cpp
   src/odometry/base_frame.cpp
   src/odometry/motion_guess.cpp
+  src/odometry/pose_graph.cpp
+  src/odometry/loop_closure.cpp
 )
-target_link_libraries(cmhanet_odometry PUBLIC cmhanet_registration)
+target_link_libraries(cmhanet_odometry PUBLIC cmhanet_registration PRIVATE Ceres::ceres)
 
 # ---- ros: thin wrapper over the odometry library ------------------------------
 add_library(cmhanet_ros_layer
@@ -126,6 +129,7 @@ add_library(cmhanet_nodelets
   src/ros/nodelet_inputs.cpp
   src/ros/nodelet_tracking.cpp
   src/ros/nodelet_global.cpp
+  src/ros/nodelet_map.cpp
   src/ros/nodelet_services.cpp
   src/ros/nodelet_status.cpp
   src/ros/point_cloud_xyzrgb_nodelet.cpp
@@ -210,7 +214,7 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(test_model_output PRIVATE ${TORCH_CXX_FLAGS})
   target_link_libraries(test_model_output cmhanet_model ${TORCH_LIBRARIES} gtest_main)
 
-  catkin_add_gtest(test_odometry test/gtest/test_frame_odometry.cpp)
+  catkin_add_gtest(test_odometry test/gtest/test_frame_odometry.cpp test/gtest/test_pose_graph.cpp)
   target_compile_definitions(test_odometry PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_odometry cmhanet_odometry gtest_main)
 
@@ -230,4 +234,5 @@ if(CATKIN_ENABLE_TESTING)
   add_rostest(test/rostest/unregistered.test)
   add_rostest(test/rostest/guess_frame.test)
   add_rostest(test/rostest/parameters.test)
+  add_rostest(test/rostest/loop_closure.test)
 endif()

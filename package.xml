@@ -38,6 +38,7 @@
   <depend>libopencv-dev</depend>
   <depend>libpcl-all-dev</depend>
   <depend>libnanoflann-dev</depend>
+  <depend>libceres-dev</depend>
   <build_depend>nlohmann-json-dev</build_depend>
   <build_depend>pybind11-dev</build_depend>
   <!-- Every system key here is a rosdep key of ros/rosdistro (rosdep/base.yaml and

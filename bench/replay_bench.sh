@@ -7,8 +7,12 @@
 #   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress"]
 #                         [--no-peers] [--config FILE]
 # Bags: shipped = test/data (redkitchen 100-179); val = redkitchen 700-999 and
-# stress = the same with the lens covered for 20 frames, then 40 frames on (both
-# built here from ../shared/data by scripts/make_bag.py, not shipped).
+# stress = the same with the lens covered for 20 frames, then 40 frames on; for
+# loop closing: loop = redkitchen 700-999 there and back (even frames out, odd
+# frames back), train = redkitchen 0-699 (it revisits 130-340 at 490-670), rpy =
+# TUM fr1/rpy (every second frame: 15 Hz). All but shipped are built here from
+# ../shared/data by scripts/make_bag.py, not shipped. Each run reports the TUM
+# benchmark's Horn-aligned ATE of the odometry and of the frames in the map.
 # --load N runs N busy processes beside the node (a loaded robot computer).
 # --config FILE: the node's parameters (default config/cmhanet.yaml), e.g. to
 # compare a setting against the default on the same machine and load.
@@ -36,6 +40,9 @@ bag_path() {
     shipped) echo "$root/build/test_frames.bag" ;;
     val) echo "$root/build/bags/redkitchen-700-999.bag" ;;
     stress) echo "$root/build/bags/redkitchen-700-999-covered.bag" ;;
+    loop) echo "$root/build/bags/redkitchen-700-999-round-trip.bag" ;;
+    train) echo "$root/build/bags/redkitchen-0-699.bag" ;;
+    rpy) echo "$root/build/bags/tum-fr1-rpy.bag" ;;
   esac
 }
 frames_of() { [ "$1" = shipped ] && echo "$root/test/data" || echo "$kitchen"; }
@@ -48,6 +55,11 @@ for b in $bags; do
     val) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 700 --last 999 --out "$bag" ;;
     stress) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 700 --last 999 \
       --cover 100,20,40 --out "$bag" ;;
+    loop) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 700 --last 999 --round-trip \
+      --out "$bag" ;;
+    train) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$kitchen" --first 0 --last 699 --out "$bag" ;;
+    rpy) /usr/bin/python3 "$root/scripts/make_bag.py" --frames "$root/../shared/data/tum-fr1-rpy" --rate 15 \
+      --out "$bag" ;;
   esac
 done
 set +u
@@ -78,7 +90,8 @@ busy=()
 # Open3D on the shipped and val frames: the frames the first method tracked live, and every frame.
 peers=()
 for b in $bags; do
-  [ "$b" = stress ] || [ "$peers_too" = 0 ] && continue
+  case "$b" in shipped | val) ;; *) continue ;; esac
+  [ "$peers_too" = 0 ] && continue
   first_method=${methods%% *}
   # Frame numbers of the live trajectory, then of every frame in the bag.
   read -r numbers every < <(/usr/bin/python3 -c "
@@ -105,18 +118,22 @@ for spec in sys.argv[4 + n:]:
                   "bag": bag, "frames": d["poses"], "rmse_m": d["ate_rmse_m"], "worst_m": d["max_translation_error_m"],
                   "worst_deg": d["max_rotation_error_deg"], "tracker_ms_median": 1000 * d["median_time_s"]})
 names = ["method", "bag", "frames", "synchronised", "tracked", "dropped", "lost", "relocalised", "latency_median_ms",
-         "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg", "position_within_2sigma"]
+         "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg", "position_within_2sigma",
+         "ate_m", "map_ate_m", "rpe_1s_m", "map_rpe_1s_m", "loop_candidates", "loop_closures_accepted",
+         "loop_closures_rejected", "map_keyframe_ate_m", "odom_keyframe_ate_m"]
 def cell(v, digits):
     return "-" if v is None else (f"{v:.{digits}f}" if isinstance(v, float) else str(v))
 print(f"replay at 1x through the node, {os.cpu_count()} cores, --load {load}")
 print(f"{'method':<10}{'bag':<34}{'frames':>7}{'sync':>6}{'track':>6}{'drop':>6}{'lost':>6}{'reloc':>6}"
-      f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}{'2sig %':>7}")
+      f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}{'2sig %':>7}"
+      f"{'ATE odom':>9}{'ATE map':>8}{'loops':>6}")
 for r in runs:
     print(f"{r['method']:<10}{r['bag']:<34}{r['frames']:>7}{r['synchronised']:>6}{r['tracked']:>6}{r['dropped']:>6}"
           f"{r['lost']:>6}{r['relocalised']:>6}{cell(r['latency_median_ms'], 0):>8}{cell(r['latency_p95_ms'], 0):>6}"
           f"{cell(r['tracker_ms_median'], 1):>7}{cell(r['rmse_m'], 3):>8}{cell(r['worst_m'], 3):>8}"
           f"{cell(r['worst_deg'], 1):>6}{cell(r['recovery_s_max'], 2):>8}"
-          f"{cell(None if r.get('position_within_2sigma') is None else 100 * r['position_within_2sigma'], 1):>7}")
+          f"{cell(None if r.get('position_within_2sigma') is None else 100 * r['position_within_2sigma'], 1):>7}"
+          f"{cell(r.get('ate_m'), 3):>9}{cell(r.get('map_ate_m'), 3):>8}{cell(r.get('loop_closures_accepted'), 0):>6}")
 for p in peers:
     print(f"{p['method']:<44} {p['bag']:<8}{p['frames']:>7} poses, RMSE {p['rmse_m']:.3f} m, worst {p['worst_m']:.3f} m"
           f" / {p['worst_deg']:.1f} deg, {p['tracker_ms_median']:.0f} ms per frame")

@@ -86,5 +86,12 @@ keyframe_check_correct: true          # on disagreement, move the keyframe to th
 relocalise_candidates: 10             # when LOST: keyframes tried, nearest to the last pose first; 0 = all
 keyframe_check_nice: 5                # the keyframe-check thread's nice value above the node's (Linux): on a busy computer checks give way to the tracker and to relocalisation (0 = off)
 
+# --- loop closing: a keyframe pose graph (Ceres) and map -> odom (REP 105) ---
+loop_closure: true        # each checked keyframe is registered to a keyframe it may revisit; the solved graph gives map -> odom
+map_frame_id: map         # parent of odom_frame_id on tf while loop_closure is on
+loop_search_radius: 0.5   # m; a keyframe within this of the new one (plus loop_search_per_m of the path between them) is a candidate
+loop_search_per_m: 0.1    # the search grows with the path travelled, as drift does
+loop_min_travel: 0.5      # m of path between two keyframes before one counts as revisiting the other
+
 # --- visualisation ---
 marker_target_offset: [0.0, 0.0, 0.3]  # m in odom, shift of the target ends of correspondence lines (up for a z-up base): good matches then show as parallel lines, bad ones cross

@@ -22,6 +22,8 @@
   <arg name="report" default="false" doc="print errors against the bag's ground truth, then shut down"/>
   <arg name="report_png" default=""/>
   <arg name="report_json" default=""/>
+  <arg name="report_tum" default="none" doc="with report: PREFIX of the trajectories in TUM format (none: not written)"/>
+  <arg name="report_tum_prefix" value="$(eval '' if arg('report_tum') == 'none' else arg('report_tum'))"/>
   <arg name="output" default="screen" doc="node output: screen or log"/>
   <arg name="hold" default="0" doc="with report: seconds everything stays up after the report (make demo's RViz screenshot)"/>
 
@@ -33,7 +35,7 @@
         args="--topics $(arg rgb_in_bag) $(arg camera_info_topic) $(arg depth_in_bag)
               -- --clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
-        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold)"/>
+        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold) --tum '$(arg report_tum_prefix)'"/>
 
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>

@@ -24,3 +24,7 @@ uint32 keyframe_disagreements_kept  # of those, the tracked step kept: the frame
 uint32 relocalisations         # LOST frames relocalised against the keyframe store
 uint32 keyframe_id
 float32 latency_seconds   # ROS time at publication minus the frame stamp
+uint32 loop_candidates         # keyframes registered to a keyframe they may revisit
+uint32 loop_closures_verified  # of them, claimed by the global front end
+uint32 loop_closures_accepted  # of those, in the pose graph now
+uint32 loop_closures_rejected  # verified, but refused or dropped by the graph

@@ -15,7 +15,10 @@ on <depth>/compressedDepth (as a RealSense is usually recorded).
 the recorded depth re-rendered into a depth camera of its own (320x240, other
 intrinsics, 2.5 cm to the side and turned 1 degree) on /<camera>/depth/image_raw
 and /<camera>/depth/camera_info in camera_depth_optical_frame, and the
-colour <- depth transform latched on /tf_static."""
+colour <- depth transform latched on /tf_static.
+--round-trip goes there and back: the even-numbered frames of the range forward, then
+the odd-numbered ones backward, so the camera returns to where it started on real
+frames that are not the ones it left (a loop for loop closing)."""
 import argparse
 import glob
 import io
@@ -151,11 +154,14 @@ def main():
     parser.add_argument("--cover", default="", help="AT,COUNT,SKIP: a covered lens, then a jump (see above)")
     parser.add_argument("--compressed", action="store_true", help="compressed / compressedDepth topics")
     parser.add_argument("--unregistered", action="store_true", help="depth in a camera of its own (see above)")
+    parser.add_argument("--round-trip", action="store_true", help="even frames forward, odd frames back (see above)")
     args = parser.parse_args()
 
     K = np.loadtxt(os.path.join(args.frames, "camera-intrinsics.txt"))
     numbers = [n for n in frame_numbers(args.frames)
                if (args.first is None or n >= args.first) and (args.last is None or n <= args.last)]
+    if args.round_trip:
+        numbers = [n for n in numbers if n % 2 == 0] + [n for n in reversed(numbers) if n % 2 == 1]
     covered = set()
     if args.cover:
         at, count, skip = (int(v) for v in args.cover.split(","))
@@ -201,7 +207,8 @@ def main():
     if covered:
         print(f"covered lens (depth 0): frames {min(covered)}-{max(covered)}, then from frame "
               f"{numbers[numbers.index(max(covered)) + 1]} on")
-    print(f"wrote {args.out}: {len(numbers)} frames ({numbers[0]}-{numbers[-1]}) at {args.rate} Hz on "
+    span = "-".join(str(n) for n in dict.fromkeys([numbers[0], max(numbers), numbers[-1]]))  # there and back: 3
+    print(f"wrote {args.out}: {len(numbers)} frames ({span}) at {args.rate} Hz on "
           f"{rgb_topic}, {info_topic}, {depth_topic}; ground truth on /tf gt_world -> gt_camera")
 
 

@@ -2,7 +2,11 @@
 """Watches a bag replay through the node and reports it: per-keyframe errors
 against the ground truth on /tf (gt_world -> gt_camera), a summary (frames
 received / processed / dropped, stamp-to-tf latency median and p95, trajectory
-error), a PNG of estimated against true trajectory, and a JSON for make bench.
+error; with loop closing also the map's: the TUM benchmark's Horn-aligned ATE and
+RPE over 1 s of the odometry, of each frame in the map as it was published then
+(map -> odom on tf), and of the final map's keyframes (~map_path)), a PNG of
+estimated against true trajectory, a JSON for make bench, and with --tum PREFIX
+the trajectories in TUM format.
 Exits when the replay has been silent for --idle seconds (wall time); with
 exit status 1 when the node said nothing (a replay that tracked nothing is no
 result)."""
@@ -16,11 +20,12 @@ import time
 import numpy as np
 import rospy
 from cmhanet_ros.msg import RegistrationStatus
-from nav_msgs.msg import Odometry
+from nav_msgs.msg import Odometry, Path
 from tf2_msgs.msg import TFMessage
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
-from trajectory import errors_against_truth, matrix  # noqa: E402
+from trajectory import (absolute_trajectory_error, errors_against_truth, matrix,  # noqa: E402
+                        pose_matrix, relative_pose_error, write_tum)
 
 
 class Report:
@@ -30,7 +35,10 @@ class Report:
         self.estimated, self.truth, self.statuses = {}, {}, []
         self.position_covariance = {}  # stamp -> 3x3 of the position in odom (the odom message's)
         self.last_message = None
+        self.map_odom = {}  # stamp -> map <- odom published then
+        self.map_path = None  # the latest ~map_path: {stamp: map <- keyframe camera}
         rospy.Subscriber("/tf", TFMessage, self.on_tf, queue_size=200)
+        rospy.Subscriber(args.map_path, Path, self.on_map_path, queue_size=2)
         rospy.Subscriber(args.odom_topic, Odometry, self.on_odom, queue_size=200)
         rospy.Subscriber(args.status, RegistrationStatus, self.on_status, queue_size=200)
 
@@ -41,8 +49,49 @@ class Report:
                 stamp = round(t.header.stamp.to_sec(), 4)
                 if t.header.frame_id == self.args.odom_frame:
                     self.estimated[stamp] = matrix(t.transform)
+                elif t.header.frame_id == self.args.map_frame and t.child_frame_id == self.args.odom_frame:
+                    self.map_odom[stamp] = matrix(t.transform)
                 elif t.header.frame_id == "gt_world":
                     self.truth[stamp] = matrix(t.transform)
+
+    def on_map_path(self, msg):
+        poses = {}
+        for p in msg.poses:
+            poses[round(p.header.stamp.to_sec(), 4)] = pose_matrix(p.pose)
+        with self.lock:
+            self.map_path = poses
+
+    def in_map(self):
+        """Each frame where the map had it when it was published: map <- odom at its stamp, times odom <- frame."""
+        return {s: self.map_odom[s] @ T for s, T in self.estimated.items() if s in self.map_odom}
+
+    def trajectory_metrics(self):
+        """The TUM benchmark's ATE (Horn-aligned) and RPE over 1 s of the odometry, of the
+        frames in the map as published, and of the final map's keyframes beside the
+        odometry at the same stamps; None where there is nothing to compare."""
+        def ate(poses):
+            value, n = absolute_trajectory_error(poses, self.truth)
+            return value if n >= 3 else None
+
+        def rpe(poses):
+            value, n = relative_pose_error(poses, self.truth, 1.0)
+            return value if n >= 1 else None
+        in_map = self.in_map()
+        keyframes = self.map_path or {}
+        odom_at_keyframes = {s: self.estimated[s] for s in keyframes if s in self.estimated}
+        return {"ate_m": ate(self.estimated), "rpe_1s_m": rpe(self.estimated),
+                "map_ate_m": ate(in_map) if in_map else None, "map_rpe_1s_m": rpe(in_map) if in_map else None,
+                "map_keyframes": len(keyframes),
+                "map_keyframe_ate_m": ate(keyframes) if keyframes else None,
+                "odom_keyframe_ate_m": ate(odom_at_keyframes) if odom_at_keyframes else None}
+
+    def write_tum(self, prefix):
+        write_tum(prefix + ".truth.tum", self.truth)
+        write_tum(prefix + ".odom.tum", self.estimated)
+        if self.map_odom:
+            write_tum(prefix + ".map.tum", self.in_map())
+        if self.map_path:
+            write_tum(prefix + ".keyframes.tum", self.map_path)
 
     def on_odom(self, msg):
         C = np.array(msg.pose.covariance).reshape(6, 6)[:3, :3]
@@ -140,7 +189,12 @@ class Report:
             "keyframes": [{"id": k, "stamp": s, "rre_deg": by_stamp[s][1], "rte_m": by_stamp[s][2]}
                           for k, s in keyframe_stamps if s in by_stamp],
             "trajectory": [{"stamp": e[0], "rre_deg": e[1], "rte_m": e[2]} for e in errors],
-        }
+            "loop_candidates": last.loop_candidates if last else 0,
+            "loop_closures_verified": last.loop_closures_verified if last else 0,
+            "loop_closures_accepted": last.loop_closures_accepted if last else 0,
+            "loop_closures_rejected": last.loop_closures_rejected if last else 0,
+            "map_odom_published": len(self.map_odom),
+        } | self.trajectory_metrics()
 
     def frames_in_bag(self):
         """The colour images in the bag (what a late start or lost frames cannot
@@ -204,6 +258,9 @@ def main():
     parser.add_argument("--status", default="/cmhanet/status")
     parser.add_argument("--odom-frame", default="odom")
     parser.add_argument("--odom-topic", default="/odom")
+    parser.add_argument("--map-frame", default="map")
+    parser.add_argument("--map-path", default="/cmhanet/map_path")
+    parser.add_argument("--tum", default="", help="PREFIX: write PREFIX.{truth,odom,map,keyframes}.tum")
     parser.add_argument("--png", default="")
     parser.add_argument("--json", default="")
     parser.add_argument("--idle", type=float, default=5.0)
@@ -224,6 +281,8 @@ def main():
                   "transports and the node's log)", file=sys.stderr)
             sys.exit(1)
         result = report.summary()
+        if args.tum:
+            report.write_tum(args.tum)
         if args.png:
             report.plot(args.png)
     print("\nPer keyframe (error of the estimated pose against ground truth, relative to the first frame):")
@@ -240,6 +299,15 @@ def main():
     if result["ate_rmse_m"] is not None:
         print(f"trajectory error: RMSE {result['ate_rmse_m']:.3f} m, worst {result['max_translation_error_m']:.3f} m"
               f" / {result['max_rotation_error_deg']:.2f} deg over {len(result['trajectory'])} poses")
+    def metres(v):
+        return "-" if v is None else f"{v:.3f} m"
+    print(f"TUM ATE (Horn-aligned) / RPE over 1 s: odometry {metres(result['ate_m'])} / {metres(result['rpe_1s_m'])}"
+          f", in the map as published {metres(result['map_ate_m'])} / {metres(result['map_rpe_1s_m'])}")
+    if result["map_keyframes"]:
+        print(f"final map: {result['map_keyframes']} keyframes, ATE {metres(result['map_keyframe_ate_m'])} "
+              f"(odometry at the same stamps {metres(result['odom_keyframe_ate_m'])}); loop closures: "
+              f"{result['loop_candidates']} candidates, {result['loop_closures_verified']} verified, "
+              f"{result['loop_closures_accepted']} accepted, {result['loop_closures_rejected']} rejected by the graph")
     if result["position_within_2sigma"] is not None:
         print(f"odom covariance: {100 * result['position_within_2sigma']:.1f} % of per-axis position errors within 2 sigma")
     if args.png:

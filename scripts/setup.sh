@@ -5,7 +5,7 @@ PACKAGES=(
   build-essential cmake git
   catkin ros-core-dev libroscpp-dev ros-message-generation ros-message-runtime
   ros-std-msgs ros-geometry-msgs ros-sensor-msgs ros-nav-msgs ros-visualization-msgs ros-std-srvs
-  libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev nlohmann-json3-dev
+  libeigen3-dev libopencv-dev libpcl-dev libnanoflann-dev nlohmann-json3-dev libceres-dev
   libopenblas0-pthread
   libnodeletlib-dev libnodeletlib-tools pluginlib-dev libtf2-ros-dev libtf2-eigen-dev libcv-bridge-dev
   libmessage-filters-dev libimage-transport-dev libpcl-conversions-dev libdiagnostic-updater-dev ros-tf2-msgs

@@ -17,6 +17,9 @@ ws="$root/build/ws"
 # The lens covered for frames 130-149, then on at 170 (test/rostest/stress.test).
 [ -f "$root/build/test_frames_covered.bag" ] ||
   /usr/bin/python3 "$root/scripts/make_bag.py" --cover 30,20,40 --out "$root/build/test_frames_covered.bag" >/dev/null
+# There and back over the same frames, even ones out and odd ones back (test/rostest/loop_closure.test).
+[ -f "$root/build/test_frames_loop.bag" ] ||
+  /usr/bin/python3 "$root/scripts/make_bag.py" --round-trip --out "$root/build/test_frames_loop.bag" >/dev/null
 cd "$ws"
 set +u  # setup.bash reads unset variables
 source devel/setup.bash

@@ -20,6 +20,7 @@ struct NodeOptions {
   bool publish_null_when_lost = false;       ///< an all-zero odom message for each lost frame (rtabmap)
   Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
   std::string odom_frame_id = "odom";
+  std::string map_frame_id = "map";  ///< parent of odom while loop closing is on
   /// Another odometry's frame (rtabmap's guess_frame_id): its guess_frame -> frame_id
   /// motion predicts the tracker's, and odom -> guess_frame_id is published instead
   /// of odom -> frame_id. "" = constant velocity.
@@ -52,6 +53,7 @@ struct NodeOptions {
   bool register_cross_check = true;
   FrameOdometryOptions odometry;
   KeyframeRegistrationOptions keyframes;
+  LoopClosureOptions loops;
 };
 
 /// What loadNodeOptions refused or did not know.

@@ -5,6 +5,7 @@
 #include "cmhanet/odometry/frame_odometry.hpp"
 #include "cmhanet/odometry/keyframe_registration.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
+#include "cmhanet/odometry/loop_closure.hpp"
 #include "cmhanet/odometry/motion_guess.hpp"
 #include "cmhanet/odometry/pose_uncertainty.hpp"
 
@@ -22,6 +23,8 @@ using cmhanet::odometry::KeyframeCheck;
 using cmhanet::odometry::KeyframeRegistration;
 using cmhanet::odometry::KeyframeRegistrationOptions;
 using cmhanet::odometry::KeyframeStore;
+using cmhanet::odometry::LoopClosure;
+using cmhanet::odometry::LoopClosureOptions;
 using cmhanet::odometry::MotionGuess;
 using cmhanet::odometry::OdometryUpdate;
 using cmhanet::odometry::poseFromXyzRpy;

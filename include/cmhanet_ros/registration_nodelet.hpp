@@ -119,6 +119,13 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void serve(const GlobalRequest& request);
   void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
   void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
+  /// Adds a checked keyframe to the pose graph and, when no other check waits,
+  /// looks for its loop closures; publishes the map when the graph changed.
+  void closeLoops(const GlobalRequest& request, const KeyframeCheck& check);
+  /// ~map_path (the graph's keyframes) and ~loop_closures (its closures) in the map frame.
+  void publishMap(const ros::Time& stamp);
+  /// map -> odom at `stamp` (REP 105) while loop closing is on.
+  void publishMapToOdom(const ros::Time& stamp);
   void publishFailure(const ros::Time& stamp, const std::string& message, bool rejected);
   void fillCounters(RegistrationStatus& status) const;  // under stats_mutex_
 
@@ -150,7 +157,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   // Keyframe checks by the global front end.
   uint32_t checks_ = 0, disagreements_ = 0, disagreements_kept_ = 0, unverified_ = 0;
   uint32_t relocalisations_ = 0, relocalisation_attempts_ = 0;
-  uint32_t checks_skipped_ = 0;  // waiting checks dropped because the global front end was behind
+  uint32_t checks_skipped_ = 0;                     // waiting checks dropped because the global front end was behind
+  cmhanet::odometry::LoopClosureStats loop_stats_;  // a copy: the graph's own lock is held while it is solved
   double last_tracker_seconds_ = 0.0;
   int last_keyframe_id_ = 0;  // what the worker last reported (tracker_ is the worker's)
   double last_latency_ = 0.0, last_stamp_offset_ = 0.0, silent_seconds_ = 0.0;
@@ -177,6 +185,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::atomic<bool> paused_{false};
   std::mutex tracker_mutex_;  // worker vs reset service
   std::unique_ptr<KeyframeRegistration> keyframe_registration_;
+  std::unique_ptr<LoopClosure> loops_;  // fed by the global threads; null while loop_closure is off
 
   // Inputs: plain subscriptions (raw or image_transport-compressed images,
   // camera_info, a cloud), each through the gate (closed first on destruction)
@@ -216,6 +225,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
 
   // Outputs.
   ros::Publisher odom_pub_, status_pub_, correspondences_pub_, markers_pub_, cloud_pub_;
+  ros::Publisher map_path_pub_, loop_markers_pub_;
   std::unique_ptr<DisplayPublisher> display_;  // ~path and ~keyframe_cloud, for RViz
   std::unique_ptr<tf2_ros::TransformBroadcaster> tf_broadcaster_;
   std::unique_ptr<tf2_ros::Buffer> tf_buffer_;

@@ -58,7 +58,7 @@ std::string parseXyzRpy(const std::string& text, Eigen::Matrix4d* pose) {
 
 std::vector<Entry> makeTable() {
   const std::string frames = "frames", inputs = "inputs", reg = "registration", tracking = "tracking",
-                    keyframes = "keyframes", display = "display";
+                    keyframes = "keyframes", loops = "loop closing", display = "display";
   std::vector<Entry> t;
   t.push_back(frame("odom_frame_id", "parent frame of the published tf", &NodeOptions::odom_frame_id, false));
   t.push_back(frame("frame_id", "the moving frame; \"\" or none: the colour image's", &NodeOptions::frame_id, true));
@@ -177,6 +177,19 @@ std::vector<Entry> makeTable() {
   t.push_back(bound<int>(
       "keyframe_check_nice", keyframes, "nice value of the keyframe-check thread above the node's (0 = off)",
       [](NodeOptions& o) -> int& { return o.keyframe_check_nice; }, 0, 19));
+  t.push_back(bound<bool>("loop_closure", loops, "close loops in a keyframe pose graph; publish map -> odom",
+                          [](NodeOptions& o) -> bool& { return o.loops.enabled; }));
+  t.push_back(
+      frame("map_frame_id", "parent of odom_frame_id while loop_closure is on", &NodeOptions::map_frame_id, false));
+  t.push_back(bound<double>(
+      "loop_search_radius", loops, "m; keyframes this near the new one (plus the drift allowance) are candidates",
+      [](NodeOptions& o) -> double& { return o.loops.search_radius_m; }, 0.0, 100.0));
+  t.push_back(bound<double>(
+      "loop_search_per_m", loops, "search radius added per metre of path between the two keyframes",
+      [](NodeOptions& o) -> double& { return o.loops.search_per_m; }, 0.0, 10.0));
+  t.push_back(bound<double>(
+      "loop_min_travel", loops, "m of path between two keyframes before one revisits the other",
+      [](NodeOptions& o) -> double& { return o.loops.min_travel_m; }, 0.0, 10000.0));
   Entry offset = bound<std::vector<double>>(
       "marker_target_offset", display, "m in odom, shift of the target ends of correspondence lines",
       [](NodeOptions& o) -> std::vector<double>& { return o.marker_target_offset; }, -100.0, 100.0);

@@ -114,6 +114,7 @@ void RegistrationNodelet::serve(const GlobalRequest& request) {
         odometry_->correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
                                    check.T_previous_keyframe);
       publishCheck(request, check);
+      if (loops_) closeLoops(request, check);
     } else {
       // The tracker's newest keyframe may not be stored yet, its check in progress
       // or waiting (behind on a loaded machine): the relocalisation tries it first.
@@ -135,6 +136,7 @@ void RegistrationNodelet::serve(const GlobalRequest& request) {
         found = FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame, attempt.result.covariance,
                                               request.pyramid};
       odometry_->relocalised(request.generation, found);
+      if (loops_ && request.generation == odometry_->generation()) loops_->addRelocalisation(attempt, request.stamp);
       publishRelocalisation(request, attempt);
     }
   } catch (const std::exception& e) {

@@ -93,6 +93,7 @@ void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& in
     odometry_->reset();
     motion_guess_.forget();
     store_->clear();
+    if (loops_) loops_->clear();
     if (initial_pose) base_odometry_.setInitialPose(*initial_pose);
   }
   {
@@ -103,6 +104,7 @@ void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& in
   std::lock_guard<std::mutex> lock(stats_mutex_);
   last_state_ = TrackingState::Initializing;
   last_keyframe_id_ = 0;
+  loop_stats_ = {};
 }
 
 bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {

@@ -32,6 +32,10 @@ void RegistrationNodelet::fillCounters(RegistrationStatus& status) const {
   status.keyframe_disagreements = disagreements_;
   status.keyframe_disagreements_kept = disagreements_kept_;
   status.relocalisations = relocalisations_;
+  status.loop_candidates = static_cast<uint32_t>(loop_stats_.candidates);
+  status.loop_closures_verified = static_cast<uint32_t>(loop_stats_.verified);
+  status.loop_closures_accepted = static_cast<uint32_t>(loop_stats_.accepted);
+  status.loop_closures_rejected = static_cast<uint32_t>(loop_stats_.rejected);
 }
 
 void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::string& message, bool rejected) {
@@ -129,6 +133,13 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("confidence of the last global registration (p right)", last_global_confidence_);
   status.add("relocalisations (succeeded / tried)",
              std::to_string(relocalisations_) + " / " + std::to_string(relocalisation_attempts_));
+  if (loops_) {
+    status.add("loop closures (candidates / verified / accepted / rejected by the graph)",
+               std::to_string(loop_stats_.candidates) + " / " + std::to_string(loop_stats_.verified) + " / " +
+                   std::to_string(loop_stats_.accepted) + " / " + std::to_string(loop_stats_.rejected));
+    status.add("keyframes in the pose graph", loop_stats_.keyframes);
+    status.add("last pose graph solve (ms)", 1000.0 * loop_stats_.last_solve_seconds);
+  }
   status.add("frames rejected (bad input)", rejected_);
   status.add("of them for their stamp (0, repeated or older)", refused_stamps_);
   status.add("restarts (clock jumped back)", restarts_);

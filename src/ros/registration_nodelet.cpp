@@ -66,6 +66,12 @@ void RegistrationNodelet::onInit() {
   });
   odometry_ = std::make_unique<FrameOdometry>(options_.odometry, *store_);
   keyframe_registration_ = std::make_unique<KeyframeRegistration>(*registrar_, *store_, options_.keyframes);
+  if (options_.loops.enabled) {
+    options_.loops.step_noise = options_.odometry.step_noise;
+    loops_ = std::make_unique<LoopClosure>(*registrar_, *store_, options_.loops);
+    map_path_pub_ = pnh.advertise<nav_msgs::Path>("map_path", 1, true);                            // latched
+    loop_markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("loop_closures", 1, true);  // latched
+  }
 
   odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
   status_pub_ = pnh.advertise<RegistrationStatus>("status", 10);

@@ -1,12 +1,15 @@
 // cmhanet_track: the node's frame-rate odometry (FrameOdometry: dense tracker,
-// keyframes, constant velocity) over a dataset's frames, offline and without the
-// global front end, with the trajectory error against the ground truth. What
-// the tracker is tuned with, on training scenes, before any replay.
+// keyframes, constant velocity) over a dataset's frames, offline, with the
+// trajectory error against the ground truth. What the tracker is tuned with, on
+// training scenes, before any replay. With --global the node's global work
+// (keyframe checks, relocalisations, loop closures) runs too, in sequence after
+// each frame instead of in threads of its own: the same answers without the timing.
 #include <Eigen/Geometry>
 #include <Eigen/LU>
 #include <algorithm>
 #include <cmath>
 #include <fstream>
+#include <iomanip>
 #include <iostream>
 #include <map>
 #include <nlohmann/json.hpp>
@@ -16,10 +19,54 @@
 #include "cmhanet/core/stopwatch.hpp"
 #include "cmhanet/io/datasets.hpp"
 #include "cmhanet/odometry/frame_odometry.hpp"
+#include "cmhanet/odometry/keyframe_registration.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
+#include "cmhanet/odometry/loop_closure.hpp"
 #include "cmhanet/registration/metrics.hpp"
 
 using namespace cmhanet;
+
+namespace {
+
+/// The node's global threads, run in sequence: the answer to the frame's request
+/// reaches the odometry before the next frame.
+struct GlobalWork {
+  odometry::KeyframeRegistration& keyframes;
+  odometry::LoopClosure* loops;  ///< null: no loop closing
+  odometry::FrameOdometry& odometry;
+  int relocalisations = 0;
+
+  void serve(const odometry::GlobalRequest& request) {
+    if (request.kind == odometry::GlobalRequest::Kind::CheckKeyframe) {
+      const odometry::KeyframeCheck check = keyframes.check(request);
+      if (check.disagrees)
+        odometry.correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
+                                 check.T_previous_keyframe);
+      if (loops && check.stored) {
+        loops->addKeyframe(check, request.stamp);
+        loops->search(check.keyframe_id);
+      }
+      return;
+    }
+    const odometry::RelocalisationAttempt attempt = keyframes.relocalise(request);
+    std::optional<odometry::FrameOdometry::Relocalisation> found;
+    if (attempt.success) {
+      ++relocalisations;
+      found = odometry::FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame,
+                                                      attempt.result.covariance, request.pyramid};
+      if (loops) loops->addRelocalisation(attempt, request.stamp);
+    }
+    odometry.relocalised(request.generation, found);
+  }
+};
+
+void writeTum(std::ofstream& out, double stamp, const Eigen::Matrix4d& T) {
+  const Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
+  out << std::fixed << std::setprecision(6) << stamp << " " << T(0, 3) << " " << T(1, 3) << " " << T(2, 3) << " "
+      << q.x() << " " << q.y() << " " << q.z() << " " << q.w() << "\n";
+}
+
+}  // namespace
 
 int main(int argc, char** argv) {
   const std::string usage =
@@ -33,12 +80,20 @@ int main(int argc, char** argv) {
       "as a left perturbation in the keyframe's axes, ROS order) beside the step's size and the\n"
       "tracker's covariance diagonal: what the odometry noise model is fitted on. --step-noise-scale:\n"
       "the model's sigmas times S (0: the tracker's covariance alone). --min-inliers, --max-rmse,\n"
-      "--min-conditioning: the tracker's quality test (bench/research/fit_tracker.py fits it).\n";
-  const tools::Arguments args(argc, argv, usage,
-                              {"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
-                               "keyframe-inliers", "photometric", "photometric-levels", "json", "steps",
-                               "step-noise-scale", "min-inliers", "max-rmse", "min-conditioning"},
-                              {});
+      "--min-conditioning: the tracker's quality test (bench/research/fit_tracker.py fits it).\n"
+      "--global: also the node's keyframe checks and relocalisations by the global front end\n"
+      "(registration options below), and with --loop-closure its loop closing: the map's RMSE too\n"
+      "(--loop-min-travel M, --loop-search-radius M: the node's loop_min_travel, loop_search_radius).\n"
+      "--tum PREFIX: PREFIX.truth.tum, PREFIX.odom.tum (and with loop closing PREFIX.map.tum, each frame\n"
+      "placed by its keyframe in the final map) in the TUM benchmark's format.\n" +
+      tools::registrationUsage();
+  const tools::Arguments args(
+      argc, argv, usage,
+      tools::merged({"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
+                     "keyframe-inliers", "photometric", "photometric-levels", "json", "steps", "step-noise-scale",
+                     "min-inliers", "max-rmse", "min-conditioning", "tum", "loop-min-travel", "loop-search-radius"},
+                    tools::kRegistrationOptions),
+      tools::merged({"global", "loop-closure"}, tools::kRegistrationSwitches));
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
@@ -57,12 +112,46 @@ int main(int argc, char** argv) {
     for (double* v : {&options.step_noise.trans_m, &options.step_noise.trans_per_m, &options.step_noise.trans_per_rad,
                       &options.step_noise.rot_rad, &options.step_noise.rot_per_rad})
       *v *= noise_scale;
-    odometry::KeyframeStore store;
+    std::unique_ptr<Registrar> registrar;
+    if (args.has("global") || args.has("loop-closure"))
+      registrar = std::make_unique<Registrar>(tools::registrationOptions(args));
+    odometry::KeyframeStore store(100, [&registrar](const std::shared_ptr<const PreparedFrame>& f) {
+      return registrar ? registrar->forStorage(f) : f;
+    });
     odometry::FrameOdometry odometry(options, store);
+    std::unique_ptr<odometry::KeyframeRegistration> keyframes;
+    std::unique_ptr<odometry::LoopClosure> loops;
+    std::optional<GlobalWork> global;
+    if (registrar) {
+      keyframes = std::make_unique<odometry::KeyframeRegistration>(*registrar, store);
+      if (args.has("loop-closure")) {
+        odometry::LoopClosureOptions loop_options;
+        loop_options.step_noise = options.step_noise;
+        loop_options.min_travel_m = args.number("loop-min-travel", loop_options.min_travel_m, 0.0);
+        loop_options.search_radius_m = args.number("loop-search-radius", loop_options.search_radius_m, 0.0);
+        loops = std::make_unique<odometry::LoopClosure>(*registrar, store, loop_options);
+      }
+      global.emplace(GlobalWork{*keyframes, loops.get(), odometry});
+    }
+    std::ofstream tum_truth, tum_odom, tum_map;
+    if (args.has("tum")) {
+      const std::string prefix = args.text("tum", "");
+      tum_truth = tools::openOutput(prefix + ".truth.tum", "tum");
+      tum_odom = tools::openOutput(prefix + ".odom.tum", "tum");
+      if (loops) tum_map = tools::openOutput(prefix + ".map.tum", "tum");
+      // Written at the end: each frame placed by the final map.
+    }
+    /// Per tracked frame: its stamp, ground truth, keyframe, pose from it, and where the map had it then.
+    struct Placed {
+      double stamp;
+      Eigen::Matrix4d truth, T_keyframe_frame, T_map_online;
+      int keyframe_id;
+    };
+    std::vector<Placed> placed;
     std::optional<Eigen::Matrix4d> truth0, origin;
     std::vector<double> errors, times, nees;
     int within_2_sigma = 0;
-    int frames = 0, lost = 0, keyframes = 0;
+    int frames = 0, lost = 0, keyframe_count = 0;
     double worst_deg = 0.0;
     std::map<int, Eigen::Matrix4d> keyframe_truth;  // keyframe id -> its frame's ground-truth pose
     std::ofstream steps;
@@ -79,7 +168,8 @@ int main(int argc, char** argv) {
       const odometry::OdometryUpdate u = odometry.track(frame, frame->stamp, "camera");
       times.push_back(secondsSince(start));
       ++frames;
-      keyframes += u.new_keyframe;
+      keyframe_count += u.new_keyframe;
+      if (global && u.request) global->serve(*u.request);
       if (!u.success) {
         ++lost;
         continue;
@@ -103,6 +193,11 @@ int main(int argc, char** argv) {
       const Eigen::Matrix4d truth = truth0->inverse() * *frame->pose;
       const Eigen::Matrix4d estimate = origin->inverse() * u.T_odom_frame;
       errors.push_back(translationErrorM(estimate, truth));
+      if (tum_truth.is_open()) writeTum(tum_truth, frame->stamp, *frame->pose);
+      if (tum_odom.is_open()) writeTum(tum_odom, frame->stamp, u.T_odom_frame);
+      if (loops)
+        placed.push_back({frame->stamp, truth, u.T_odom_keyframe.inverse() * u.T_odom_frame,
+                          loops->mapFromOdom() * u.T_odom_frame, u.keyframe_id});
       // The published covariance against the error it should describe: position
       // error in odom axes (odom is the first frame), per axis and as NEES.
       const Eigen::Vector3d e = estimate.topRightCorner<3, 1>() - truth.topRightCorner<3, 1>();
@@ -122,18 +217,52 @@ int main(int argc, char** argv) {
     nlohmann::json out = {{"frames", frames},
                           {"tracked", static_cast<int>(errors.size())},
                           {"lost", lost},
-                          {"keyframes", keyframes},
+                          {"keyframes", keyframe_count},
                           {"rmse_m", std::sqrt(sum_sq / errors.size())},
                           {"worst_m", *std::max_element(errors.begin(), errors.end())},
                           {"worst_deg", worst_deg},
                           {"tracker_ms_median", 1000.0 * sorted[sorted.size() / 2]}};
+    if (global) out["relocalisations"] = global->relocalisations;
+    if (loops) {
+      // The final map places each frame by its keyframe (where the map had it
+      // then, when its keyframe never reached the graph).
+      const auto map_poses = loops->mapPoses();
+      double map_sq = 0.0;
+      std::optional<Eigen::Matrix4d> map_origin;
+      for (const Placed& p : placed) {
+        const auto kf = map_poses.find(p.keyframe_id);
+        const Eigen::Matrix4d T_map_frame =
+            kf != map_poses.end() ? Eigen::Matrix4d(kf->second.T_map_keyframe * p.T_keyframe_frame) : p.T_map_online;
+        if (!map_origin) map_origin = T_map_frame;
+        map_sq += std::pow(translationErrorM(map_origin->inverse() * T_map_frame, p.truth), 2);
+        if (tum_map.is_open()) writeTum(tum_map, p.stamp, T_map_frame);
+      }
+      const odometry::LoopClosureStats stats = loops->stats();
+      out["map_rmse_m"] = std::sqrt(map_sq / placed.size());
+      // Every closure in the final graph against the ground truth (15 deg / 0.3 m).
+      int wrong = 0;
+      for (const auto& closure : loops->closures()) {
+        const auto from = keyframe_truth.find(closure.from), to = keyframe_truth.find(closure.to);
+        if (from != keyframe_truth.end() && to != keyframe_truth.end() &&
+            !isRegistered(closure.T_from_to, from->second.inverse() * to->second))
+          ++wrong;
+      }
+      out["loop_closures"] = {{"wrong", wrong},
+                              {"candidates", stats.candidates},
+                              {"verified", stats.verified},
+                              {"accepted", stats.accepted},
+                              {"rejected", stats.rejected}};
+      std::cout << "loop closing: " << stats.candidates << " candidates, " << stats.verified << " verified, "
+                << stats.accepted << " accepted (" << wrong << " wrong by the ground truth), " << stats.rejected
+                << " rejected by the graph; map RMSE " << out["map_rmse_m"].get<double>() << " m\n";
+    }
     if (!nees.empty()) {
       double sum = 0.0;
       for (double v : nees) sum += v;
       out["position_nees_mean"] = sum / nees.size();  // 3 when the covariance describes the error
       out["position_within_2_sigma"] = within_2_sigma / (3.0 * nees.size());  // 0.95 for a Gaussian
     }
-    std::cout << "tracked " << out["tracked"] << " of " << frames << " frames (" << lost << " lost, " << keyframes
+    std::cout << "tracked " << out["tracked"] << " of " << frames << " frames (" << lost << " lost, " << keyframe_count
               << " keyframes): RMSE " << out["rmse_m"].get<double>() << " m, worst " << out["worst_m"].get<double>()
               << " m / " << worst_deg << " deg, tracker median " << out["tracker_ms_median"].get<double>()
               << " ms per frame\n";

@@ -27,6 +27,7 @@ ROSDEP_KEYS = {
     "libopencv-dev": "libopencv-dev",
     "libpcl-all-dev": "libpcl-dev",
     "libnanoflann-dev": "libnanoflann-dev",
+    "libceres-dev": "libceres-dev",
     "nlohmann-json-dev": "nlohmann-json3-dev",
     "pybind11-dev": "pybind11-dev",
     "gtest": "libgtest-dev",
