@@ -4,7 +4,7 @@
 # relocalised, stamp-to-tf latency, tracker time and the trajectory error, next
 # to Open3D's RGB-D odometry on the same frames (those the node tracked live,
 # and every frame offline).
-#   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress"]
+#   bench/replay_bench.sh [--json FILE] [--load N] [--methods "cmhanet classical"] [--bags "shipped val stress loop train rpy"]
 #                         [--no-peers] [--config FILE]
 # Bags: shipped = test/data (redkitchen 100-179); val = redkitchen 700-999 and
 # stress = the same with the lens covered for 20 frames, then 40 frames on; for
@@ -12,7 +12,9 @@
 # frames back), train = redkitchen 0-699 (it revisits 130-340 at 490-670), rpy =
 # TUM fr1/rpy (every second frame: 15 Hz). All but shipped are built here from
 # ../shared/data by scripts/make_bag.py, not shipped. Each run reports the TUM
-# benchmark's Horn-aligned ATE of the odometry and of the frames in the map.
+# benchmark's Horn-aligned ATE of the odometry and of the frames in the map as
+# published (map -> odom then), and at the final map's keyframes (~map_path) that
+# of the odometry and of the map ("kf odom", "kf map").
 # --load N runs N busy processes beside the node (a loaded robot computer).
 # --config FILE: the node's parameters (default config/cmhanet.yaml), e.g. to
 # compare a setting against the default on the same machine and load.
@@ -20,7 +22,7 @@ set -euo pipefail
 export PATH=/usr/bin:$PATH
 root=$(cd "$(dirname "$0")/.." && pwd)
 out="$root/bench/results"
-json="" load=0 methods="cmhanet classical" bags="shipped val stress" peers_too=1
+json="" load=0 methods="cmhanet classical" bags="shipped val stress loop train rpy" peers_too=1
 config="$root/config/cmhanet.yaml"
 while [ $# -gt 0 ]; do
   case "$1" in
@@ -120,20 +122,21 @@ for spec in sys.argv[4 + n:]:
 names = ["method", "bag", "frames", "synchronised", "tracked", "dropped", "lost", "relocalised", "latency_median_ms",
          "latency_p95_ms", "tracker_ms_median", "rmse_m", "worst_m", "worst_deg", "position_within_2sigma",
          "ate_m", "map_ate_m", "rpe_1s_m", "map_rpe_1s_m", "loop_candidates", "loop_closures_accepted",
-         "loop_closures_rejected", "map_keyframe_ate_m", "odom_keyframe_ate_m"]
+         "loop_closures_rejected", "map_keyframe_ate_m", "odom_keyframe_ate_m", "map_loop_closures"]
 def cell(v, digits):
     return "-" if v is None else (f"{v:.{digits}f}" if isinstance(v, float) else str(v))
 print(f"replay at 1x through the node, {os.cpu_count()} cores, --load {load}")
 print(f"{'method':<10}{'bag':<34}{'frames':>7}{'sync':>6}{'track':>6}{'drop':>6}{'lost':>6}{'reloc':>6}"
       f"{'lat med':>8}{'p95':>6}{'trk ms':>7}{'RMSE m':>8}{'worst m':>8}{'deg':>6}{'recov s':>8}{'2sig %':>7}"
-      f"{'ATE odom':>9}{'ATE map':>8}{'loops':>6}")
+      f"{'ATE odom':>9}{'map':>6}{'kf odom':>8}{'kf map':>7}{'loops':>6}")
 for r in runs:
     print(f"{r['method']:<10}{r['bag']:<34}{r['frames']:>7}{r['synchronised']:>6}{r['tracked']:>6}{r['dropped']:>6}"
           f"{r['lost']:>6}{r['relocalised']:>6}{cell(r['latency_median_ms'], 0):>8}{cell(r['latency_p95_ms'], 0):>6}"
           f"{cell(r['tracker_ms_median'], 1):>7}{cell(r['rmse_m'], 3):>8}{cell(r['worst_m'], 3):>8}"
           f"{cell(r['worst_deg'], 1):>6}{cell(r['recovery_s_max'], 2):>8}"
           f"{cell(None if r.get('position_within_2sigma') is None else 100 * r['position_within_2sigma'], 1):>7}"
-          f"{cell(r.get('ate_m'), 3):>9}{cell(r.get('map_ate_m'), 3):>8}{cell(r.get('loop_closures_accepted'), 0):>6}")
+          f"{cell(r.get('ate_m'), 3):>9}{cell(r.get('map_ate_m'), 3):>6}{cell(r.get('odom_keyframe_ate_m'), 3):>8}"
+          f"{cell(r.get('map_keyframe_ate_m'), 3):>7}{cell(r.get('map_loop_closures'), 0):>6}")
 for p in peers:
     print(f"{p['method']:<44} {p['bag']:<8}{p['frames']:>7} poses, RMSE {p['rmse_m']:.3f} m, worst {p['worst_m']:.3f} m"
           f" / {p['worst_deg']:.1f} deg, {p['tracker_ms_median']:.0f} ms per frame")

@@ -28,3 +28,4 @@ uint32 loop_candidates         # keyframes registered to a keyframe they may rev
 uint32 loop_closures_verified  # of them, claimed by the global front end
 uint32 loop_closures_accepted  # of those, in the pose graph now
 uint32 loop_closures_rejected  # verified, but refused or dropped by the graph
+float32 global_confidence      # p(right) of the last keyframe check or relocalisation (NaN: none yet, or no confidence file beside the model)

@@ -22,6 +22,7 @@ import rospy
 from cmhanet_ros.msg import RegistrationStatus
 from nav_msgs.msg import Odometry, Path
 from tf2_msgs.msg import TFMessage
+from visualization_msgs.msg import MarkerArray
 
 sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
 from trajectory import (absolute_trajectory_error, errors_against_truth, matrix,  # noqa: E402
@@ -39,6 +40,8 @@ class Report:
         self.map_path = None  # the latest ~map_path: {stamp: map <- keyframe camera}
         rospy.Subscriber("/tf", TFMessage, self.on_tf, queue_size=200)
         rospy.Subscriber(args.map_path, Path, self.on_map_path, queue_size=2)
+        self.closures_in_map = 0  # lines in the latest ~loop_closures (later than the last status)
+        rospy.Subscriber(args.loop_closures, MarkerArray, self.on_loop_closures, queue_size=2)
         rospy.Subscriber(args.odom_topic, Odometry, self.on_odom, queue_size=200)
         rospy.Subscriber(args.status, RegistrationStatus, self.on_status, queue_size=200)
 
@@ -61,6 +64,10 @@ class Report:
         with self.lock:
             self.map_path = poses
 
+    def on_loop_closures(self, msg):
+        with self.lock:
+            self.closures_in_map = sum(len(m.points) // 2 for m in msg.markers if m.action == m.ADD)
+
     def in_map(self):
         """Each frame where the map had it when it was published: map <- odom at its stamp, times odom <- frame."""
         return {s: self.map_odom[s] @ T for s, T in self.estimated.items() if s in self.map_odom}
@@ -81,7 +88,7 @@ class Report:
         odom_at_keyframes = {s: self.estimated[s] for s in keyframes if s in self.estimated}
         return {"ate_m": ate(self.estimated), "rpe_1s_m": rpe(self.estimated),
                 "map_ate_m": ate(in_map) if in_map else None, "map_rpe_1s_m": rpe(in_map) if in_map else None,
-                "map_keyframes": len(keyframes),
+                "map_keyframes": len(keyframes), "map_loop_closures": self.closures_in_map,
                 "map_keyframe_ate_m": ate(keyframes) if keyframes else None,
                 "odom_keyframe_ate_m": ate(odom_at_keyframes) if odom_at_keyframes else None}
 
@@ -260,6 +267,7 @@ def main():
     parser.add_argument("--odom-topic", default="/odom")
     parser.add_argument("--map-frame", default="map")
     parser.add_argument("--map-path", default="/cmhanet/map_path")
+    parser.add_argument("--loop-closures", default="/cmhanet/loop_closures")
     parser.add_argument("--tum", default="", help="PREFIX: write PREFIX.{truth,odom,map,keyframes}.tum")
     parser.add_argument("--png", default="")
     parser.add_argument("--json", default="")
@@ -304,10 +312,11 @@ def main():
     print(f"TUM ATE (Horn-aligned) / RPE over 1 s: odometry {metres(result['ate_m'])} / {metres(result['rpe_1s_m'])}"
           f", in the map as published {metres(result['map_ate_m'])} / {metres(result['map_rpe_1s_m'])}")
     if result["map_keyframes"]:
-        print(f"final map: {result['map_keyframes']} keyframes, ATE {metres(result['map_keyframe_ate_m'])} "
-              f"(odometry at the same stamps {metres(result['odom_keyframe_ate_m'])}); loop closures: "
-              f"{result['loop_candidates']} candidates, {result['loop_closures_verified']} verified, "
-              f"{result['loop_closures_accepted']} accepted, {result['loop_closures_rejected']} rejected by the graph")
+        print(f"final map: {result['map_keyframes']} keyframes, {result['map_loop_closures']} loop closures, ATE "
+              f"{metres(result['map_keyframe_ate_m'])} (odometry at the same stamps "
+              f"{metres(result['odom_keyframe_ate_m'])}); by the last status: {result['loop_candidates']} candidates, "
+              f"{result['loop_closures_verified']} verified, {result['loop_closures_accepted']} accepted, "
+              f"{result['loop_closures_rejected']} rejected by the graph")
     if result["position_within_2sigma"] is not None:
         print(f"odom covariance: {100 * result['position_within_2sigma']:.1f} % of per-axis position errors within 2 sigma")
     if args.png:

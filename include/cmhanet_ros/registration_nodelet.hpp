@@ -119,8 +119,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void serve(const GlobalRequest& request);
   void publishCheck(const GlobalRequest& request, const KeyframeCheck& check);
   void publishRelocalisation(const GlobalRequest& request, const RelocalisationAttempt& attempt);
-  /// Adds a checked keyframe to the pose graph and, when no other check waits,
-  /// looks for its loop closures; publishes the map when the graph changed.
+  /// Adds a checked keyframe to the pose graph and looks for its loop closures;
+  /// publishes the map when the graph changed.
   void closeLoops(const GlobalRequest& request, const KeyframeCheck& check);
   /// ~map_path (the graph's keyframes) and ~loop_closures (its closures) in the map frame.
   void publishMap(const ros::Time& stamp);

@@ -6,18 +6,6 @@
 
 namespace cmhanet::odometry {
 
-namespace {
-
-/// A step the graph cannot measure (the keyframe before is not in it): odometry's
-/// word only, loose enough that any closure may bend it.
-Covariance6 looseStep() {
-  Covariance6 cov = Covariance6::Zero();
-  cov.diagonal() << 1.0, 1.0, 1.0, 0.25, 0.25, 0.25;
-  return cov;
-}
-
-}  // namespace
-
 LoopClosure::LoopClosure(const cmhanet::Registrar& registrar, const KeyframeStore& store, LoopClosureOptions options)
     : registrar_(registrar), store_(store), options_(options), graph_(options.graph) {}
 
@@ -41,11 +29,13 @@ void LoopClosure::addNode(int id, double stamp, int from, const Eigen::Matrix4d&
     graph_.addStep(from, id, T_from_id, covariance);
     travelled_[id] = travelled_[from] + T_from_id.topRightCorner<3, 1>().norm();
   } else {
-    // Its keyframe before never reached the graph (it could not be prepared):
-    // linked to the newest by odometry alone.
+    // Its keyframe before never reached the graph (its check was skipped or it
+    // could not be prepared): linked to the newest by the odometry between them,
+    // the noise of one step for each tracked keyframe step it spans.
     const Eigen::Matrix4d T_newest_id = odom_poses_.at(newest_).inverse() * T_odom;
     graph_.addKeyframe(id, *graph_.pose(newest_) * T_newest_id);
-    graph_.addStep(newest_, id, T_newest_id, looseStep());
+    graph_.addStep(newest_, id, T_newest_id,
+                   std::max(1, id - newest_) * stepNoise(T_newest_id, options_.step_noise));
     travelled_[id] = travelled_[newest_] + T_newest_id.topRightCorner<3, 1>().norm();
   }
   odom_poses_[id] = T_odom;

@@ -7,9 +7,11 @@
 #include "cmhanet_ros/registration_nodelet.hpp"
 #include "cmhanet_ros/ros_output.hpp"
 
-// The map: checked keyframes in the pose graph, loop closures found for them in
-// the keyframe-check thread (when no other check waits: checks come first), and
-// what the solved graph gives: map -> odom on tf, ~map_path, ~loop_closures.
+// The map: checked keyframes in the pose graph, loop closures found for each
+// right after its check, in the keyframe-check thread (a search even when checks
+// wait: behind, the oldest checks give way, and a closure is worth more to the
+// map than a check of a step the tracker made), and what the solved graph gives:
+// map -> odom on tf, ~map_path, ~loop_closures.
 // The graph lives in the tracker's odom (its first camera at the origin); REP 105's
 // odom is odomFromFirstCamera() times that, so map -> odom is conjugated by it.
 
@@ -18,13 +20,6 @@ namespace cmhanet_ros {
 void RegistrationNodelet::closeLoops(const GlobalRequest& request, const KeyframeCheck& check) {
   if (!check.stored || request.generation != odometry_->generation()) return;  // a reset since
   loops_->addKeyframe(check, request.stamp);
-  bool checks_waiting = false;
-  {
-    std::lock_guard<std::mutex> lock(global_mutex_);
-    checks_waiting = std::any_of(global_queue_.begin(), global_queue_.end(),
-                                 [](const GlobalRequest& r) { return r.kind == GlobalRequest::Kind::CheckKeyframe; });
-  }
-  if (checks_waiting) return;
   const cmhanet::odometry::LoopSearch search = loops_->search(check.keyframe_id);
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);

@@ -36,6 +36,7 @@ void RegistrationNodelet::fillCounters(RegistrationStatus& status) const {
   status.loop_closures_verified = static_cast<uint32_t>(loop_stats_.verified);
   status.loop_closures_accepted = static_cast<uint32_t>(loop_stats_.accepted);
   status.loop_closures_rejected = static_cast<uint32_t>(loop_stats_.rejected);
+  status.global_confidence = static_cast<float>(last_global_confidence_);
 }
 
 void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::string& message, bool rejected) {

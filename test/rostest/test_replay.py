@@ -223,6 +223,8 @@ class Replay(unittest.TestCase):
             self.assertGreaterEqual(last.keyframe_checks, 1)
             self.assertEqual(last.keyframe_disagreements, 0)
             self.assertEqual(last.keyframe_disagreements_kept, 0)  # none to keep
+            # The shipped model has its confidence file: each check's p(right) comes with the status.
+            self.assertTrue(0.0 <= last.global_confidence <= 1.0, last.global_confidence)
         tracked = [s for s in self.status if s.success]
         self.assertEqual(len(tracked), self.status[-1].frames_processed)
         self.assertGreaterEqual(len(self.odom), len(tracked) - 1)  # one tf per tracked frame
