@@ -34,8 +34,7 @@ void LoopClosure::addNode(int id, double stamp, int from, const Eigen::Matrix4d&
     // the noise of one step for each tracked keyframe step it spans.
     const Eigen::Matrix4d T_newest_id = odom_poses_.at(newest_).inverse() * T_odom;
     graph_.addKeyframe(id, *graph_.pose(newest_) * T_newest_id);
-    graph_.addStep(newest_, id, T_newest_id,
-                   std::max(1, id - newest_) * stepNoise(T_newest_id, options_.step_noise));
+    graph_.addStep(newest_, id, T_newest_id, std::max(1, id - newest_) * stepNoise(T_newest_id, options_.step_noise));
     travelled_[id] = travelled_[newest_] + T_newest_id.topRightCorner<3, 1>().norm();
   }
   odom_poses_[id] = T_odom;
@@ -103,6 +102,7 @@ LoopSearch LoopClosure::search(int id) {
   if (!search.matched.empty()) {
     search.solve = graph_.optimise();
     stats_.last_solve_seconds = search.solve.seconds;
+    stats_.max_solve_seconds = std::max(stats_.max_solve_seconds, search.solve.seconds);
     stats_.rejected += search.solve.rejected;
   }
   stats_.accepted = static_cast<int>(graph_.loopClosures());

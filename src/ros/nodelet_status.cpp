@@ -139,7 +139,9 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
                std::to_string(loop_stats_.candidates) + " / " + std::to_string(loop_stats_.verified) + " / " +
                    std::to_string(loop_stats_.accepted) + " / " + std::to_string(loop_stats_.rejected));
     status.add("keyframes in the pose graph", loop_stats_.keyframes);
-    status.add("last pose graph solve (ms)", 1000.0 * loop_stats_.last_solve_seconds);
+    status.add("pose graph solve (ms, last / longest)", std::to_string(1000.0 * loop_stats_.last_solve_seconds) +
+                                                            " / " +
+                                                            std::to_string(1000.0 * loop_stats_.max_solve_seconds));
   }
   status.add("frames rejected (bad input)", rejected_);
   status.add("of them for their stamp (0, repeated or older)", refused_stamps_);

@@ -251,10 +251,13 @@ int main(int argc, char** argv) {
                               {"candidates", stats.candidates},
                               {"verified", stats.verified},
                               {"accepted", stats.accepted},
-                              {"rejected", stats.rejected}};
+                              {"rejected", stats.rejected},
+                              {"keyframes_in_graph", stats.keyframes},
+                              {"max_solve_ms", 1000.0 * stats.max_solve_seconds}};
       std::cout << "loop closing: " << stats.candidates << " candidates, " << stats.verified << " verified, "
                 << stats.accepted << " accepted (" << wrong << " wrong by the ground truth), " << stats.rejected
-                << " rejected by the graph; map RMSE " << out["map_rmse_m"].get<double>() << " m\n";
+                << " rejected by the graph; longest solve " << 1000.0 * stats.max_solve_seconds << " ms ("
+                << stats.keyframes << " keyframes); map RMSE " << out["map_rmse_m"].get<double>() << " m\n";
     }
     if (!nees.empty()) {
       double sum = 0.0;

@@ -80,6 +80,8 @@ class LoopClosure(unittest.TestCase):
         self.assertGreaterEqual(last.loop_closures_accepted, 1,
                                 f"{last.loop_candidates} candidates, {last.loop_closures_verified} verified")
         self.assertGreater(len(map_path), 5, "no ~map_path with the graph's keyframes")
+        # The shipped model has its confidence file: the last check's p(right) comes with the status.
+        self.assertTrue(0.0 <= last.global_confidence <= 1.0, last.global_confidence)
         odom_at_keyframes = {s: odom[s] for s in map_path if s in odom}
         self.assertEqual(len(odom_at_keyframes), len(map_path), "map keyframes at stamps the odometry never had")
         in_map, n = absolute_trajectory_error(map_path, truth)

@@ -4,6 +4,7 @@
 two keyframes, (d) the nodelet in a manager shared with another nodelet, fed by it,
 (e) status counts and timings, (f) every display of rviz/cmhanet.rviz gets data,
 (g) the trajectory (~path) follows the odometry and the keyframe cloud is coloured."""
+import math
 import os
 import sys
 import threading
@@ -223,8 +224,8 @@ class Replay(unittest.TestCase):
             self.assertGreaterEqual(last.keyframe_checks, 1)
             self.assertEqual(last.keyframe_disagreements, 0)
             self.assertEqual(last.keyframe_disagreements_kept, 0)  # none to keep
-            # The shipped model has its confidence file: each check's p(right) comes with the status.
-            self.assertTrue(0.0 <= last.global_confidence <= 1.0, last.global_confidence)
+            # The classical front end without a model file has no confidence file beside one.
+            self.assertTrue(math.isnan(last.global_confidence), last.global_confidence)
         tracked = [s for s in self.status if s.success]
         self.assertEqual(len(tracked), self.status[-1].frames_processed)
         self.assertGreaterEqual(len(self.odom), len(tracked) - 1)  # one tf per tracked frame

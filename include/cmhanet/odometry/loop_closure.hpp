@@ -49,6 +49,7 @@ struct LoopClosureStats {
   int accepted = 0;    ///< of those, in the graph now
   int rejected = 0;    ///< verified, but refused or later dropped by the graph
   double last_solve_seconds = 0.0;
+  double max_solve_seconds = 0.0;  ///< the longest solve (with its re-solves after a rejection)
 };
 
 struct LoopClosureEdge {
