@@ -103,6 +103,7 @@ add_library(cmhanet_odometry
   src/odometry/motion_guess.cpp
   src/odometry/pose_graph.cpp
   src/odometry/loop_closure.cpp
+  src/odometry/sequential_global.cpp
 )
 target_link_libraries(cmhanet_odometry PUBLIC cmhanet_registration PRIVATE Ceres::ceres)
 

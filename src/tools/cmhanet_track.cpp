@@ -22,43 +22,12 @@
 #include "cmhanet/odometry/keyframe_registration.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/odometry/loop_closure.hpp"
+#include "cmhanet/odometry/sequential_global.hpp"
 #include "cmhanet/registration/metrics.hpp"
 
 using namespace cmhanet;
 
 namespace {
-
-/// The node's global threads, run in sequence: the answer to the frame's request
-/// reaches the odometry before the next frame.
-struct GlobalWork {
-  odometry::KeyframeRegistration& keyframes;
-  odometry::LoopClosure* loops;  ///< null: no loop closing
-  odometry::FrameOdometry& odometry;
-  int relocalisations = 0;
-
-  void serve(const odometry::GlobalRequest& request) {
-    if (request.kind == odometry::GlobalRequest::Kind::CheckKeyframe) {
-      const odometry::KeyframeCheck check = keyframes.check(request);
-      if (check.disagrees)
-        odometry.correctKeyframe(request.generation, check.keyframe_id, check.T_previous_tracked,
-                                 check.T_previous_keyframe);
-      if (loops && check.stored) {
-        loops->addKeyframe(check, request.stamp);
-        loops->search(check.keyframe_id);
-      }
-      return;
-    }
-    const odometry::RelocalisationAttempt attempt = keyframes.relocalise(request);
-    std::optional<odometry::FrameOdometry::Relocalisation> found;
-    if (attempt.success) {
-      ++relocalisations;
-      found = odometry::FrameOdometry::Relocalisation{attempt.keyframe_id, attempt.T_odom_frame,
-                                                      attempt.result.covariance, request.pyramid};
-      if (loops) loops->addRelocalisation(attempt, request.stamp);
-    }
-    odometry.relocalised(request.generation, found);
-  }
-};
 
 void writeTum(std::ofstream& out, double stamp, const Eigen::Matrix4d& T) {
   const Eigen::Quaterniond q(Eigen::Matrix3d(T.topLeftCorner<3, 3>()));
@@ -121,7 +90,7 @@ int main(int argc, char** argv) {
     odometry::FrameOdometry odometry(options, store);
     std::unique_ptr<odometry::KeyframeRegistration> keyframes;
     std::unique_ptr<odometry::LoopClosure> loops;
-    std::optional<GlobalWork> global;
+    std::optional<odometry::SequentialGlobal> global;
     if (registrar) {
       keyframes = std::make_unique<odometry::KeyframeRegistration>(*registrar, store);
       if (args.has("loop-closure")) {
@@ -131,7 +100,7 @@ int main(int argc, char** argv) {
         loop_options.search_radius_m = args.number("loop-search-radius", loop_options.search_radius_m, 0.0);
         loops = std::make_unique<odometry::LoopClosure>(*registrar, store, loop_options);
       }
-      global.emplace(GlobalWork{*keyframes, loops.get(), odometry});
+      global.emplace(*keyframes, loops.get(), odometry);
     }
     std::ofstream tum_truth, tum_odom, tum_map;
     if (args.has("tum")) {
@@ -222,7 +191,7 @@ int main(int argc, char** argv) {
                           {"worst_m", *std::max_element(errors.begin(), errors.end())},
                           {"worst_deg", worst_deg},
                           {"tracker_ms_median", 1000.0 * sorted[sorted.size() / 2]}};
-    if (global) out["relocalisations"] = global->relocalisations;
+    if (global) out["relocalisations"] = global->relocalisations();
     if (loops) {
       // The final map places each frame by its keyframe (where the map had it
       // then, when its keyframe never reached the graph).

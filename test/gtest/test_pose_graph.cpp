@@ -2,9 +2,16 @@
 
 #include <Eigen/Geometry>
 #include <cmath>
+#include <map>
+#include <memory>
+#include <vector>
 
+#include "cmhanet/odometry/keyframe_registration.hpp"
+#include "cmhanet/odometry/loop_closure.hpp"
 #include "cmhanet/odometry/pose_graph.hpp"
+#include "cmhanet/odometry/sequential_global.hpp"
 #include "cmhanet/registration/metrics.hpp"
+#include "test_helpers.hpp"
 
 using namespace cmhanet;
 using namespace cmhanet::odometry;
@@ -108,4 +115,43 @@ TEST(PoseGraph, AWrongClosureTheOtherClosuresOutvoteIsDropped) {
     if (e.loop) EXPECT_NE(e.to, last - 3) << "the wrong closure is still in the graph";
   // What the right closures alone give.
   for (int k = 0; k < Circle::kKeyframes; ++k) EXPECT_LT(translationErrorM(*graph.pose(k), *right.pose(k)), 1e-3) << k;
+}
+
+// ---- loop closing on real frames ---------------------------------------------
+
+TEST(LoopClosure, ARoundTripOverTheShippedFramesClosesRightLoops) {
+  // There and back: the even frames out, the odd ones back (make_bag.py --round-trip),
+  // so the camera returns on frames it has not seen. The classical front end: the
+  // network's closures run in the rostest.
+  std::vector<int> numbers;
+  for (int n = 100; n <= 178; n += 2) numbers.push_back(n);
+  for (int n = 179; n >= 101; n -= 2) numbers.push_back(n);
+  const Registrar registrar;
+  KeyframeStore store(100, [&registrar](const auto& f) { return registrar.forStorage(f); });
+  FrameOdometry odometry(FrameOdometryOptions{}, store);
+  KeyframeRegistration keyframes(registrar, store);
+  LoopClosure loops(registrar, store);
+  SequentialGlobal global(keyframes, &loops, odometry);
+  std::map<int, Eigen::Matrix4d> truth;  // keyframe id -> its frame's ground truth
+  for (size_t k = 0; k < numbers.size(); ++k) {
+    auto f = std::make_shared<const RgbdFrame>(test::shippedFrame(numbers[k]));
+    const OdometryUpdate u = odometry.track(f, k / 30.0, "camera");
+    ASSERT_TRUE(u.success) << numbers[k] << ": " << u.message;
+    if (!u.request) continue;
+    truth[u.request->keyframe_id] = *f->pose;
+    global.serve(*u.request);
+  }
+  const LoopClosureStats stats = loops.stats();
+  EXPECT_EQ(stats.keyframes, static_cast<int>(truth.size()));
+  ASSERT_GE(stats.accepted, 1) << stats.candidates << " candidates, " << stats.verified << " verified";
+  for (const LoopClosureEdge& closure : loops.closures())
+    EXPECT_TRUE(isRegistered(closure.T_from_to, truth.at(closure.from).inverse() * truth.at(closure.to)))
+        << "closure " << closure.from << " -> " << closure.to << " is wrong by the ground truth";
+  // The map's keyframes carry their frames' stamps; map <- odom is what the newest says.
+  const auto map = loops.mapPoses();
+  ASSERT_EQ(map.size(), truth.size());
+  const int newest = map.rbegin()->first;
+  EXPECT_LT(
+      translationErrorM(loops.mapFromOdom() * *store.get(newest)->T_odom_keyframe, map.rbegin()->second.T_map_keyframe),
+      1e-9);
 }
