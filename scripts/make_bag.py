@@ -25,6 +25,7 @@ import io
 import os
 import re
 import struct
+import sys
 
 import numpy as np
 import rosbag
@@ -33,6 +34,9 @@ from geometry_msgs.msg import TransformStamped
 from PIL import Image as PilImage
 from sensor_msgs.msg import CameraInfo, CompressedImage, Image
 from tf2_msgs.msg import TFMessage
+
+sys.path.insert(0, os.path.dirname(os.path.abspath(__file__)))
+from trajectory import quaternion_from_matrix  # noqa: E402
 
 OPTICAL_FRAME = "camera_rgb_optical_frame"
 DEPTH_FRAME = "camera_depth_optical_frame"
@@ -126,15 +130,9 @@ def transform_msg(T, parent, child, stamp):
     t.header.frame_id = parent
     t.child_frame_id = child
     t.transform.translation.x, t.transform.translation.y, t.transform.translation.z = T[:3, 3]
-    R = T[:3, :3]
-    # Rotation matrix -> quaternion, the robust form (KinectFusion poses come near 180 deg).
-    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
-    x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
-    y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
-    z = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
-    n = np.linalg.norm([w, x, y, z])
-    t.transform.rotation.w, t.transform.rotation.x = w / n, x / n
-    t.transform.rotation.y, t.transform.rotation.z = y / n, z / n
+    # KinectFusion poses come near a half turn: the robust form.
+    q = t.transform.rotation
+    q.x, q.y, q.z, q.w = quaternion_from_matrix(T[:3, :3])
     return t
 
 

@@ -2,7 +2,6 @@
 evaluation (`scripts/with_ros.sh /usr/bin/python3 scripts/trajectory.py EST.tum TRUTH.tum`)."""
 from types import SimpleNamespace
 
-import cmhanet_py
 import numpy as np
 
 
@@ -30,6 +29,7 @@ def pose_matrix(pose):
 
 def rotation_deg(T):
     """The angle of T's rotation, degrees."""
+    import cmhanet_py  # here: make_bag.py, run before the workspace is sourced, imports this module
     return cmhanet_py.rotation_error_deg(np.asarray(T, float), np.eye(4))
 
 
@@ -59,20 +59,18 @@ def pose_from_tum(values):
     return quaternion_matrix(SimpleNamespace(x=qx / n, y=qy / n, z=qz / n, w=qw / n), SimpleNamespace(x=tx, y=ty, z=tz))
 
 
+def quaternion_from_matrix(R):
+    """(x, y, z, w) of a rotation matrix, unit length; the robust form (poses near a half turn)."""
+    w = np.sqrt(max(0.0, 1 + R[0, 0] + R[1, 1] + R[2, 2])) / 2
+    x = np.copysign(np.sqrt(max(0.0, 1 + R[0, 0] - R[1, 1] - R[2, 2])) / 2, R[2, 1] - R[1, 2])
+    y = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] + R[1, 1] - R[2, 2])) / 2, R[0, 2] - R[2, 0])
+    z = np.copysign(np.sqrt(max(0.0, 1 - R[0, 0] - R[1, 1] + R[2, 2])) / 2, R[1, 0] - R[0, 1])
+    n = np.linalg.norm([x, y, z, w])
+    return x / n, y / n, z / n, w / n
+
+
 def tum_line(stamp, T):
-    R = T[:3, :3]
-    w = np.sqrt(max(0.0, 1.0 + R[0, 0] + R[1, 1] + R[2, 2])) / 2.0
-    if w > 1e-6:
-        x, y, z = (R[2, 1] - R[1, 2]) / (4 * w), (R[0, 2] - R[2, 0]) / (4 * w), (R[1, 0] - R[0, 1]) / (4 * w)
-    else:  # a half turn: from the largest diagonal element
-        i = int(np.argmax(np.diag(R)))
-        j, k = (i + 1) % 3, (i + 2) % 3
-        q = np.zeros(3)
-        q[i] = np.sqrt(max(0.0, 1.0 + R[i, i] - R[j, j] - R[k, k])) / 2.0
-        q[j] = (R[j, i] + R[i, j]) / (4 * q[i])
-        q[k] = (R[k, i] + R[i, k]) / (4 * q[i])
-        w = (R[k, j] - R[j, k]) / (4 * q[i])
-        x, y, z = q
+    x, y, z, w = quaternion_from_matrix(T[:3, :3])
     t = T[:3, 3]
     return f"{stamp:.6f} {t[0]:.6f} {t[1]:.6f} {t[2]:.6f} {x:.6f} {y:.6f} {z:.6f} {w:.6f}"
 

@@ -124,6 +124,8 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void closeLoops(const GlobalRequest& request, const KeyframeCheck& check);
   /// ~map_path (the graph's keyframes) and ~loop_closures (its closures) in the map frame.
   void publishMap(const ros::Time& stamp);
+  /// REP 105's odom <- the tracker's odom (its first camera), under tracker_mutex_.
+  Eigen::Matrix4d odomFromFirstCamera();
   /// map -> odom at `stamp` (REP 105) while loop closing is on.
   void publishMapToOdom(const ros::Time& stamp);
   void publishFailure(const ros::Time& stamp, const std::string& message, bool rejected);

@@ -40,7 +40,6 @@ void LoopClosure::addNode(int id, double stamp, int from, const Eigen::Matrix4d&
   odom_poses_[id] = T_odom;
   stamps_[id] = stamp;
   newest_ = std::max(newest_, id);
-  ++stats_.keyframes;
   updateMapFromOdom();
 }
 
@@ -88,8 +87,7 @@ LoopSearch LoopClosure::search(int id) {
     if (!candidate) continue;
     ++search.tried;
     cmhanet::RegistrationResult result = registrar_.align(*current->frame, *candidate->frame);
-    if (result.success) verified.emplace_back(other, result);
-    search.results.push_back(std::move(result));
+    if (result.success) verified.emplace_back(other, std::move(result));
   }
   std::lock_guard<std::mutex> lock(mutex_);
   stats_.candidates += search.tried;
@@ -105,7 +103,6 @@ LoopSearch LoopClosure::search(int id) {
     stats_.max_solve_seconds = std::max(stats_.max_solve_seconds, search.solve.seconds);
     stats_.rejected += search.solve.rejected;
   }
-  stats_.accepted = static_cast<int>(graph_.loopClosures());
   updateMapFromOdom();
   return search;
 }
@@ -139,7 +136,10 @@ std::vector<LoopClosureEdge> LoopClosure::closures() const {
 
 LoopClosureStats LoopClosure::stats() const {
   std::lock_guard<std::mutex> lock(mutex_);
-  return stats_;
+  LoopClosureStats stats = stats_;
+  stats.keyframes = static_cast<int>(graph_.poses().size());
+  stats.accepted = static_cast<int>(graph_.loopClosures());
+  return stats;
 }
 
 void LoopClosure::clear() {

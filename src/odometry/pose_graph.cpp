@@ -184,7 +184,8 @@ PoseGraphSolve PoseGraph::optimise() {
     auto worst = edges_.end();
     double worst_chi2 = options_.max_closure_chi2;
     for (auto it = edges_.begin(); it != edges_.end(); ++it)
-      if (it->loop && chi2(*it) > worst_chi2) worst_chi2 = chi2(*it), worst = it;
+      if (it->loop)
+        if (const double distance = chi2(*it); distance > worst_chi2) worst_chi2 = distance, worst = it;
     if (worst == edges_.end()) break;
     edges_.erase(worst);
     ++solve.rejected;

@@ -147,11 +147,7 @@ void RegistrationNodelet::serve(const GlobalRequest& request) {
 
 void RegistrationNodelet::publishCheck(const GlobalRequest& request, const KeyframeCheck& check) {
   const ros::Time stamp(request.stamp);
-  Eigen::Matrix4d T_odom_first_camera;
-  {
-    std::lock_guard<std::mutex> lock(tracker_mutex_);
-    T_odom_first_camera = base_odometry_.odomFromFirstCamera();
-  }
+  const Eigen::Matrix4d T_odom_first_camera = odomFromFirstCamera();
   if (request.frame) display_->publishKeyframe(*request.frame, T_odom_first_camera * check.T_odom_keyframe, stamp);
   if (check.previous_id < 0) return;  // the first keyframe: nothing to check against
   {

@@ -17,6 +17,11 @@
 
 namespace cmhanet_ros {
 
+Eigen::Matrix4d RegistrationNodelet::odomFromFirstCamera() {
+  std::lock_guard<std::mutex> lock(tracker_mutex_);  // the worker's, which ~reset may move
+  return base_odometry_.odomFromFirstCamera();
+}
+
 void RegistrationNodelet::closeLoops(const GlobalRequest& request, const KeyframeCheck& check) {
   if (!check.stored || request.generation != odometry_->generation()) return;  // a reset since
   loops_->addKeyframe(check, request.stamp);
@@ -32,11 +37,7 @@ void RegistrationNodelet::closeLoops(const GlobalRequest& request, const Keyfram
 }
 
 void RegistrationNodelet::publishMap(const ros::Time& stamp) {
-  Eigen::Matrix4d C;  // REP 105 odom <- the tracker's odom
-  {
-    std::lock_guard<std::mutex> lock(tracker_mutex_);
-    C = base_odometry_.odomFromFirstCamera();
-  }
+  const Eigen::Matrix4d C = odomFromFirstCamera();
   nav_msgs::Path path;
   path.header.stamp = stamp;
   path.header.frame_id = options_.map_frame_id;
@@ -70,11 +71,7 @@ void RegistrationNodelet::publishMap(const ros::Time& stamp) {
 }
 
 void RegistrationNodelet::publishMapToOdom(const ros::Time& stamp) {
-  Eigen::Matrix4d C;
-  {
-    std::lock_guard<std::mutex> lock(tracker_mutex_);  // ~reset may move the origin meanwhile
-    C = base_odometry_.odomFromFirstCamera();
-  }
+  const Eigen::Matrix4d C = odomFromFirstCamera();
   geometry_msgs::TransformStamped tf;
   tf.header.stamp = stamp;
   tf.header.frame_id = options_.map_frame_id;

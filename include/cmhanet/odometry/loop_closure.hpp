@@ -43,7 +43,7 @@ struct LoopClosureOptions {
 
 /// What a map client reads; counters since the last clear().
 struct LoopClosureStats {
-  int keyframes = 0;   ///< in the graph
+  int keyframes = 0;   ///< in the graph now
   int candidates = 0;  ///< registered to find a closure
   int verified = 0;    ///< of those, claimed by the global front end
   int accepted = 0;    ///< of those, in the graph now
@@ -61,8 +61,7 @@ struct LoopClosureEdge {
 struct LoopSearch {
   int tried = 0;
   std::vector<int> matched;  ///< candidates claimed and accepted by the graph
-  std::vector<cmhanet::RegistrationResult> results;
-  PoseGraphSolve solve;  ///< when a closure entered
+  PoseGraphSolve solve;      ///< when a closure entered
   bool changed() const { return !matched.empty() || solve.rejected > 0; }
 };
 
@@ -87,7 +86,6 @@ class LoopClosure {
   std::map<int, MapKeyframe> mapPoses() const;
   std::vector<LoopClosureEdge> closures() const;
   LoopClosureStats stats() const;
-  const LoopClosureOptions& options() const { return options_; }
   /// Forgets the graph (an odometry reset).
   void clear();
 
@@ -107,7 +105,7 @@ class LoopClosure {
   std::map<int, double> travelled_;            ///< keyframe id -> path length from the first (m)
   std::map<int, double> stamps_;               ///< keyframe id -> its frame's stamp
   int newest_ = -1;
-  LoopClosureStats stats_;
+  LoopClosureStats stats_;                  ///< the counters; keyframes and accepted are read off the graph
   mutable std::mutex map_from_odom_mutex_;  // the worker reads it every frame
   Eigen::Matrix4d map_from_odom_ = Eigen::Matrix4d::Identity();
 };
