@@ -29,7 +29,7 @@ find_package(OpenMP REQUIRED)
 find_package(Ceres REQUIRED)  # the keyframe pose graph
 
 add_message_files(FILES Correspondence.msg CorrespondenceArray.msg RegistrationStatus.msg)
-add_service_files(FILES AddKeyframe.srv Register.srv ResetPose.srv)
+add_service_files(FILES AddKeyframe.srv MapFile.srv Register.srv ResetPose.srv)
 generate_messages(DEPENDENCIES std_msgs geometry_msgs)
 
 catkin_package(
@@ -65,6 +65,8 @@ add_library(cmhanet_core
   src/core/fragments.cpp
   src/core/parameter_table.cpp
   src/core/file_hash.cpp
+  src/core/compressed_frame.cpp
+  src/core/appearance.cpp
 )
 # PUBLIC: what links the core compiles against its PCL types and definitions too.
 #catkin_lint: ignore_once external_interface_path
@@ -104,6 +106,7 @@ add_library(cmhanet_odometry
   src/odometry/pose_graph.cpp
   src/odometry/loop_closure.cpp
   src/odometry/sequential_global.cpp
+  src/odometry/map_archive.cpp
 )
 target_link_libraries(cmhanet_odometry PUBLIC cmhanet_registration PRIVATE Ceres::ceres)
 
@@ -215,7 +218,8 @@ if(CATKIN_ENABLE_TESTING)
   target_compile_options(test_model_output PRIVATE ${TORCH_CXX_FLAGS})
   target_link_libraries(test_model_output cmhanet_model ${TORCH_LIBRARIES} gtest_main)
 
-  catkin_add_gtest(test_odometry test/gtest/test_frame_odometry.cpp test/gtest/test_pose_graph.cpp)
+  catkin_add_gtest(test_odometry test/gtest/test_frame_odometry.cpp test/gtest/test_pose_graph.cpp
+                  test/gtest/test_map_archive.cpp)
   target_compile_definitions(test_odometry PRIVATE CMHANET_TEST_DATA="${CMHANET_TEST_DATA}")
   target_link_libraries(test_odometry cmhanet_odometry gtest_main)
 

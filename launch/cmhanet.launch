@@ -14,6 +14,7 @@
   <arg name="external_manager" default="false" doc="true: use a running manager (e.g. the driver's)"/>
   <arg name="model" default="$(find cmhanet_ros)/models/cmhanet.pt" doc="CMHANet TorchScript file (the shipped one); model:=none = classical FPFH"/>
   <arg name="config" default="$(find cmhanet_ros)/config/cmhanet.yaml"/>
+  <arg name="map_file" default="none" doc="a saved map's directory (~save_map) to localise in; none = a new map"/>
   <arg name="frame_id" default="base_link" doc="the moving frame (REP 105); base_link needs base_link -> camera on tf; a camera frame (e.g. camera_link) for a hand-held camera; none = the colour image's frame"/>
   <arg name="rviz" default="false"/>
   <arg name="rviz_config" default="$(find cmhanet_ros)/rviz/cmhanet.rviz" doc="the view assumes a z-up odom (a base frame); rviz/replay.rviz for a bare camera"/>
@@ -31,6 +32,7 @@
         args="load cmhanet_ros/RegistrationNodelet $(arg manager)" output="$(arg output)">
     <rosparam command="load" file="$(arg config)"/>
     <param name="model" value="$(arg model)"/>
+    <param name="map_file" value="$(arg map_file)"/>
     <param name="frame_id" value="$(arg frame_id)"/>
     <param name="subscribe_cloud" value="$(arg subscribe_cloud)"/>
     <param name="rgb/image_transport" value="$(arg rgb_transport)"/>

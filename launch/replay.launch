@@ -24,6 +24,8 @@
   <arg name="report_json" default=""/>
   <arg name="report_tum" default="none" doc="with report: PREFIX of the trajectories in TUM format (none: not written)"/>
   <arg name="report_tum_prefix" value="$(eval '' if arg('report_tum') == 'none' else arg('report_tum'))"/>
+  <arg name="map_file" default="none" doc="a saved map's directory to localise in (none: a new map)"/>
+  <arg name="save_map" default="none" doc="with report: DIRECTORY the node saves its map to (~save_map) at the end (none: not saved)"/>
   <arg name="output" default="screen" doc="node output: screen or log"/>
   <arg name="hold" default="0" doc="with report: seconds everything stays up after the report (make demo's RViz screenshot)"/>
 
@@ -35,7 +37,7 @@
         args="--topics $(arg rgb_in_bag) $(arg camera_info_topic) $(arg depth_in_bag)
               -- --clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
-        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold) --tum '$(arg report_tum_prefix)'"/>
+        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold) --tum '$(arg report_tum_prefix)' --save-map '$(eval '' if arg('save_map') == 'none' else arg('save_map'))'"/>
 
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>
@@ -50,6 +52,7 @@
     <arg name="rviz" value="$(arg rviz)"/>
     <arg name="rviz_config" value="$(eval find('cmhanet_ros') + '/rviz/' + ('replay' if frame_id in ('', 'none') else 'cmhanet') + '.rviz')"/>
     <arg name="config" value="$(arg config)"/>
+    <arg name="map_file" value="$(arg map_file)"/>
     <arg name="output" value="$(arg output)"/>
   </include>
   <!-- A bare camera's odom is its first optical frame (y down): lift the target

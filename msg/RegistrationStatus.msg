@@ -29,3 +29,5 @@ uint32 loop_closures_verified  # of them, claimed by the global front end
 uint32 loop_closures_accepted  # of those, in the pose graph now
 uint32 loop_closures_rejected  # verified, but refused or dropped by the graph
 float32 global_confidence      # p(right) of the last keyframe check or relocalisation (NaN: none yet, or no confidence file beside the model)
+uint32 map_keyframes           # of the loaded map (map_file, ~load_map); 0: none loaded
+bool map_localised             # a keyframe is registered to the loaded map: map -> odom is published

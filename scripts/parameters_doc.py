@@ -22,7 +22,7 @@ README_BEGIN, README_END = "<!-- main parameters: scripts/parameters_doc.py -->"
 # The README's short list: what a user sets first.
 MAIN = ["frame_id", "odom_frame_id", "model", "rgb/image_transport", "depth/image_transport", "publish_tf",
         "initial_pose", "guess_frame_id", "approx_sync_max_interval", "max_keyframes", "threads",
-        "classical_fallback", "loop_closure", "map_frame_id"]
+        "classical_fallback", "loop_closure", "map_frame_id", "map_file"]
 BIN = os.path.join(ROOT, "build", "ws", "devel", "lib", "cmhanet_ros")
 TOOLS = ["cmhanet_register", "cmhanet_bench", "cmhanet_track", "cmhanet_make_pairs", "cmhanet_tracker_quality"]
 

@@ -201,6 +201,9 @@ class Report:
             "loop_closures_accepted": last.loop_closures_accepted if last else 0,
             "loop_closures_rejected": last.loop_closures_rejected if last else 0,
             "map_odom_published": len(self.map_odom),
+            "map_keyframes_loaded": last.map_keyframes if last else 0,
+            "map_localised": bool(last.map_localised) if last else False,
+            "map_localised_after_s": self.localised_after(),
         } | self.trajectory_metrics()
 
     def frames_in_bag(self):
@@ -216,6 +219,13 @@ class Report:
             except Exception as e:  # noqa: BLE001 - an unreadable bag: say so, count what came
                 print(f"replay_report: cannot count the frames of {self.args.bag}: {e}", file=sys.stderr)
         return len(self.truth)
+
+    def localised_after(self):
+        """With a loaded map: seconds of bag time from the first status to the first
+        map -> odom (the node publishes it once localised); None without either."""
+        if not self.statuses or not self.statuses[-1].map_keyframes or not self.map_odom:
+            return None
+        return min(self.map_odom) - self.statuses[0].header.stamp.to_sec()
 
     @staticmethod
     def recovery_seconds(statuses):
@@ -260,6 +270,19 @@ class Report:
         fig.savefig(path, dpi=90)
 
 
+def save_map(args):
+    """The node's ~save_map to args.save_map: {success, keyframes, message}."""
+    from cmhanet_ros.srv import MapFile
+    try:
+        rospy.wait_for_service(args.save_map_service, timeout=10.0)
+        response = rospy.ServiceProxy(args.save_map_service, MapFile)(path=args.save_map)
+    except (rospy.ROSException, rospy.ServiceException) as e:
+        print(f"replay_report: {args.save_map_service} failed: {e}", file=sys.stderr)
+        return {"success": False, "keyframes": 0, "message": str(e)}
+    print(f"replay_report: {response.message}")
+    return {"success": response.success, "keyframes": response.keyframes, "message": response.message}
+
+
 def main():
     parser = argparse.ArgumentParser(description=__doc__)
     parser.add_argument("--status", default="/cmhanet/status")
@@ -269,6 +292,8 @@ def main():
     parser.add_argument("--map-path", default="/cmhanet/map_path")
     parser.add_argument("--loop-closures", default="/cmhanet/loop_closures")
     parser.add_argument("--tum", default="", help="PREFIX: write PREFIX.{truth,odom,map,keyframes}.tum")
+    parser.add_argument("--save-map", default="", help="DIRECTORY: the node's ~save_map, once the replay is over")
+    parser.add_argument("--save-map-service", default="/cmhanet/save_map")
     parser.add_argument("--png", default="")
     parser.add_argument("--json", default="")
     parser.add_argument("--idle", type=float, default=5.0)
@@ -283,12 +308,15 @@ def main():
     rospy.init_node("replay_report")
     report = Report(args)
     report.wait()
+    saved = save_map(args) if args.save_map else None
     with report.lock:
         if not report.statuses:
             print("replay_report: no status from the node: nothing was synchronised or tracked (check the topics, "
                   "transports and the node's log)", file=sys.stderr)
             sys.exit(1)
         result = report.summary()
+        if saved is not None:
+            result["saved_map"] = saved
         if args.tum:
             report.write_tum(args.tum)
         if args.png:
@@ -317,6 +345,10 @@ def main():
               f"{metres(result['odom_keyframe_ate_m'])}); by the last status: {result['loop_candidates']} candidates, "
               f"{result['loop_closures_verified']} verified, {result['loop_closures_accepted']} accepted, "
               f"{result['loop_closures_rejected']} rejected by the graph")
+    if result["map_keyframes_loaded"]:
+        after = result["map_localised_after_s"]
+        print(f"loaded map: {result['map_keyframes_loaded']} keyframes; "
+              + (f"localised {after:.2f} s after the first frame" if after is not None else "not localised"))
     if result["position_within_2sigma"] is not None:
         print(f"odom covariance: {100 * result['position_within_2sigma']:.1f} % of per-axis position errors within 2 sigma")
     if args.png:

@@ -21,6 +21,8 @@ struct NodeOptions {
   Eigen::Matrix4d initial_pose = Eigen::Matrix4d::Identity();  ///< of the base in odom at the origin
   std::string odom_frame_id = "odom";
   std::string map_frame_id = "map";  ///< parent of odom while loop closing is on
+  /// A saved map's directory (~save_map): localised in at start. "" = a new map.
+  std::string map_file;
   /// Another odometry's frame (rtabmap's guess_frame_id): its guess_frame -> frame_id
   /// motion predicts the tracker's, and odom -> guess_frame_id is published instead
   /// of odom -> frame_id. "" = constant velocity.

@@ -6,6 +6,7 @@
 // keyframes and relocalisations, never holding up the worker; services and
 // timers run on private callback queues, so the manager's threads are never blocked.
 #include <cmhanet_ros/AddKeyframe.h>
+#include <cmhanet_ros/MapFile.h>
 #include <cmhanet_ros/Register.h>
 #include <cmhanet_ros/RegistrationStatus.h>
 #include <cmhanet_ros/ResetPose.h>
@@ -132,6 +133,11 @@ class RegistrationNodelet : public nodelet::Nodelet {
   void fillCounters(RegistrationStatus& status) const;  // under stats_mutex_
 
   bool addKeyframe(AddKeyframe::Request& req, AddKeyframe::Response& res);
+  /// ~save_map and ~load_map; `path` "" = map_file.
+  bool saveMapService(MapFile::Request& req, MapFile::Response& res);
+  bool loadMapService(MapFile::Request& req, MapFile::Response& res);
+  /// Loads a saved map into the loop closing; false and `message` saying why when it cannot.
+  bool loadMapFile(const std::string& path, std::string& message, uint32_t& keyframes);
   bool registerKeyframes(Register::Request& req, Register::Response& res);
   bool reset(std_srvs::Trigger::Request& req, std_srvs::Trigger::Response& res);
   bool resetToPose(ResetPose::Request& req, ResetPose::Response& res);
@@ -169,6 +175,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   std::map<std::string, double> input_rates_;
   std::string last_problem_;
   std::string model_problem_;                       // why the configured model is not in use
+  std::string map_problem_;                         // why the map last asked for is not loaded
   std::vector<std::string> parameter_problems_;     // refused parameters, each kept at its default
   std::vector<std::string> unknown_parameters_;     // set under ~ but not this node's
   double last_wall_latency_ = 0.0;                  // arrival to tf, wall clock
@@ -239,6 +246,7 @@ class RegistrationNodelet : public nodelet::Nodelet {
   ros::ServiceServer add_keyframe_srv_, register_srv_, reset_srv_, reset_to_pose_srv_, pause_srv_, resume_srv_;
   // rtabmap_ros names for the same: reset_odom, reset_odom_to_pose, pause_odom, resume_odom.
   ros::ServiceServer reset_odom_srv_, reset_odom_to_pose_srv_, pause_odom_srv_, resume_odom_srv_;
+  ros::ServiceServer save_map_srv_, load_map_srv_;
   ros::WallTimer watchdog_;
   std::unique_ptr<diagnostic_updater::Updater> updater_;
 };

@@ -107,6 +107,7 @@ KeyframeCheck KeyframeRegistration::check(const GlobalRequest& request) {
     check.message = request.previous_id < 0 ? "first keyframe" : "previous keyframe is no longer stored";
   }
   keyframe.T_odom_keyframe = check.T_odom_keyframe;
+  if (options_.keep_sources) keyframe.keepSource(*request.frame);
   store_.add(std::move(keyframe));
   check.stored = true;
   return check;
@@ -152,7 +153,9 @@ RelocalisationAttempt KeyframeRegistration::relocalise(const GlobalRequest& requ
     attempt.success = true;
     attempt.T_odom_matched = *candidate.T_odom_keyframe;
     attempt.T_odom_frame = attempt.T_odom_matched * attempt.result.T_target_source;
-    attempt.keyframe_id = store_.add({-1, request.stamp, request.frame_id, frame, attempt.T_odom_frame});
+    Keyframe relocalised{-1, request.stamp, request.frame_id, frame, attempt.T_odom_frame};
+    if (options_.keep_sources) relocalised.keepSource(*request.frame);
+    attempt.keyframe_id = store_.add(std::move(relocalised));
     attempt.message = "relocalised against keyframe " + std::to_string(candidate.id);
     return attempt;
   }

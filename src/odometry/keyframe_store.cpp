@@ -6,6 +6,11 @@
 
 namespace cmhanet::odometry {
 
+void Keyframe::keepSource(const cmhanet::RgbdFrame& raw) {
+  source = std::make_shared<const cmhanet::CompressedFrame>(cmhanet::CompressedFrame::compress(raw));
+  appearance = cmhanet::describeAppearance(raw);
+}
+
 int KeyframeStore::add(Keyframe keyframe) {
   std::lock_guard<std::mutex> lock(mutex_);
   if (keyframe.id < 0) keyframe.id = next_id_++;

@@ -58,8 +58,8 @@ Eigen::Matrix4d relative(const Eigen::Matrix4d& a, const Eigen::Matrix4d& b) { r
 
 }  // namespace
 
-void PoseGraph::addKeyframe(int id, const Eigen::Matrix4d& T_map_keyframe) {
-  if (poses_.empty()) anchor_ = id;
+void PoseGraph::addKeyframe(int id, const Eigen::Matrix4d& T_map_keyframe, bool fixed) {
+  if (fixed || fixed_.empty()) fixed_.insert(id);
   poses_[id] = T_map_keyframe;
 }
 
@@ -80,8 +80,9 @@ double PoseGraph::chi2(const PoseGraphEdge& edge) const {
 
 std::optional<Covariance6> PoseGraph::chainCovariance(int from, int to) const {
   // Each keyframe has at most one step into it (from the keyframe it was tracked
-  // or relocalised from): the chain is a tree rooted at the anchor. The two
-  // branches from the common ancestor c are independent.
+  // or relocalised from): the chain is a forest whose roots are the fixed
+  // keyframes. The two branches from a common ancestor, or from two fixed roots
+  // (where each is relative to the other is known exactly), are independent.
   std::map<int, const PoseGraphEdge*> into;
   for (const auto& e : edges_)
     if (!e.loop) into.emplace(e.to, &e);
@@ -95,24 +96,24 @@ std::optional<Covariance6> PoseGraph::chainCovariance(int from, int to) const {
   };
   const std::vector<int> up_from = ancestors(from), up_to = ancestors(to);
   const std::set<int> from_set(up_from.begin(), up_from.end());
-  int common = -1;
-  for (int id : up_to)
-    if (from_set.count(id)) {
-      common = id;
-      break;
-    }
-  if (common < 0) return std::nullopt;
-  // Covariance of T_common_id (in common) along the path down to id.
-  const auto down = [&](const std::vector<int>& path) {
+  const auto common = std::find_if(up_to.begin(), up_to.end(), [&](int id) { return from_set.count(id) > 0; });
+  int root_from = up_from.back(), root_to = up_to.back();
+  if (common != up_to.end())
+    root_from = root_to = *common;
+  else if (!fixed_.count(root_from) || !fixed_.count(root_to))
+    return std::nullopt;
+  // Covariance of T_root_id (in root) along the path down to id.
+  const auto down = [&](const std::vector<int>& path, int root) {
     Covariance6 cov = Covariance6::Zero();
-    for (auto it = std::find(path.rbegin(), path.rend(), common); it + 1 != path.rend(); ++it) {
+    for (auto it = std::find(path.rbegin(), path.rend(), root); it + 1 != path.rend(); ++it) {
       const PoseGraphEdge* step = into.at(*(it + 1));
-      cov = composeCovariance(relative(poses_.at(common), poses_.at(step->from)), cov, step->covariance);
+      cov = composeCovariance(relative(poses_.at(root), poses_.at(step->from)), cov, step->covariance);
     }
     return cov;
   };
-  const Covariance6 Ad = adjoint(relative(poses_.at(from), poses_.at(common)));
-  return Ad * (down(up_from) + down(up_to)) * Ad.transpose();
+  const Covariance6 Ad_roots = adjoint(relative(poses_.at(root_from), poses_.at(root_to)));
+  const Covariance6 Ad = adjoint(relative(poses_.at(from), poses_.at(root_from)));
+  return Ad * (down(up_from, root_from) + Ad_roots * down(up_to, root_to) * Ad_roots.transpose()) * Ad.transpose();
 }
 
 bool PoseGraph::addLoopClosure(int from, int to, const Eigen::Matrix4d& T_from_to, const Covariance6& covariance,
@@ -156,7 +157,7 @@ PoseGraphSolve PoseGraph::optimise() {
     for (auto& [id, block] : blocks)
       if (problem.HasParameterBlock(block.data())) {
         problem.SetManifold(block.data(), new ceres::EigenQuaternionManifold);
-        if (id == anchor_) {
+        if (fixed_.count(id)) {
           problem.SetParameterBlockConstant(block.data());
           problem.SetParameterBlockConstant(block.data() + 4);
         }
@@ -203,7 +204,7 @@ std::optional<Eigen::Matrix4d> PoseGraph::pose(int id) const {
 void PoseGraph::clear() {
   poses_.clear();
   edges_.clear();
-  anchor_ = -1;
+  fixed_.clear();
 }
 
 }  // namespace cmhanet::odometry

@@ -13,7 +13,7 @@ NodeOptions loadNodeOptions(const ros::NodeHandle& pnh, ParameterReport* report)
   in.declare("diagnostic_period");  // diagnostic_updater's own
   for (const auto& p : nodeParameters()) readParameter(in, p, o);
   // roslaunch cannot pass an empty arg from the command line: "none" stands for it.
-  for (std::string* name : {&o.frame_id, &o.guess_frame_id, &o.model})
+  for (std::string* name : {&o.frame_id, &o.guess_frame_id, &o.model, &o.map_file})
     if (*name == "none") name->clear();
   // method "auto": the network when a model file is given, else the classical front end.
   cmhanet::RegistrationOptions& r = o.registration;

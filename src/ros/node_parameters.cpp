@@ -181,6 +181,9 @@ std::vector<Entry> makeTable() {
                           [](NodeOptions& o) -> bool& { return o.loops.enabled; }));
   t.push_back(
       frame("map_frame_id", "parent of odom_frame_id while loop_closure is on", &NodeOptions::map_frame_id, false));
+  t.push_back(bound<std::string>(
+      "map_file", loops, "directory of a saved map (~save_map) to localise in at start; \"\" or none = a new map",
+      [](NodeOptions& o) -> std::string& { return o.map_file; }));
   t.push_back(bound<double>(
       "loop_search_radius", loops, "m; keyframes this near the new one (plus the drift allowance) are candidates",
       [](NodeOptions& o) -> double& { return o.loops.search_radius_m; }, 0.0, 100.0));

@@ -227,6 +227,7 @@ void RegistrationNodelet::acceptFrame(const std_msgs::Header& rgb_header, double
     std::lock_guard<std::mutex> lock(tracker_mutex_);
     odometry_->reset();  // keyframes stay: ~register still reaches them
     motion_guess_.forget();
+    if (loops_) loops_->keepMapAndRestart();  // the new odometry is localised in the map so far
     std::lock_guard<std::mutex> stats(stats_mutex_);
     ++restarts_;
   } else if (verdict != StampPolicy::Verdict::Accept) {

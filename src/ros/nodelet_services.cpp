@@ -104,7 +104,7 @@ void RegistrationNodelet::resetOdometry(const std::optional<Eigen::Matrix4d>& in
   std::lock_guard<std::mutex> lock(stats_mutex_);
   last_state_ = TrackingState::Initializing;
   last_keyframe_id_ = 0;
-  loop_stats_ = {};
+  loop_stats_ = loops_ ? loops_->stats() : cmhanet::odometry::LoopClosureStats{};  // a loaded map stays
 }
 
 bool RegistrationNodelet::reset(std_srvs::Trigger::Request&, std_srvs::Trigger::Response& res) {

@@ -37,6 +37,8 @@ void RegistrationNodelet::fillCounters(RegistrationStatus& status) const {
   status.loop_closures_accepted = static_cast<uint32_t>(loop_stats_.accepted);
   status.loop_closures_rejected = static_cast<uint32_t>(loop_stats_.rejected);
   status.global_confidence = static_cast<float>(last_global_confidence_);
+  status.map_keyframes = static_cast<uint32_t>(loop_stats_.map_keyframes);
+  status.map_localised = loop_stats_.map_keyframes > 0 && loop_stats_.localised;
 }
 
 void RegistrationNodelet::publishFailure(const ros::Time& stamp, const std::string& message, bool rejected) {
@@ -102,6 +104,8 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
   status.add("relocalisations waiting", relocalisations_waiting);
   if (!last_problem_.empty())
     status.summary(diagnostic_msgs::DiagnosticStatus::WARN, last_problem_);
+  else if (!map_problem_.empty())
+    status.summary(diagnostic_msgs::DiagnosticStatus::WARN, map_problem_);
   else
     status.summary(diagnostic_msgs::DiagnosticStatus::OK, toString(last_state_));
   for (const auto& [topic, rate] : input_rates_) status.add(topic + " rate (Hz)", rate);
@@ -139,6 +143,10 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
                std::to_string(loop_stats_.candidates) + " / " + std::to_string(loop_stats_.verified) + " / " +
                    std::to_string(loop_stats_.accepted) + " / " + std::to_string(loop_stats_.rejected));
     status.add("keyframes in the pose graph", loop_stats_.keyframes);
+    if (loop_stats_.map_keyframes > 0)
+      status.add("loaded map (keyframes / localised in it / registrations to localise)",
+                 std::to_string(loop_stats_.map_keyframes) + " / " + (loop_stats_.localised ? "yes" : "not yet") +
+                     " / " + std::to_string(loop_stats_.localisation_attempts));
     status.add("pose graph solve (ms, last / longest)", std::to_string(1000.0 * loop_stats_.last_solve_seconds) +
                                                             " / " +
                                                             std::to_string(1000.0 * loop_stats_.max_solve_seconds));
@@ -153,6 +161,7 @@ void RegistrationNodelet::diagnose(diagnostic_updater::DiagnosticStatusWrapper& 
     status.add("model training step", network->config().training_step);
   }
   if (!model_problem_.empty()) status.add("model problem", model_problem_);
+  if (!map_problem_.empty()) status.add("map problem", map_problem_);
   status.add("keyframes", store_->size());
 }
 }  // namespace cmhanet_ros

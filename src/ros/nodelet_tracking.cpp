@@ -182,7 +182,7 @@ void RegistrationNodelet::publishUpdate(const Pending& pending, const OdometryUp
       tf.transform = toTransformMsg(MotionGuess::correction(base.T_odom_base, *T_guess_base));
     }
     if (options_.publish_tf && (options_.guess_frame_id.empty() || T_guess_base)) tf_broadcaster_->sendTransform(tf);
-    if (loops_ && options_.publish_tf) publishMapToOdom(pending.stamp);
+    if (loops_ && options_.publish_tf && loops_->localised()) publishMapToOdom(pending.stamp);
 
     for (int k = 0; k < 36; ++k) odom.pose.covariance[k] = base.covariance(k / 6, k % 6);
     if (base.twist) {

@@ -65,12 +65,22 @@ void RegistrationNodelet::onInit() {
     return registrar->forStorage(frame);
   });
   odometry_ = std::make_unique<FrameOdometry>(options_.odometry, *store_);
+  // The map's keyframes keep their frames, so that ~save_map can write them.
+  options_.keyframes.keep_sources = options_.loops.enabled;
   keyframe_registration_ = std::make_unique<KeyframeRegistration>(*registrar_, *store_, options_.keyframes);
   if (options_.loops.enabled) {
     options_.loops.step_noise = options_.odometry.step_noise;
     loops_ = std::make_unique<LoopClosure>(*registrar_, *store_, options_.loops);
     map_path_pub_ = pnh.advertise<nav_msgs::Path>("map_path", 1, true);                            // latched
     loop_markers_pub_ = pnh.advertise<visualization_msgs::MarkerArray>("loop_closures", 1, true);  // latched
+  }
+  if (!options_.map_file.empty()) {
+    std::string message;
+    uint32_t keyframes = 0;
+    if (loadMapFile(options_.map_file, message, keyframes))
+      NODELET_INFO("%s", message.c_str());
+    else
+      NODELET_ERROR("%s", message.c_str());
   }
 
   odom_pub_ = nh.advertise<nav_msgs::Odometry>("odom", 10);
@@ -105,6 +115,8 @@ void RegistrationNodelet::onInit() {
   reset_odom_to_pose_srv_ = request_nh.advertiseService("reset_odom_to_pose", &RegistrationNodelet::resetToPose, this);
   pause_odom_srv_ = request_nh.advertiseService("pause_odom", &RegistrationNodelet::pause, this);
   resume_odom_srv_ = request_nh.advertiseService("resume_odom", &RegistrationNodelet::resume, this);
+  save_map_srv_ = request_nh.advertiseService("save_map", &RegistrationNodelet::saveMapService, this);
+  load_map_srv_ = request_nh.advertiseService("load_map", &RegistrationNodelet::loadMapService, this);
   request_spinner_ = std::make_unique<ros::AsyncSpinner>(1, &request_queue_);
   request_spinner_->start();
   ros::NodeHandle service_nh(pnh);

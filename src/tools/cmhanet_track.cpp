@@ -22,6 +22,7 @@
 #include "cmhanet/odometry/keyframe_registration.hpp"
 #include "cmhanet/odometry/keyframe_store.hpp"
 #include "cmhanet/odometry/loop_closure.hpp"
+#include "cmhanet/odometry/map_archive.hpp"
 #include "cmhanet/odometry/sequential_global.hpp"
 #include "cmhanet/registration/metrics.hpp"
 
@@ -54,15 +55,34 @@ int main(int argc, char** argv) {
       "(registration options below), and with --loop-closure its loop closing: the map's RMSE too\n"
       "(--loop-min-travel M, --loop-search-radius M: the node's loop_min_travel, loop_search_radius).\n"
       "--tum PREFIX: PREFIX.truth.tum, PREFIX.odom.tum (and with loop closing PREFIX.map.tum, each frame\n"
-      "placed by its keyframe in the final map) in the TUM benchmark's format.\n" +
+      "placed by its keyframe in the final map) in the TUM benchmark's format.\n"
+      "--save-map DIR: with loop closing, the final map as the node's ~save_map writes it; --map DIR:\n"
+      "a saved map to localise in first (the node's map_file).\n" +
       tools::registrationUsage();
-  const tools::Arguments args(
-      argc, argv, usage,
-      tools::merged({"frames", "first", "last", "step", "finest-stride", "keyframe-trans", "keyframe-angle",
-                     "keyframe-inliers", "photometric", "photometric-levels", "json", "steps", "step-noise-scale",
-                     "min-inliers", "max-rmse", "min-conditioning", "tum", "loop-min-travel", "loop-search-radius"},
-                    tools::kRegistrationOptions),
-      tools::merged({"global", "loop-closure"}, tools::kRegistrationSwitches));
+  const tools::Arguments args(argc, argv, usage,
+                              tools::merged({"frames",
+                                             "first",
+                                             "last",
+                                             "step",
+                                             "finest-stride",
+                                             "keyframe-trans",
+                                             "keyframe-angle",
+                                             "keyframe-inliers",
+                                             "photometric",
+                                             "photometric-levels",
+                                             "json",
+                                             "steps",
+                                             "step-noise-scale",
+                                             "min-inliers",
+                                             "max-rmse",
+                                             "min-conditioning",
+                                             "tum",
+                                             "loop-min-travel",
+                                             "loop-search-radius",
+                                             "save-map",
+                                             "map"},
+                                            tools::kRegistrationOptions),
+                              tools::merged({"global", "loop-closure"}, tools::kRegistrationSwitches));
   return tools::runGuarded([&] {
     const auto dataset = openRgbdDataset(args.required("frames"));
     const int first = args.integer("first", 0), last = args.integer("last", 1 << 30), step = args.integer("step", 1, 1);
@@ -92,13 +112,18 @@ int main(int argc, char** argv) {
     std::unique_ptr<odometry::LoopClosure> loops;
     std::optional<odometry::SequentialGlobal> global;
     if (registrar) {
-      keyframes = std::make_unique<odometry::KeyframeRegistration>(*registrar, store);
+      odometry::KeyframeRegistrationOptions keyframe_options;
+      keyframe_options.keep_sources = args.has("loop-closure");
+      keyframes = std::make_unique<odometry::KeyframeRegistration>(*registrar, store, keyframe_options);
       if (args.has("loop-closure")) {
         odometry::LoopClosureOptions loop_options;
         loop_options.step_noise = options.step_noise;
         loop_options.min_travel_m = args.number("loop-min-travel", loop_options.min_travel_m, 0.0);
         loop_options.search_radius_m = args.number("loop-search-radius", loop_options.search_radius_m, 0.0);
         loops = std::make_unique<odometry::LoopClosure>(*registrar, store, loop_options);
+        if (args.has("map")) loops->loadMap(odometry::loadMap(args.text("map", ""), odometry::modelHashOf(*registrar)));
+      } else if (args.has("map") || args.has("save-map")) {
+        throw InputError("map", "--map and --save-map need --loop-closure");
       }
       global.emplace(*keyframes, loops.get(), odometry);
     }
@@ -208,6 +233,21 @@ int main(int argc, char** argv) {
       }
       const odometry::LoopClosureStats stats = loops->stats();
       out["map_rmse_m"] = std::sqrt(map_sq / placed.size());
+      if (stats.map_keyframes > 0) {
+        // When the session was localised in the loaded map: seconds after the first frame.
+        const auto localised = map_poses.find(stats.localised_keyframe);
+        out["loaded_map"] = {{"keyframes", stats.map_keyframes},
+                             {"localised", stats.localised},
+                             {"registrations_to_localise", stats.localisation_attempts},
+                             {"localised_after_s", stats.localised && localised != map_poses.end() && !placed.empty()
+                                                       ? localised->second.stamp - placed.front().stamp
+                                                       : -1.0}};
+      }
+      if (args.has("save-map")) {
+        const odometry::SavedMap map = loops->exportMap(odometry::modelHashOf(*registrar));
+        odometry::saveMap(map, args.text("save-map", ""));
+        out["saved_map_keyframes"] = map.keyframes.size();
+      }
       // Every closure in the final graph against the ground truth (15 deg / 0.3 m).
       int wrong = 0;
       for (const auto& closure : loops->closures()) {

@@ -155,3 +155,33 @@ TEST(LoopClosure, ARoundTripOverTheShippedFramesClosesRightLoops) {
       translationErrorM(loops.mapFromOdom() * *store.get(newest)->T_odom_keyframe, map.rbegin()->second.T_map_keyframe),
       1e-9);
 }
+
+TEST(PoseGraph, ALoadedMapHoldsStillAndGatesTheClosuresOfTheSessionInIt) {
+  // The circle's keyframes as a loaded map (fixed, ids -2 ...); a session's
+  // drifting chain placed in it at the map's first keyframe, going round again.
+  const Circle circle;
+  const auto mapId = [](int k) { return -2 - k; };
+  PoseGraph graph;
+  for (int k = 0; k < Circle::kKeyframes; ++k) graph.addKeyframe(mapId(k), circle.truth[k], true);
+  graph.addKeyframe(0, circle.truth[0]);
+  graph.addStep(mapId(0), 0, Eigen::Matrix4d::Identity(), closureCovariance());
+  const int last = Circle::kKeyframes - 1;
+  for (int k = 1; k <= last; ++k) {
+    Eigen::Matrix4d measured = circle.step(k - 1, k);
+    measured.topRightCorner<3, 1>() *= 1.03;
+    measured = measured * pose(0, 0, 0, 0.4 * M_PI / 180.0);
+    graph.addKeyframe(k, *graph.pose(k - 1) * measured);
+    graph.addStep(k - 1, k, measured, stepNoise(measured, StepNoiseModel{}));
+  }
+  const double drifted = translationErrorM(*graph.pose(last), circle.truth[last]);
+  ASSERT_GT(drifted, 0.2);
+  // A closure to another of the map's keyframes than the one the session started
+  // at: the chain between them runs through two fixed keyframes.
+  const Eigen::Matrix4d wrong = circle.step(last, last) * pose(1.5, 0.0, 0.0, M_PI / 2);
+  EXPECT_FALSE(graph.addLoopClosure(mapId(last), last, wrong, closureCovariance()));
+  ASSERT_TRUE(graph.addLoopClosure(mapId(last), last, Eigen::Matrix4d::Identity(), closureCovariance()));
+  ASSERT_TRUE(graph.optimise().solved);
+  EXPECT_LT(translationErrorM(*graph.pose(last), circle.truth[last]), 0.05) << "before " << drifted;
+  for (int k = 0; k < Circle::kKeyframes; ++k)
+    EXPECT_LT(translationErrorM(*graph.pose(mapId(k)), circle.truth[k]), 1e-12) << "the map moved at " << k;
+}

@@ -23,6 +23,9 @@ struct KeyframeRegistrationOptions {
   bool correct = true;
   /// Keyframes tried per relocalisation, nearest to the last tracked pose first; 0 = all.
   size_t relocalise_candidates = 10;
+  /// Stored keyframes keep their frames compressed (Keyframe::keepSource), so that
+  /// the map they make can be saved: on with loop closing.
+  bool keep_sources = false;
 };
 
 struct KeyframeCheck {

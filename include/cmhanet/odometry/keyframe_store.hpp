@@ -10,6 +10,8 @@
 #include <string>
 #include <vector>
 
+#include "cmhanet/features/appearance.hpp"
+#include "cmhanet/io/compressed_frame.hpp"
 #include "cmhanet/registration/registration.hpp"
 
 namespace cmhanet::odometry {
@@ -21,6 +23,13 @@ struct Keyframe {
   std::shared_ptr<const cmhanet::PreparedFrame> frame;
   /// Pose in the odometry frame, when the frame was tracked.
   std::optional<Eigen::Matrix4d> T_odom_keyframe;
+  /// The frame itself, compressed, and its appearance: kept when a map may be
+  /// saved (loop closing), null and empty otherwise.
+  std::shared_ptr<const cmhanet::CompressedFrame> source;
+  cmhanet::AppearanceDescriptor appearance;
+
+  /// Compresses `raw` into source and describes its appearance (about 10 ms).
+  void keepSource(const cmhanet::RgbdFrame& raw);
 };
 
 class KeyframeStore {

@@ -2,13 +2,15 @@
 // A keyframe pose graph: nodes are keyframe poses in the map frame, edges the
 // relative poses measured between them (tracked keyframe steps, loop closures),
 // each with its covariance. Solved by Ceres (sparse normal Cholesky) with the
-// first keyframe held where it is, so that map and odom agree until a loop closes.
+// first keyframe held where it is, so that map and odom agree until a loop closes,
+// and the keyframes of a loaded map held where that map put them.
 // Loop closures are robustified and checked twice: before they enter (against
 // what the graph predicts between the two keyframes) and after each solve
 // (against what the other constraints settle on). ROS-free; not thread-safe.
 #include <Eigen/Core>
 #include <map>
 #include <optional>
+#include <set>
 #include <vector>
 
 #include "cmhanet/odometry/pose_uncertainty.hpp"
@@ -42,15 +44,17 @@ class PoseGraph {
  public:
   explicit PoseGraph(PoseGraphOptions options = {}) : options_(options) {}
 
-  /// Adds a keyframe at `T_map_keyframe` (its first estimate). The first one added
-  /// anchors the graph (held fixed).
-  void addKeyframe(int id, const Eigen::Matrix4d& T_map_keyframe);
+  /// Adds a keyframe at `T_map_keyframe` (its first estimate). A fixed one stays
+  /// where it is (a loaded map's); the first one added is fixed when none is, so
+  /// that the graph has an anchor.
+  void addKeyframe(int id, const Eigen::Matrix4d& T_map_keyframe, bool fixed = false);
   bool hasKeyframe(int id) const { return poses_.count(id) > 0; }
   /// A measured step between two keyframes of the graph (tracked, relocalised).
   void addStep(int from, int to, const Eigen::Matrix4d& T_from_to, const Covariance6& covariance);
   /// A loop closure; added only when it agrees with the graph's prediction of the
   /// step between the two keyframes (Mahalanobis, with the covariance of the steps
-  /// along the chain between them). Returns that distance squared in `chi2` when given.
+  /// along the chain between them, or between each and a fixed keyframe). Returns that distance squared in `chi2` when
+  /// given.
   bool addLoopClosure(int from, int to, const Eigen::Matrix4d& T_from_to, const Covariance6& covariance,
                       double* chi2 = nullptr);
   /// Solves the graph; closures it then rejects are removed and it is solved again.
@@ -72,7 +76,7 @@ class PoseGraph {
   PoseGraphOptions options_;
   std::map<int, Eigen::Matrix4d> poses_;
   std::vector<PoseGraphEdge> edges_;
-  int anchor_ = -1;
+  std::set<int> fixed_;
 };
 
 }  // namespace cmhanet::odometry

@@ -1,0 +1,66 @@
+#include "cmhanet/io/compressed_frame.hpp"
+
+#include <opencv2/imgcodecs.hpp>
+#include <opencv2/imgproc.hpp>
+
+#include "cmhanet/core/errors.hpp"
+#include "cmhanet/io/image_codec.hpp"
+
+namespace cmhanet {
+
+CompressedFrame CompressedFrame::compress(const RgbdFrame& frame, int jpeg_quality) {
+  CompressedFrame out;
+  cv::Mat millimetres;
+  if (frame.depth.type() == CV_16UC1) {
+    millimetres = frame.depth;
+  } else if (frame.depth.type() == CV_32FC1) {
+    cv::Mat metres = frame.depth.clone();
+    cv::patchNaNs(metres, 0.0);
+    metres.setTo(0.0f, (metres < 0.0f) | (metres > 65.535f));
+    metres.convertTo(millimetres, CV_16UC1, 1000.0);
+  } else {
+    throw InputError("depth", "CV_16UC1 millimetres or CV_32FC1 metres expected");
+  }
+  // Level 1: a few milliseconds a frame, near the size of the best level for depth.
+  if (!cv::imencode(".png", millimetres, out.depth_png, {cv::IMWRITE_PNG_COMPRESSION, 1}))
+    throw InputError("depth", "cannot be encoded as PNG");
+  if (!frame.color.empty()) {
+    cv::Mat bgr;
+    cv::cvtColor(frame.color, bgr, cv::COLOR_RGB2BGR);
+    if (!cv::imencode(".jpg", bgr, out.color_jpeg, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality}))
+      throw InputError("color", "cannot be encoded as JPEG");
+  }
+  out.depth_intrinsics = frame.depth_intrinsics;
+  out.color_intrinsics = frame.color_intrinsics;
+  out.depth_registered_to_color = frame.depth_registered_to_color;
+  out.T_color_depth = frame.T_color_depth;
+  out.stamp = frame.stamp;
+  out.frame_id = frame.frame_id;
+  return out;
+}
+
+RgbdFrame CompressedFrame::decompress(const std::string& field) const {
+  RgbdFrame frame;
+  DecodeLimits depth_limits;
+  depth_limits.expected_size =
+      std::make_pair(static_cast<uint32_t>(depth_intrinsics.width), static_cast<uint32_t>(depth_intrinsics.height));
+  frame.depth = decodeImage(depth_png, field + ".depth", depth_limits, cv::IMREAD_UNCHANGED);
+  if (frame.depth.type() != CV_16UC1) throw InputError(field + ".depth", "a 16-bit single-channel PNG expected");
+  if (!color_jpeg.empty()) {
+    const CameraIntrinsics& camera = depth_registered_to_color ? depth_intrinsics : color_intrinsics;
+    DecodeLimits color_limits;
+    color_limits.expected_size =
+        std::make_pair(static_cast<uint32_t>(camera.width), static_cast<uint32_t>(camera.height));
+    const cv::Mat bgr = decodeImage(color_jpeg, field + ".color", color_limits, cv::IMREAD_COLOR);
+    cv::cvtColor(bgr, frame.color, cv::COLOR_BGR2RGB);
+  }
+  frame.depth_intrinsics = depth_intrinsics;
+  frame.color_intrinsics = color_intrinsics;
+  frame.depth_registered_to_color = depth_registered_to_color;
+  frame.T_color_depth = T_color_depth;
+  frame.stamp = stamp;
+  frame.frame_id = frame_id;
+  return frame;
+}
+
+}  // namespace cmhanet
