@@ -200,12 +200,19 @@ TEST(LoopClosure, ASecondSessionIsLocalisedInTheMapTheFirstSaved) {
   for (int n = 100; n <= 178; n += 2) even.push_back(n), odd.push_back(n + 1);
   const Registrar registrar;
   const TemporaryDirectory dir;
-  // A store smaller than the map: the keyframes it lets go of stay in the map.
-  Session first(registrar, 8);
+  // A store smaller than the map: the keyframes it lets go of stay in the map (one
+  // per place: none within 5 cm and 5 degrees of another).
+  const size_t stored = 4;
+  Session first(registrar, stored);
   first.run(even);
-  ASSERT_GT(first.truth.size(), 8u);
   const SavedMap saved = first.loops.exportMap(modelHashOf(registrar));
-  ASSERT_EQ(saved.keyframes.size(), first.truth.size());
+  EXPECT_GT(saved.keyframes.size(), stored);
+  EXPECT_LE(saved.keyframes.size(), first.truth.size());
+  for (size_t a = 0; a < saved.keyframes.size(); ++a)
+    for (size_t b = 0; b < a; ++b)
+      EXPECT_FALSE(translationErrorM(saved.keyframes[a].T_map_keyframe, saved.keyframes[b].T_map_keyframe) < 0.05 &&
+                   rotationErrorDeg(saved.keyframes[a].T_map_keyframe, saved.keyframes[b].T_map_keyframe) < 5.0)
+          << "keyframes " << a << " and " << b << " in one place";
   saveMap(saved, dir.path.string());
 
   Session second(registrar, 100);
