@@ -89,7 +89,7 @@ keyframe_check_nice: 5                # the keyframe-check thread's nice value a
 # --- loop closing: a keyframe pose graph (Ceres) and map -> odom (REP 105) ---
 loop_closure: true        # each checked keyframe is registered to a keyframe it may revisit; the solved graph gives map -> odom
 map_frame_id: map         # parent of odom_frame_id on tf while loop_closure is on
-map_file: none            # a saved map's directory (~save_map writes one): the node localises in it first, and map -> odom waits until it has; none = a new map
+map_file: ""              # a saved map's directory (~save_map writes one): the node localises in it first, and map -> odom waits until it has; "" or none = a new map
 loop_search_radius: 0.5   # m; a keyframe within this of the new one (plus loop_search_per_m of the path between them) is a candidate
 loop_search_per_m: 0.1    # the search grows with the path travelled, as drift does
 loop_min_travel: 0.5      # m of path between two keyframes before one counts as revisiting the other

@@ -26,6 +26,7 @@
   <arg name="report_tum_prefix" value="$(eval '' if arg('report_tum') == 'none' else arg('report_tum'))"/>
   <arg name="map_file" default="none" doc="a saved map's directory to localise in (none: a new map)"/>
   <arg name="save_map" default="none" doc="with report: DIRECTORY the node saves its map to (~save_map) at the end (none: not saved)"/>
+  <arg name="save_map_path" value="$(eval '' if arg('save_map') == 'none' else arg('save_map'))"/>
   <arg name="output" default="screen" doc="node output: screen or log"/>
   <arg name="hold" default="0" doc="with report: seconds everything stays up after the report (make demo's RViz screenshot)"/>
 
@@ -37,7 +38,7 @@
         args="--topics $(arg rgb_in_bag) $(arg camera_info_topic) $(arg depth_in_bag)
               -- --clock -q -d $(arg delay) -r $(arg rate) $(arg bag)"/>
   <node if="$(arg report)" pkg="cmhanet_ros" type="replay_report.py" name="replay_report" required="true"
-        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold) --tum '$(arg report_tum_prefix)' --save-map '$(eval '' if arg('save_map') == 'none' else arg('save_map'))'"/>
+        output="screen" args="--png '$(arg report_png)' --json '$(arg report_json)' --bag '$(arg bag)' --rgb-topic '$(arg rgb_in_bag)' --model '$(arg model)' --hold $(arg hold) --tum '$(arg report_tum_prefix)' --save-map '$(arg save_map_path)'"/>
 
   <include file="$(find cmhanet_ros)/launch/cmhanet.launch">
     <arg name="camera" value="$(arg camera)"/>
