@@ -144,8 +144,6 @@ LoopSearch LoopClosure::search(int id) {
   LoopSearch search;
   if (!options_.enabled) return search;
   if (!localised()) return localise(id);
-  const auto current = store_.get(id);
-  if (!current) return search;
   std::vector<int> candidates;
   uint64_t generation = 0;
   {
@@ -153,37 +151,24 @@ LoopSearch LoopClosure::search(int id) {
     generation = generation_;
     const auto pose = graph_.pose(id);
     if (!pose) return search;
-    std::vector<std::pair<double, int>> near, alike;
+    std::vector<std::pair<double, int>> ranked;
     for (const auto& [other, T_map_other] : graph_.poses()) {
       // A loaded keyframe is another session's: revisited whatever the path, its
       // search growing with the path since this session was localised.
-      const auto loaded = loaded_.find(other);
-      const double path =
-          loaded != loaded_.end() ? travelled_[id] : std::abs(travelled_[id] - travelled_[other]);
-      if (other == id || (loaded == loaded_.end() && path < options_.min_travel_m)) continue;
+      const bool loaded = loaded_.count(other) > 0;
+      const double path = loaded ? travelled_[id] : std::abs(travelled_[id] - travelled_[other]);
+      if (other == id || (!loaded && path < options_.min_travel_m)) continue;
       const double distance = cmhanet::translationErrorM(*pose, T_map_other);
       if (distance <= options_.search_radius_m + options_.search_per_m * path &&
-          cmhanet::rotationErrorDeg(*pose, T_map_other) <= options_.search_angle_deg) {
-        near.emplace_back(distance, other);
-      } else if (options_.appearance_candidates > 0) {
-        const auto source = sources_.find(other);
-        const cmhanet::AppearanceDescriptor* appearance =
-            loaded != loaded_.end() ? &loaded->second.appearance
-            : source != sources_.end() ? &source->second.appearance
-                                       : nullptr;
-        if (appearance)
-          alike.emplace_back(-cmhanet::appearanceSimilarity(current->appearance, *appearance), other);
-      }
+          cmhanet::rotationErrorDeg(*pose, T_map_other) <= options_.search_angle_deg)
+        ranked.emplace_back(distance, other);
     }
-    // The nearest by the pose prior, then, beyond it, the most alike in appearance
-    // (a loop the drift has carried out of the search).
-    std::sort(near.begin(), near.end());
-    std::sort(alike.begin(), alike.end());
-    for (size_t k = 0; k < near.size() && static_cast<int>(k) < options_.candidates_per_keyframe; ++k)
-      candidates.push_back(near[k].second);
-    for (size_t k = 0; k < alike.size() && static_cast<int>(k) < options_.appearance_candidates; ++k)
-      candidates.push_back(alike[k].second);
+    std::sort(ranked.begin(), ranked.end());
+    for (const auto& [distance, other] : ranked)
+      if (static_cast<int>(candidates.size()) < options_.candidates_per_keyframe) candidates.push_back(other);
   }
+  const auto current = store_.get(id);
+  if (!current) return search;
   // Registered without the graph's lock: the relocalisation thread may add to it meanwhile.
   std::vector<std::pair<int, cmhanet::RegistrationResult>> verified;
   for (int other : candidates) {

@@ -53,8 +53,7 @@ int main(int argc, char** argv) {
       "--min-conditioning: the tracker's quality test (bench/research/fit_tracker.py fits it).\n"
       "--global: also the node's keyframe checks and relocalisations by the global front end\n"
       "(registration options below), and with --loop-closure its loop closing: the map's RMSE too\n"
-      "(--loop-min-travel M, --loop-search-radius M: the node's loop_min_travel, loop_search_radius;\n"
-      "--loop-appearance N: also the N keyframes most alike in appearance beyond the search).\n"
+      "(--loop-min-travel M, --loop-search-radius M: the node's loop_min_travel, loop_search_radius).\n"
       "--tum PREFIX: PREFIX.truth.tum, PREFIX.odom.tum (and with loop closing PREFIX.map.tum, each frame\n"
       "placed by its keyframe in the final map) in the TUM benchmark's format.\n"
       "--save-map DIR: with loop closing, the final map as the node's ~save_map writes it; --map DIR:\n"
@@ -81,8 +80,7 @@ int main(int argc, char** argv) {
                                              "loop-min-travel",
                                              "loop-search-radius",
                                              "save-map",
-                                             "map",
-                                             "loop-appearance"},
+                                             "map"},
                                             tools::kRegistrationOptions),
                               tools::merged({"global", "loop-closure"}, tools::kRegistrationSwitches));
   return tools::runGuarded([&] {
@@ -122,8 +120,6 @@ int main(int argc, char** argv) {
         loop_options.step_noise = options.step_noise;
         loop_options.min_travel_m = args.number("loop-min-travel", loop_options.min_travel_m, 0.0);
         loop_options.search_radius_m = args.number("loop-search-radius", loop_options.search_radius_m, 0.0);
-        loop_options.appearance_candidates =
-            args.integer("loop-appearance", loop_options.appearance_candidates, 0, 100);
         loops = std::make_unique<odometry::LoopClosure>(*registrar, store, loop_options);
         if (args.has("map")) loops->loadMap(odometry::loadMap(args.text("map", ""), odometry::modelHashOf(*registrar)));
       } else if (args.has("map") || args.has("save-map")) {

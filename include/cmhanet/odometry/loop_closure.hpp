@@ -39,8 +39,6 @@ struct LoopClosureOptions {
   double min_travel_m = 0.5;
   /// Candidates registered per new keyframe, nearest first.
   int candidates_per_keyframe = 1;
-  /// ... and beyond the search, the keyframes most alike in appearance (0: none).
-  int appearance_candidates = 0;
   /// Before the session is localised in a loaded map: the map's keyframes
   /// registered per new keyframe, the most alike in appearance first.
   int localise_candidates = 3;
