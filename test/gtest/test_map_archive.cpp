@@ -13,6 +13,7 @@
 #include "cmhanet/odometry/map_archive.hpp"
 #include "cmhanet/odometry/sequential_global.hpp"
 #include "cmhanet/registration/metrics.hpp"
+#include "odometry_session.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;
@@ -155,44 +156,6 @@ TEST(MapArchive, ACorruptMapIsRefusedNamingTheField) {
 
 // ---- a second session in the first one's map, on real frames ----------------
 
-namespace {
-
-/// One run of the odometry with its global work in sequence (the node's parts),
-/// keeping its keyframes' frames so that its map can be saved; its store holds `stored` keyframes.
-struct Session {
-  Session(const Registrar& registrar, size_t stored)
-      : store(stored, [&registrar](const auto& f) { return registrar.forStorage(f); }),
-        odometry(FrameOdometryOptions{}, store),
-        keyframes(registrar, store,
-                  [] {
-                    KeyframeRegistrationOptions o;
-                    o.keep_sources = true;
-                    return o;
-                  }()),
-        loops(registrar, store),
-        global(keyframes, &loops, odometry) {}
-
-  void run(const std::vector<int>& numbers) {
-    for (size_t k = 0; k < numbers.size(); ++k) {
-      auto f = std::make_shared<const RgbdFrame>(test::shippedFrame(numbers[k]));
-      const OdometryUpdate u = odometry.track(f, k / 30.0, "camera");
-      ASSERT_TRUE(u.success) << numbers[k] << ": " << u.message;
-      if (!u.request) continue;
-      truth[u.request->keyframe_id] = *f->pose;
-      global.serve(*u.request);
-    }
-  }
-
-  KeyframeStore store;
-  FrameOdometry odometry;
-  KeyframeRegistration keyframes;
-  LoopClosure loops;
-  SequentialGlobal global;
-  std::map<int, Eigen::Matrix4d> truth;  ///< keyframe id -> its frame's ground truth
-};
-
-}  // namespace
-
 TEST(LoopClosure, ASecondSessionIsLocalisedInTheMapTheFirstSaved) {
   // The first session walks the even shipped frames and saves its map; the second
   // walks the odd ones (the same place, other frames) with that map loaded.
@@ -203,7 +166,7 @@ TEST(LoopClosure, ASecondSessionIsLocalisedInTheMapTheFirstSaved) {
   // A store smaller than the map: the keyframes it lets go of stay in the map (one
   // per place: none within 5 cm and 5 degrees of another).
   const size_t stored = 4;
-  Session first(registrar, stored);
+  test::OdometrySession first(registrar, stored);
   first.run(even);
   const SavedMap saved = first.loops.exportMap(modelHashOf(registrar));
   EXPECT_GT(saved.keyframes.size(), stored);
@@ -215,7 +178,7 @@ TEST(LoopClosure, ASecondSessionIsLocalisedInTheMapTheFirstSaved) {
           << "keyframes " << a << " and " << b << " in one place";
   saveMap(saved, dir.path.string());
 
-  Session second(registrar, 100);
+  test::OdometrySession second(registrar, 100);
   second.loops.loadMap(loadMap(dir.path.string(), modelHashOf(registrar)));
   EXPECT_FALSE(second.loops.localised()) << "a loaded map before any keyframe registered to it";
   second.run(odd);

@@ -11,6 +11,7 @@
 #include "cmhanet/odometry/pose_graph.hpp"
 #include "cmhanet/odometry/sequential_global.hpp"
 #include "cmhanet/registration/metrics.hpp"
+#include "odometry_session.hpp"
 #include "test_helpers.hpp"
 
 using namespace cmhanet;
@@ -127,20 +128,10 @@ TEST(LoopClosure, ARoundTripOverTheShippedFramesClosesRightLoops) {
   for (int n = 100; n <= 178; n += 2) numbers.push_back(n);
   for (int n = 179; n >= 101; n -= 2) numbers.push_back(n);
   const Registrar registrar;
-  KeyframeStore store(100, [&registrar](const auto& f) { return registrar.forStorage(f); });
-  FrameOdometry odometry(FrameOdometryOptions{}, store);
-  KeyframeRegistration keyframes(registrar, store);
-  LoopClosure loops(registrar, store);
-  SequentialGlobal global(keyframes, &loops, odometry);
-  std::map<int, Eigen::Matrix4d> truth;  // keyframe id -> its frame's ground truth
-  for (size_t k = 0; k < numbers.size(); ++k) {
-    auto f = std::make_shared<const RgbdFrame>(test::shippedFrame(numbers[k]));
-    const OdometryUpdate u = odometry.track(f, k / 30.0, "camera");
-    ASSERT_TRUE(u.success) << numbers[k] << ": " << u.message;
-    if (!u.request) continue;
-    truth[u.request->keyframe_id] = *f->pose;
-    global.serve(*u.request);
-  }
+  test::OdometrySession session(registrar, 100);
+  session.run(numbers);
+  const LoopClosure& loops = session.loops;
+  const std::map<int, Eigen::Matrix4d>& truth = session.truth;
   const LoopClosureStats stats = loops.stats();
   EXPECT_EQ(stats.keyframes, static_cast<int>(truth.size()));
   ASSERT_GE(stats.accepted, 1) << stats.candidates << " candidates, " << stats.verified << " verified";
@@ -151,9 +142,9 @@ TEST(LoopClosure, ARoundTripOverTheShippedFramesClosesRightLoops) {
   const auto map = loops.mapPoses();
   ASSERT_EQ(map.size(), truth.size());
   const int newest = map.rbegin()->first;
-  EXPECT_LT(
-      translationErrorM(loops.mapFromOdom() * *store.get(newest)->T_odom_keyframe, map.rbegin()->second.T_map_keyframe),
-      1e-9);
+  EXPECT_LT(translationErrorM(loops.mapFromOdom() * *session.store.get(newest)->T_odom_keyframe,
+                              map.rbegin()->second.T_map_keyframe),
+            1e-9);
 }
 
 TEST(PoseGraph, ALoadedMapHoldsStillAndGatesTheClosuresOfTheSessionInIt) {
