@@ -207,7 +207,7 @@ void LoopClosure::keepSource(int id, const Keyframe& keyframe) {
   // a looped bag) adds nothing to it: the map's size follows the places seen,
   // not the time spent in them.
   if (!keyframe.source) return;
-  const Eigen::Matrix4d& T = *graph_.pose(id);
+  const Eigen::Matrix4d T = *graph_.pose(id);
   const auto near = [&](int other) {
     return other != id && cmhanet::translationErrorM(*graph_.pose(other), T) < options_.map_keyframe_spacing_m &&
            cmhanet::rotationErrorDeg(*graph_.pose(other), T) < options_.map_keyframe_spacing_deg;
