@@ -8,6 +8,21 @@
 
 namespace cmhanet {
 
+namespace {
+
+/// The cameras and where the frame came from: the same fields both ways.
+template <typename From, typename To>
+void copyCameras(const From& from, To& to) {
+  to.depth_intrinsics = from.depth_intrinsics;
+  to.color_intrinsics = from.color_intrinsics;
+  to.depth_registered_to_color = from.depth_registered_to_color;
+  to.T_color_depth = from.T_color_depth;
+  to.stamp = from.stamp;
+  to.frame_id = from.frame_id;
+}
+
+}  // namespace
+
 CompressedFrame CompressedFrame::compress(const RgbdFrame& frame, int jpeg_quality) {
   CompressedFrame out;
   cv::Mat millimetres;
@@ -30,12 +45,7 @@ CompressedFrame CompressedFrame::compress(const RgbdFrame& frame, int jpeg_quali
     if (!cv::imencode(".jpg", bgr, out.color_jpeg, {cv::IMWRITE_JPEG_QUALITY, jpeg_quality}))
       throw InputError("color", "cannot be encoded as JPEG");
   }
-  out.depth_intrinsics = frame.depth_intrinsics;
-  out.color_intrinsics = frame.color_intrinsics;
-  out.depth_registered_to_color = frame.depth_registered_to_color;
-  out.T_color_depth = frame.T_color_depth;
-  out.stamp = frame.stamp;
-  out.frame_id = frame.frame_id;
+  copyCameras(frame, out);
   return out;
 }
 
@@ -54,12 +64,7 @@ RgbdFrame CompressedFrame::decompress(const std::string& field) const {
     const cv::Mat bgr = decodeImage(color_jpeg, field + ".color", color_limits, cv::IMREAD_COLOR);
     cv::cvtColor(bgr, frame.color, cv::COLOR_BGR2RGB);
   }
-  frame.depth_intrinsics = depth_intrinsics;
-  frame.color_intrinsics = color_intrinsics;
-  frame.depth_registered_to_color = depth_registered_to_color;
-  frame.T_color_depth = T_color_depth;
-  frame.stamp = stamp;
-  frame.frame_id = frame_id;
+  copyCameras(*this, frame);
   return frame;
 }
 

@@ -82,8 +82,13 @@ std::shared_ptr<const cmhanet::PreparedFrame> LoopClosure::frameOf(int id) {
   }
   if (!source) return nullptr;
   // Decoded and prepared outside the lock (with the network: tenths of a second).
-  auto prepared = registrar_.forStorage(std::make_shared<const cmhanet::PreparedFrame>(
-      registrar_.prepare(source->decompress("keyframe " + std::to_string(id < 0 ? -2 - id : id)))));
+  std::shared_ptr<const cmhanet::PreparedFrame> prepared;
+  try {
+    prepared = registrar_.forStorage(std::make_shared<const cmhanet::PreparedFrame>(
+        registrar_.prepare(source->decompress("keyframe " + std::to_string(id < 0 ? -2 - id : id)))));
+  } catch (const cmhanet::InputError&) {
+    return nullptr;  // a keyframe the map holds but that cannot be prepared
+  }
   std::lock_guard<std::mutex> lock(mutex_);
   if (generation == generation_ && prepared_.emplace(id, prepared).second) {
     prepared_order_.push_back(id);
@@ -112,12 +117,7 @@ LoopSearch LoopClosure::localise(int id) {
       if (static_cast<int>(candidates.size()) < options_.localise_candidates) candidates.push_back(loaded_id);
   }
   for (int loaded_id : candidates) {
-    std::shared_ptr<const cmhanet::PreparedFrame> frame;
-    try {
-      frame = frameOf(loaded_id);
-    } catch (const cmhanet::InputError&) {
-      continue;  // a keyframe the map holds but cannot be prepared: the next one
-    }
+    const auto frame = frameOf(loaded_id);
     if (!frame) continue;
     ++search.tried;
     const cmhanet::RegistrationResult result = registrar_.align(*current->frame, *frame);
@@ -172,12 +172,7 @@ LoopSearch LoopClosure::search(int id) {
   // Registered without the graph's lock: the relocalisation thread may add to it meanwhile.
   std::vector<std::pair<int, cmhanet::RegistrationResult>> verified;
   for (int other : candidates) {
-    std::shared_ptr<const cmhanet::PreparedFrame> candidate;
-    try {
-      candidate = frameOf(other);
-    } catch (const cmhanet::InputError&) {
-      continue;  // a loaded keyframe that cannot be prepared
-    }
+    const auto candidate = frameOf(other);
     if (!candidate) continue;
     ++search.tried;
     cmhanet::RegistrationResult result = registrar_.align(*current->frame, *candidate);

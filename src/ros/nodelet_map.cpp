@@ -29,12 +29,12 @@ void RegistrationNodelet::closeLoops(const GlobalRequest& request, const Keyfram
   if (!check.stored || request.generation != odometry_->generation()) return;  // a reset since
   loops_->addKeyframe(check, request.stamp);
   const cmhanet::odometry::LoopSearch search = loops_->search(check.keyframe_id);
+  const cmhanet::odometry::LoopClosureStats stats = loops_->stats();
   {
     std::lock_guard<std::mutex> lock(stats_mutex_);
-    loop_stats_ = loops_->stats();
+    loop_stats_ = stats;
   }
   if (search.localised) {
-    const auto stats = loops_->stats();
     NODELET_INFO("localised in the loaded map: keyframe %d registered to its keyframe %d (%d registrations tried)",
                  stats.localised_keyframe, stats.localised_in, stats.localisation_attempts);
   }

@@ -131,7 +131,8 @@ class LoopClosure {
   /// Registers session keyframe `id` to the loaded keyframes most like it; the first claimed places the session.
   LoopSearch localise(int id);
   /// A keyframe's prepared frame: the store's, or prepared from its source (a
-  /// loaded keyframe, or one the store has let go of). Null when there is neither.
+  /// loaded keyframe, or one the store has let go of). Null when there is neither, or
+  /// when that frame cannot be prepared.
   std::shared_ptr<const cmhanet::PreparedFrame> frameOf(int id);
   /// Under mutex_: the graph with only the loaded keyframes.
   void restartGraph();
